@@ -1,0 +1,133 @@
+"""The motion-capture frame and its versioned payload: what any mocap source (the sim's emitter, or a
+bridge from a real Vicon / OptiTrack / Qualisys system) puts on the bus for the tracker.
+
+Payload v1 is UTF-8 JSON (see docs/radio_and_sim.md):
+
+    {"v": 1, "frame": 1234, "t": 10.283333,
+     "bodies": [{"name": "cf1", "p": [x, y, z], "q": [qx, qy, qz, qw], "occluded": false},
+                {"name": "cf2", "p": null, "q": null, "occluded": true}]}
+
+frame: capture counter, +1 per frame; t: capture time in seconds on the
+source's clock (sim time for the sim); p: metres; q: unit quaternion. An
+occluded body (a dropout) has no pose. `decode_frame` never raises: a
+malformed or wrong-version payload returns a PayloadError naming the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+PAYLOAD_VERSION = 1
+
+Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    """One body in a frame; position and quaternion are None when it is occluded."""
+
+    name: str
+    position: Vec3 | None
+    quaternion: Quat | None
+
+    @property
+    def occluded(self) -> bool:
+        return self.position is None
+
+
+@dataclass(frozen=True)
+class MocapFrame:
+    """frame: capture counter; timestamp: capture time, s; bodies: every tracked body."""
+
+    frame: int
+    timestamp: float
+    bodies: tuple[RigidBody, ...]
+
+    def body(self, name: str) -> RigidBody | None:
+        return next((b for b in self.bodies if b.name == name), None)
+
+
+@dataclass(frozen=True)
+class PayloadError:
+    """Why a payload was rejected: `field` is the path of the offending field ("" for the whole payload)."""
+
+    field: str
+    reason: str
+
+    def __str__(self) -> str:
+        return f"{self.field}: {self.reason}" if self.field else self.reason
+
+
+def encode_frame(frame: MocapFrame) -> bytes:
+    """MocapFrame -> payload v1 bytes (positions and quaternions to 1e-6)."""
+    bodies = []
+    for b in frame.bodies:
+        if b.occluded:
+            bodies.append({"name": b.name, "p": None, "q": None, "occluded": True})
+        else:
+            bodies.append(
+                {
+                    "name": b.name,
+                    "p": [round(v, 6) for v in b.position],  # type: ignore[union-attr]
+                    "q": [round(v, 6) for v in b.quaternion],  # type: ignore[union-attr]
+                    "occluded": False,
+                }
+            )
+    doc = {"v": PAYLOAD_VERSION, "frame": frame.frame, "t": round(frame.timestamp, 9), "bodies": bodies}
+    return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+
+
+def _numbers(value: object, n: int) -> bool:
+    return (
+        isinstance(value, list)
+        and len(value) == n
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+    )
+
+
+def decode_frame(payload: bytes | str) -> MocapFrame | PayloadError:
+    """Payload bytes -> MocapFrame, or PayloadError for malformed JSON, a wrong version or a bad field."""
+    try:
+        doc = json.loads(payload)
+    except (ValueError, UnicodeDecodeError) as exc:
+        return PayloadError("", f"not JSON: {exc}")
+    if not isinstance(doc, dict):
+        return PayloadError("", f"expected a JSON object, found {type(doc).__name__}")
+    if doc.get("v") != PAYLOAD_VERSION:
+        return PayloadError("v", f"unsupported payload version {doc.get('v')!r} (this reader knows {PAYLOAD_VERSION})")
+    frame = doc.get("frame")
+    if not isinstance(frame, int) or isinstance(frame, bool) or frame < 0:
+        return PayloadError("frame", f"expected a non-negative integer, found {frame!r}")
+    t = doc.get("t")
+    if not isinstance(t, (int, float)) or isinstance(t, bool) or not math.isfinite(t):
+        return PayloadError("t", f"expected a finite number of seconds, found {t!r}")
+    raw_bodies = doc.get("bodies")
+    if not isinstance(raw_bodies, list):
+        return PayloadError("bodies", f"expected a list, found {type(raw_bodies).__name__}")
+    bodies = []
+    for i, b in enumerate(raw_bodies):
+        where = f"bodies[{i}]"
+        if not isinstance(b, dict):
+            return PayloadError(where, "expected an object")
+        name = b.get("name")
+        if not isinstance(name, str) or not name:
+            return PayloadError(f"{where}.name", f"expected a non-empty string, found {name!r}")
+        occluded = b.get("occluded")
+        if not isinstance(occluded, bool):
+            return PayloadError(f"{where}.occluded", f"expected true or false, found {occluded!r}")
+        if occluded:
+            bodies.append(RigidBody(name, None, None))
+            continue
+        p, q = b.get("p"), b.get("q")
+        if not _numbers(p, 3):
+            return PayloadError(f"{where}.p", f"expected [x, y, z] finite numbers, found {p!r}")
+        if not _numbers(q, 4):
+            return PayloadError(f"{where}.q", f"expected [qx, qy, qz, qw] finite numbers, found {q!r}")
+        norm = math.sqrt(sum(v * v for v in q))
+        if abs(norm - 1.0) > 1e-3:
+            return PayloadError(f"{where}.q", f"expected a unit quaternion, found norm {norm:.6f}")
+        bodies.append(RigidBody(name, (float(p[0]), float(p[1]), float(p[2])), tuple(float(v) for v in q)))  # type: ignore[arg-type]
+    return MocapFrame(frame, float(t), tuple(bodies))

@@ -1,0 +1,227 @@
+"""A mocked Crazyradio on a simulated clock: the air shared by mocked dongles and virtual Crazyflies.
+
+Model (deterministic for a given seed):
+- A `RadioMedium` is the air. Receivers (virtual Crazyflies) register their
+  radio URI; a packet sent on (channel, data rate) to an address reaches the
+  receiver with that address, or, for the broadcast address FFE7E7E7E7, every
+  receiver on that channel and data rate (none on another channel or rate).
+- Each dongle (the number after radio://) transmits one packet at a time: a
+  packet takes 1/packets_per_s[rate] of air time (about 1000 packets/s at 2M,
+  the Crazyradio's practical ceiling), so streaming to many drones from one
+  dongle queues up and adds latency; a packet that would wait longer than
+  `max_queue_s` for air time is dropped (counted as `dropped`).
+- After transmission each delivery is lost with probability `loss`, else it
+  arrives `latency_s` + Gaussian(0, `jitter_s`) later (never before it was sent,
+  and never before the previous packet of the same link to the same drone: a
+  radio does not reorder).
+- Delivery happens when the owner of the clock calls `deliver_due(now)`, i.e.
+  when sim time passes the packet's arrival time; the world does this every
+  physics step.
+Conditions can differ per drone (`set_conditions`), e.g. one drone far away.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import random
+import threading
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+
+from drivers.crtp import CrtpPacket
+from drivers.link import Link, LinkStats, RadioDriver
+from drivers.uri import BROADCAST_ADDRESS, RadioUri, parse_radio_uri
+from groundstation.errors import InputError
+
+DEFAULT_PACKETS_PER_S: Mapping[str, float] = {"2M": 1000.0, "1M": 500.0, "250K": 125.0}
+
+
+@dataclass(frozen=True)
+class LinkConditions:
+    """Loss probability per delivery, mean latency (s) and latency jitter (Gaussian std, s)."""
+
+    loss: float = 0.0
+    latency_s: float = 0.001
+    jitter_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.loss, (int, float)) and 0.0 <= self.loss <= 1.0):
+            raise InputError(f"expected a probability 0..1, found {self.loss!r}", where="radio.loss")
+        for name in ("latency_s", "jitter_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+                raise InputError(f"expected a non-negative number of seconds, found {value!r}", where=f"radio.{name}")
+
+
+@dataclass(frozen=True)
+class MockRadioConfig:
+    """Default link conditions, the per-dongle packet budget per data rate, the queue bound and the RNG seed."""
+
+    conditions: LinkConditions = field(default_factory=LinkConditions)
+    packets_per_s: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_PACKETS_PER_S))
+    max_queue_s: float = 0.05
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        for rate in DEFAULT_PACKETS_PER_S:
+            value = self.packets_per_s.get(rate)
+            if not (isinstance(value, (int, float)) and value > 0):
+                raise InputError(f"expected a positive packet rate, found {value!r}", where=f"radio.packets_per_s.{rate}")
+        if not self.max_queue_s >= 0:
+            raise InputError(f"expected a non-negative number of seconds, found {self.max_queue_s!r}", where="radio.max_queue_s")
+
+
+@dataclass
+class _Counters:
+    sent: int = 0
+    delivered: int = 0
+    lost: int = 0
+    dropped: int = 0
+    latency_sum: float = 0.0
+    latency_max: float = 0.0
+    last_arrival: dict[int, float] = field(default_factory=dict)  # by receiver address: keeps per-drone FIFO order
+
+
+Receiver = Callable[[bytes], None]
+
+
+class RadioMedium:
+    """The air: registered receivers, the dongles' transmit queues and the packets in flight."""
+
+    def __init__(self, clock: Callable[[], float], config: MockRadioConfig | None = None) -> None:
+        self.config = config or MockRadioConfig()
+        self._clock = clock
+        self._rng = random.Random(self.config.seed)
+        self._lock = threading.Lock()
+        self._receivers: dict[tuple[int, str], dict[int, Receiver]] = {}
+        self._conditions: dict[int, LinkConditions] = {}
+        self._busy_until: dict[int, float] = {}
+        self._in_flight: list[tuple[float, int, Receiver, bytes, _Counters, float]] = []
+        self._seq = itertools.count()
+
+    def register(self, uri: RadioUri | str, receive: Receiver) -> None:
+        """Listen on the URI's channel and data rate, at its address and the broadcast address."""
+        radio = parse_radio_uri(uri) if isinstance(uri, str) else uri
+        if radio.is_broadcast:
+            raise InputError(f"{radio} is the broadcast address; a drone needs its own address", where="uri")
+        with self._lock:
+            on_air = self._receivers.setdefault(radio.air, {})
+            if radio.address in on_air:
+                raise InputError(f"two drones share {radio} (channel, data rate and address)", where="uri")
+            on_air[radio.address] = receive
+
+    def unregister(self, uri: RadioUri | str) -> None:
+        radio = parse_radio_uri(uri) if isinstance(uri, str) else uri
+        with self._lock:
+            self._receivers.get(radio.air, {}).pop(radio.address, None)
+
+    def set_conditions(self, address: int, conditions: LinkConditions) -> None:
+        """Conditions for deliveries to the drone with this address (others keep the default)."""
+        with self._lock:
+            self._conditions[address] = conditions
+
+    @property
+    def in_flight(self) -> int:
+        """Packets transmitted and not yet delivered."""
+        return len(self._in_flight)
+
+    def next_arrival(self) -> float | None:
+        with self._lock:
+            return self._in_flight[0][0] if self._in_flight else None
+
+    def transmit(self, radio: RadioUri, raw: bytes, counters: _Counters) -> bool:
+        """Put one packet on the air from `radio`'s dongle; False when the dongle's queue is over budget."""
+        with self._lock:
+            now = self._clock()
+            airtime = 1.0 / self.config.packets_per_s[radio.datarate]
+            depart = max(now, self._busy_until.get(radio.dongle, now))
+            if depart - now > self.config.max_queue_s:
+                counters.dropped += 1
+                return False
+            self._busy_until[radio.dongle] = depart + airtime
+            counters.sent += 1
+            on_air = self._receivers.get(radio.air, {})
+            if radio.address == BROADCAST_ADDRESS:
+                targets = list(on_air.items())
+            else:
+                target = on_air.get(radio.address)
+                if target is None:
+                    counters.lost += 1  # nobody acknowledges: the dongle gives up after its retries
+                    return True
+                targets = [(radio.address, target)]
+            for address, receive in targets:
+                cond = self._conditions.get(address, self.config.conditions)
+                if self._rng.random() < cond.loss:
+                    counters.lost += 1
+                    continue
+                delay = cond.latency_s + (self._rng.gauss(0.0, cond.jitter_s) if cond.jitter_s > 0 else 0.0)
+                arrival = max(depart + airtime + max(delay, 0.0), counters.last_arrival.get(address, now))
+                counters.last_arrival[address] = arrival
+                heapq.heappush(self._in_flight, (arrival, next(self._seq), receive, raw, counters, now))
+            return True
+
+    def deliver_due(self, now: float) -> int:
+        """Hand every packet whose arrival time is <= now to its receiver; returns how many."""
+        due = []
+        with self._lock:
+            while self._in_flight and self._in_flight[0][0] <= now:
+                arrival, _, receive, raw, counters, sent_at = heapq.heappop(self._in_flight)
+                latency = arrival - sent_at
+                counters.delivered += 1
+                counters.latency_sum += latency
+                counters.latency_max = max(counters.latency_max, latency)
+                due.append((receive, raw))
+        for receive, raw in due:  # outside the lock: a receiver may transmit in reply
+            receive(raw)
+        return len(due)
+
+
+class MockLink(Link):
+    """A link opened on a mocked dongle; see RadioMedium for what happens to its packets."""
+
+    def __init__(self, medium: RadioMedium, uri: str) -> None:
+        self.uri = uri
+        self.radio = parse_radio_uri(uri)
+        self._medium = medium
+        self._counters = _Counters()
+        self._closed = False
+
+    def send(self, packet: CrtpPacket) -> bool:
+        if self._closed:
+            return False
+        return self._medium.transmit(self.radio, packet.to_bytes(), self._counters)
+
+    def stats(self) -> LinkStats:
+        c = self._counters
+        return LinkStats(
+            uri=self.uri,
+            sent=c.sent,
+            delivered=c.delivered,
+            lost=c.lost,
+            dropped=c.dropped,
+            latency_mean_s=c.latency_sum / c.delivered if c.delivered else None,
+            latency_max_s=c.latency_max if c.delivered else None,
+        )
+
+    def close(self) -> None:
+        self._closed = True
+
+
+class MockRadioDriver(RadioDriver):
+    """Opens MockLinks on a RadioMedium (radio:// URIs only)."""
+
+    def __init__(self, medium: RadioMedium) -> None:
+        self.medium = medium
+        self._links: list[MockLink] = []
+
+    def connect(self, uri: str) -> MockLink:
+        link = MockLink(self.medium, uri)
+        self._links.append(link)
+        return link
+
+    def close(self) -> None:
+        for link in self._links:
+            link.close()
+        self._links.clear()

@@ -1,0 +1,1 @@
+"""The zenoh bus: sessions, key expressions and versioned payloads."""

@@ -1,0 +1,268 @@
+"""Typed records that travel as compact JSON: the machinery behind groundstation.bus.payloads.
+
+A payload is a frozen dataclass deriving from `Payload`. Its field annotations
+are the schema: bool, int, float, str, Literal[...], `X | None`, tuple[X, ...],
+dict[str, X], a nested `Record`, `Any` (any JSON value) and numpy arrays of
+float64 declared as `Annotated[np.ndarray, Shape(dims)]` (None = any length).
+Construction validates and normalises every field (lists -> tuples, arrays ->
+read-only float64 of the declared shape, non-finite numbers refused), so a
+publisher's bug surfaces where it is made; `decode` parses JSON, checks the
+schema version "v" and builds the dataclass the same way. Every failure is a
+PayloadError whose reason names the field, e.g.
+"DroneState.position: expected an array of shape (3,), found shape (2,)".
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal, TypeVar, Union
+
+import numpy as np
+
+
+class PayloadError(ValueError):
+    """A payload that cannot be encoded or decoded; `reason` says which field and why."""
+
+    def __init__(self, reason: str) -> None:
+        self.reason = reason
+        super().__init__(reason)
+
+
+@dataclass(frozen=True)
+class Shape:
+    """Declared shape of a float64 array field; None stands for any length on that axis."""
+
+    dims: tuple[int | None, ...]
+
+    def matches(self, shape: tuple[int, ...]) -> bool:
+        return len(shape) == len(self.dims) and all(d is None or d == s for d, s in zip(self.dims, shape))
+
+    def __str__(self) -> str:
+        inner = ", ".join("N" if d is None else str(d) for d in self.dims)
+        return f"({inner},)" if len(self.dims) == 1 else f"({inner})"
+
+
+def array(*dims: int | None) -> Any:
+    """The annotation of a float64 array field of shape `dims`, e.g. array(None, 3) for [N, 3]."""
+    return typing.Annotated[np.ndarray, Shape(tuple(dims))]
+
+
+def _show(value: Any) -> str:
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (list, tuple)):
+        return f"a list of {len(value)}"
+    if isinstance(value, Mapping):
+        return "a mapping"
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _convert(value: Any, tp: Any, where: str) -> Any:
+    """`value` checked against annotation `tp` and normalised; PayloadError naming `where` otherwise."""
+    origin = typing.get_origin(tp)
+    if tp is Any:
+        return value
+    if origin is typing.Annotated:
+        base, *extras = typing.get_args(tp)
+        shape = next(e for e in extras if isinstance(e, Shape))
+        return _array(value, shape, where)
+    if origin in (Union, types.UnionType):
+        options = typing.get_args(tp)
+        if value is None and type(None) in options:
+            return None
+        (inner,) = [o for o in options if o is not type(None)]  # payloads only use `X | None`
+        return _convert(value, inner, where)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise PayloadError(f"{where}: expected true or false, found {_show(value)}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+            raise PayloadError(f"{where}: expected an integer, found {_show(value)}")
+        return int(value)
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise PayloadError(f"{where}: expected a number, found {_show(value)}")
+        if not math.isfinite(value):
+            raise PayloadError(f"{where}: expected a finite number, found {value}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise PayloadError(f"{where}: expected a string, found {_show(value)}")
+        return value
+    if origin is Literal:
+        allowed = typing.get_args(tp)
+        if value not in allowed or isinstance(value, bool) != isinstance(allowed[0], bool):
+            raise PayloadError(f"{where}: expected one of {', '.join(map(repr, allowed))}, found {_show(value)}")
+        return value
+    if origin is tuple:
+        item_tp = typing.get_args(tp)[0]
+        if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
+            raise PayloadError(f"{where}: expected a list, found {_show(value)}")
+        return tuple(_convert(item, item_tp, f"{where}[{i}]") for i, item in enumerate(value))
+    if origin is dict:
+        _, item_tp = typing.get_args(tp)
+        if not isinstance(value, Mapping):
+            raise PayloadError(f"{where}: expected a mapping, found {_show(value)}")
+        out = {}
+        for k, item in value.items():
+            if not isinstance(k, str):
+                raise PayloadError(f"{where}: expected string keys, found {_show(k)}")
+            out[k] = _convert(item, item_tp, f"{where}.{k}")
+        return out
+    if isinstance(tp, type) and issubclass(tp, Record):
+        if isinstance(value, tp):
+            return value
+        if not isinstance(value, Mapping):
+            raise PayloadError(f"{where}: expected a mapping ({tp.__name__}), found {_show(value)}")
+        return tp._from_json(value, where)
+    raise TypeError(f"{where}: annotation {tp!r} is not supported by groundstation.bus.codec")
+
+
+def _array(value: Any, shape: Shape, where: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError):  # ragged nested lists
+        raise PayloadError(f"{where}: expected an array of shape {shape}, found a ragged list") from None
+    if arr.dtype.kind not in "iuf" and not (arr.size == 0 and arr.dtype.kind in "fO"):
+        raise PayloadError(f"{where}: expected an array of numbers of shape {shape}, found elements of type {arr.dtype}")
+    if arr.size == 0 and arr.ndim < len(shape.dims):
+        arr = arr.reshape((0,) + tuple(d or 0 for d in shape.dims[1:]))  # [] stands for an empty [0, k] array
+    if not shape.matches(arr.shape):
+        raise PayloadError(f"{where}: expected an array of shape {shape}, found shape {arr.shape}")
+    arr = np.array(arr, dtype=np.float64)  # a private copy: nobody else may write to a frozen payload
+    if not np.isfinite(arr).all():
+        raise PayloadError(f"{where}: expected finite numbers, found NaN or infinity")
+    arr.flags.writeable = False
+    return arr
+
+
+def _to_json(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, Record):
+        return value._to_json()
+    if isinstance(value, tuple):
+        return [_to_json(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _to_json(v) for k, v in value.items()}
+    return value
+
+
+_R = TypeVar("_R", bound="Record")
+
+
+class Record:
+    """Base of the payload dataclasses and of the records nested in them.
+
+    Subclasses are `@dataclass(frozen=True, kw_only=True, eq=False)`; equality
+    compares field by field, arrays by value.
+    """
+
+    _hints: ClassVar[dict[type, dict[str, Any]]] = {}
+
+    @classmethod
+    def _field_types(cls) -> dict[str, Any]:
+        hints = Record._hints.get(cls)
+        if hints is None:
+            all_hints = typing.get_type_hints(cls, include_extras=True)
+            hints = {f.name: all_hints[f.name] for f in dataclasses.fields(cls)}
+            Record._hints[cls] = hints
+        return hints
+
+    def __post_init__(self) -> None:
+        name = type(self).__name__
+        for field, tp in self._field_types().items():
+            object.__setattr__(self, field, _convert(getattr(self, field), tp, f"{name}.{field}"))
+        self._check()
+
+    def _check(self) -> None:
+        """Checks across fields (shapes that must agree); raise PayloadError."""
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        for field in self._field_types():
+            a, b = getattr(self, field), getattr(other, field)
+            if isinstance(a, np.ndarray):
+                if not np.array_equal(a, b):
+                    return False
+            elif a != b:
+                return False
+        return True
+
+    __hash__ = None  # type: ignore[assignment]  # arrays inside: not hashable
+
+    def _to_json(self) -> dict[str, Any]:
+        return {field: _to_json(getattr(self, field)) for field in self._field_types()}
+
+    @classmethod
+    def _from_json(cls: type[_R], obj: Mapping[str, Any], where: str) -> _R:
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        unknown = [k for k in obj if k not in fields]
+        if unknown:
+            raise PayloadError(f"{where}: unknown field {unknown[0]!r}")
+        missing = [n for n, f in fields.items() if n not in obj and f.default is dataclasses.MISSING
+                   and f.default_factory is dataclasses.MISSING]
+        if missing:
+            raise PayloadError(f"{where}: missing field {missing[0]!r}")
+        try:
+            return cls(**obj)
+        except PayloadError as exc:
+            # __post_init__ names fields from the class down; re-root them at `where` for nested records
+            prefix = f"{cls.__name__}."
+            reason = exc.reason[len(prefix):] if exc.reason.startswith(prefix) else exc.reason
+            raise PayloadError(f"{where}.{reason}") from None
+
+
+_P = TypeVar("_P", bound="Payload")
+
+
+def _no_constant(name: str) -> Any:
+    raise PayloadError(f"not JSON: {name} is not a number")
+
+
+class Payload(Record):
+    """A versioned message on one bus key: `encode()` -> compact JSON bytes, `decode(bytes)` -> instance.
+
+    VERSION is bumped whenever a field changes meaning, is added or removed; a
+    decoder refuses any other version rather than guess.
+    """
+
+    VERSION: ClassVar[int] = 1
+
+    @property
+    def v(self) -> int:
+        """The schema version this payload is written in (the "v" field on the wire)."""
+        return self.VERSION
+
+    def encode(self) -> bytes:
+        obj = {"v": self.VERSION, **self._to_json()}
+        return json.dumps(obj, separators=(",", ":"), allow_nan=False).encode()
+
+    @classmethod
+    def decode(cls: type[_P], data: bytes | bytearray | memoryview | str) -> _P:
+        """The payload in `data` (JSON bytes), or PayloadError: not JSON, not an object, wrong version, bad field."""
+        try:
+            obj = json.loads(bytes(data) if not isinstance(data, str) else data, parse_constant=_no_constant)
+        except PayloadError:
+            raise
+        except (ValueError, TypeError) as exc:  # UnicodeDecodeError is a ValueError
+            raise PayloadError(f"not JSON: {exc}") from None
+        if not isinstance(obj, dict):
+            raise PayloadError(f"{cls.__name__}: expected a JSON object, found {_show(obj)}")
+        version = obj.pop("v", None)
+        if version is None:
+            raise PayloadError(f"{cls.__name__}: missing schema version 'v'")
+        if version != cls.VERSION or isinstance(version, bool):
+            raise PayloadError(f"{cls.__name__}: wrong schema version: expected v={cls.VERSION}, found v={_show(version)}")
+        return cls._from_json(obj, cls.__name__)

@@ -1,0 +1,392 @@
+"""The payload of every bus key: one versioned dataclass each (docs/bus.md lists key -> payload).
+
+Units: metres, seconds, m/s, m/s^2, radians; covariances in the matching
+squared units. Times called `*_s` are on the mission clock: sim time
+(sim/clock t_s) in lockstep, Unix time in realtime.
+
+    from groundstation.bus.payloads import DroneState, PayloadError
+    data = DroneState(drone="cf1", stamp_s=0.1, frame_id=12, position=[0, 0, 1],
+                      velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4, lost=False).encode()
+    state = DroneState.decode(data)          # PayloadError(reason) on anything malformed
+
+Arrays are read-only float64 numpy arrays (copy before changing them).
+Lists are tuples. mocap/frame and sim/air/<channel> are not here: their
+codecs belong to sim_backend/mocap.py and the drivers' mock radio.
+"""
+
+from __future__ import annotations
+
+import typing
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from groundstation.bus.codec import Payload, PayloadError, Record, array
+
+__all__ = [
+    "Payload", "PayloadError", "Record",
+    "DroneState", "Plan", "Setpoint", "ObstacleTrack", "ObstacleTracks",
+    "WorkerAnnouncement", "AssignmentRequest", "AssignmentReply",
+    "GroupPattern", "PatternUpdate", "PhaseUpdate", "MissionFile",
+    "ClockTick", "TickAck", "SimTruth",
+    "LinkStats", "RadioStats", "RadioCommand",
+    "Event", "EVENT_KINDS", "KillCommand", "DronesCommand", "CommandReply", "DroneStatus", "StatusReport",
+    "PAYLOAD_TYPES",
+]
+
+_PAYLOAD = dict(frozen=True, kw_only=True, eq=False)
+
+
+# --- the data path -------------------------------------------------------------------------------
+
+@dataclass(**_PAYLOAD)
+class DroneState(Payload):
+    """swarm/<drone>/state, by the tracker: the estimate of one drone from motion capture.
+
+    position [3] m, velocity [3] m/s, covariance [6, 6] of (x, y, z, vx, vy, vz);
+    frame_id and stamp_s of the mocap frame it fused last; lost: no pose for the
+    tracker's loss timeout (the estimate is then the last one, predicted on).
+    """
+
+    drone: str
+    stamp_s: float
+    frame_id: int
+    position: array(3)
+    velocity: array(3)
+    covariance: array(6, 6)
+    lost: bool
+
+
+@dataclass(**_PAYLOAD)
+class Plan(Payload):
+    """swarm/<group>/<drone>/plan, by the planner worker: what neighbours predict the drone from.
+
+    trajectory [H+1, 3] m, index 0 = the state it planned from, step dt_s apart,
+    starting at stamp_s; covariance [H+1, 3, 3] m^2 per step (paper eq:ukf_neighbor
+    rolls it forward one step on the receiving side). cycle counts this worker's
+    planning cycles for the drone; tick is the lockstep tick (None in realtime);
+    planner_hz is the measured planning rate.
+    """
+
+    drone: str
+    group: str
+    cycle: int
+    tick: int | None
+    stamp_s: float
+    dt_s: float
+    trajectory: array(None, 3)
+    covariance: array(None, 3, 3)
+    planner_hz: float
+
+    def _check(self) -> None:
+        if self.trajectory.shape[0] < 1 or self.covariance.shape[0] != self.trajectory.shape[0]:
+            raise PayloadError(f"Plan.covariance: expected {self.trajectory.shape[0]} steps like trajectory "
+                               f"(and at least 1), found {self.covariance.shape[0]}")
+        if self.dt_s <= 0:
+            raise PayloadError(f"Plan.dt_s: expected a positive step, found {self.dt_s}")
+
+
+@dataclass(**_PAYLOAD)
+class Setpoint(Payload):
+    """swarm/<drone>/setpoint, by the planner worker, for the radio manager (CRTP full-state setpoint).
+
+    position [3] m, velocity [3] m/s, acceleration [3] m/s^2, yaw rad. frame_id and
+    frame_stamp_s name the mocap frame the plan started from, stamp_s when the
+    setpoint was made: the radio manager's send time minus frame_stamp_s is the
+    mocap-to-radio latency. tick: the lockstep tick it answers (None in realtime).
+    """
+
+    drone: str
+    cycle: int
+    tick: int | None
+    stamp_s: float
+    frame_id: int
+    frame_stamp_s: float
+    position: array(3)
+    velocity: array(3)
+    acceleration: array(3)
+    yaw: float
+
+
+@dataclass(**_PAYLOAD)
+class ObstacleTrack(Record):
+    """One tracked obstacle: position [2] m, velocity [2] m/s, covariance [4, 4] of (x, y, vx, vy), radius m."""
+
+    id: str
+    position: array(2)
+    velocity: array(2)
+    covariance: array(4, 4)
+    radius: float
+
+
+@dataclass(**_PAYLOAD)
+class ObstacleTracks(Payload):
+    """obstacles/tracks, by the tracker: every obstacle seen on motion capture (constant-velocity UKF).
+
+    Planners predict each over their horizon with groundstation.prediction (eq:ukf_obstacle).
+    """
+
+    stamp_s: float
+    frame_id: int
+    tracks: tuple[ObstacleTrack, ...]
+
+
+# --- workers and dispatch ------------------------------------------------------------------------
+
+@dataclass(**_PAYLOAD)
+class WorkerAnnouncement(Payload):
+    """The reply of a worker's queryable gs/workers/<worker> (next to its liveliness token there).
+
+    capacity: how many drones it will plan; device: "cpu" or "cuda:0"; drones: those it plans now.
+    """
+
+    worker: str
+    host: str
+    pid: int
+    capacity: int
+    device: str
+    started_s: float
+    drones: tuple[str, ...]
+
+
+@dataclass(**_PAYLOAD)
+class AssignmentRequest(Payload):
+    """The query payload on gs/assign/<worker>, from the sequencer.
+
+    dispatch: plan these drones too; revoke: stop planning them (and drop their
+    swarm/alive tokens); query: change nothing, report. groups maps each named
+    drone to its group (dispatch only). epoch increases with every assignment the
+    sequencer makes, so a worker can refuse a stale one. mission: the mission
+    name, which the worker checks against the mission it loaded.
+    """
+
+    action: Literal["dispatch", "revoke", "query"]
+    drones: tuple[str, ...]
+    groups: dict[str, str]
+    epoch: int
+    mission: str
+
+
+@dataclass(**_PAYLOAD)
+class AssignmentReply(Payload):
+    """The worker's reply to an AssignmentRequest: ok, the drones it plans after it, and why not if not ok."""
+
+    worker: str
+    ok: bool
+    drones: tuple[str, ...]
+    epoch: int
+    message: str
+
+
+# --- mission state -------------------------------------------------------------------------------
+
+@dataclass(**_PAYLOAD)
+class GroupPattern(Record):
+    """The pattern one group forms now.
+
+    desc: the pattern description (groundstation.patterns.build_pattern format),
+    already sized for reference_agents; centre [2] m where it sits; scale: the
+    elastic factor s = sqrt(agents / reference_agents) to apply about the centre;
+    a moving pattern follows path [M, 2] m (M = 0 when static) at speed m/s from start_s.
+    """
+
+    desc: dict[str, Any]
+    centre: array(2)
+    scale: float
+    agents: int
+    reference_agents: int
+    path: array(None, 2)
+    speed: float
+    start_s: float
+
+
+@dataclass(**_PAYLOAD)
+class PatternUpdate(Payload):
+    """mission/pattern, by the sequencer, on every change (phase, loss of agents): group name -> GroupPattern."""
+
+    phase_index: int
+    phase_name: str
+    stamp_s: float
+    groups: dict[str, GroupPattern]
+
+
+@dataclass(**_PAYLOAD)
+class PhaseUpdate(Payload):
+    """mission/phase, by the sequencer, when a phase starts: index of phases (0-based), its trigger type."""
+
+    index: int
+    name: str
+    phases: int
+    started_s: float
+    trigger: Literal["converged", "timeout", "waypoint", "operator"]
+
+
+@dataclass(**_PAYLOAD)
+class MissionFile(Payload):
+    """The reply of the sequencer's queryable mission/file: the mission text, so remote workers need no copy."""
+
+    name: str
+    path: str
+    text: str
+    sha256: str
+
+
+# --- lockstep clock and sim ----------------------------------------------------------------------
+
+@dataclass(**_PAYLOAD)
+class ClockTick(Payload):
+    """sim/clock, by the sim in lockstep: tick k covers sim time [t_s, t_s + dt_s)."""
+
+    tick: int
+    t_s: float
+    dt_s: float
+
+
+@dataclass(**_PAYLOAD)
+class TickAck(Payload):
+    """radio/ack (radio manager: the drones whose setpoint for `tick` went on air) and sequencer/ack."""
+
+    tick: int
+    source: str
+    drones: tuple[str, ...]
+
+
+@dataclass(**_PAYLOAD)
+class SimTruth(Payload):
+    """sim/truth, by the sim: true positions [3] m per drone and who has crashed (for the run summary only)."""
+
+    tick: int
+    t_s: float
+    positions: dict[str, array(3)]
+    crashed: tuple[str, ...]
+
+
+# --- radio ---------------------------------------------------------------------------------------
+
+@dataclass(**_PAYLOAD)
+class LinkStats(Record):
+    """One drone's link over the last window: packets sent and acknowledged, ack rate, latency."""
+
+    drone: str
+    uri: str
+    sent: int
+    acked: int
+    ack_rate: float
+    latency_ms_mean: float
+    latency_ms_max: float
+
+
+@dataclass(**_PAYLOAD)
+class RadioStats(Payload):
+    """radio/stats, by the radio manager, once per window_s for each radio (e.g. "radio://0/80/2M").
+
+    packets_per_s and budget_used (fraction of the radio's packet budget) are
+    for the radio; links per drone. Crazyswarm2 warns below 0.9 ack rate and
+    above 10 ms unicast latency (shared/CRAZYFLIE-NOTES.md).
+    """
+
+    radio: str
+    stamp_s: float
+    window_s: float
+    packets_per_s: float
+    budget_used: float
+    links: tuple[LinkStats, ...]
+
+
+@dataclass(**_PAYLOAD)
+class RadioCommand(Payload):
+    """radio/cmd, by the sequencer: high-level commands. drones empty = every drone (a broadcast).
+
+    takeoff / land: height m, duration_s; go_to: position [3] m, yaw rad,
+    duration_s; stop: stop the high-level commander; emergency: cut the motors.
+    """
+
+    action: Literal["takeoff", "land", "go_to", "stop", "emergency"]
+    drones: tuple[str, ...]
+    stamp_s: float
+    height: float | None = None
+    duration_s: float | None = None
+    position: array(3) | None = None
+    yaw: float | None = None
+
+
+# --- operator side -------------------------------------------------------------------------------
+
+EventKind = Literal["phase_started", "phase_ended", "kill", "land", "crash", "emergency", "watchdog", "tracking_lost",
+                    "tracking_regained", "worker_joined", "worker_lost", "redispatch", "drone_lost", "mission_completed"]
+EVENT_KINDS: tuple[str, ...] = typing.get_args(EventKind)
+
+
+@dataclass(**_PAYLOAD)
+class Event(Payload):
+    """gs/events, by anyone: something an operator should see. drone: who it concerns (None: the mission).
+
+    data: kind-specific details (e.g. {"coverage": 0.97} for phase_ended).
+    """
+
+    kind: EventKind
+    stamp_s: float
+    source: str
+    message: str
+    drone: str | None = None
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(**_PAYLOAD)
+class KillCommand(Payload):
+    """The query payload of gs/cmd/kill: remove these drones, landing them (land) or as a crash (crash)."""
+
+    drones: tuple[str, ...]
+    mode: Literal["land", "crash"] = "land"
+
+
+@dataclass(**_PAYLOAD)
+class DronesCommand(Payload):
+    """The query payload of gs/cmd/land and gs/cmd/emergency: these drones; empty = all of them."""
+
+    drones: tuple[str, ...] = ()
+
+
+@dataclass(**_PAYLOAD)
+class CommandReply(Payload):
+    """The reply to every gs/cmd/* query but status: ok, a message for the operator, the drones it acted on."""
+
+    ok: bool
+    message: str
+    drones: tuple[str, ...] = ()
+
+
+@dataclass(**_PAYLOAD)
+class DroneStatus(Record):
+    """One drone in a StatusReport; the field names are those of `gs status --json` (shared/DESIGN.md)."""
+
+    name: str
+    state: str
+    position: array(3)
+    alive: bool
+    planner_hz: float | None
+    latency_ms: float | None
+    worker: str | None = None
+
+
+@dataclass(**_PAYLOAD)
+class StatusReport(Payload):
+    """gs/status (published by the sequencer about once a second) and the reply to gs/cmd/status.
+
+    coverage, uniformity and pattern_score are of the current phase (None before the first).
+    """
+
+    mission: str
+    phase: str | None
+    phase_index: int | None
+    stamp_s: float
+    coverage: float | None
+    uniformity: float | None
+    pattern_score: float | None
+    drones: tuple[DroneStatus, ...]
+
+
+PAYLOAD_TYPES: tuple[type[Payload], ...] = (
+    DroneState, Plan, Setpoint, ObstacleTracks, WorkerAnnouncement, AssignmentRequest, AssignmentReply,
+    PatternUpdate, PhaseUpdate, MissionFile, ClockTick, TickAck, SimTruth, RadioStats, RadioCommand,
+    Event, KillCommand, DronesCommand, CommandReply, StatusReport,
+)

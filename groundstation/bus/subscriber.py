@@ -1,0 +1,165 @@
+"""Subscribing without ever crashing: decode, drop and count malformed payloads, keep zenoh's thread safe.
+
+    sub = subscribe(session, keys.ALL_STATES, DroneState, lambda key, state: latest.update({state.drone: state}))
+    ...
+    sub.dropped          # {"swarm/cf3/state": 2}: malformed or wrong-version payloads, per key
+    sub.undeclare()
+
+The first bad payload on each key is logged once (logging, "groundstation.bus");
+later ones are only counted. An exception raised by the handler is caught,
+counted in `handler_errors` and logged once per key with its traceback, because
+an exception escaping a zenoh callback is lost on zenoh's thread.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from typing import Generic, TypeVar
+
+import zenoh
+
+from groundstation.bus.codec import Payload, PayloadError
+
+log = logging.getLogger("groundstation.bus")
+
+P = TypeVar("P", bound=Payload)
+
+
+class DecodingSubscriber(Generic[P]):
+    """The callable to hand to session.declare_subscriber: decodes each sample as `payload_type`.
+
+    on_payload(key, payload) runs on zenoh's thread; keep it short (store, notify).
+    """
+
+    def __init__(self, payload_type: type[P], on_payload: Callable[[str, P], None], *,
+                 logger: logging.Logger = log) -> None:
+        self.payload_type = payload_type
+        self.on_payload = on_payload
+        self.logger = logger
+        self.received: dict[str, int] = {}
+        self.dropped: dict[str, int] = {}
+        self.handler_errors: dict[str, int] = {}
+        self._lock = threading.Lock()
+        self._processed = threading.Condition(self._lock)
+
+    def __call__(self, sample: zenoh.Sample) -> None:
+        try:
+            self._handle(sample)
+        finally:
+            with self._processed:
+                self._processed.notify_all()
+
+    def _handle(self, sample: zenoh.Sample) -> None:
+        key = "?"
+        try:
+            key = str(sample.key_expr)
+            if sample.kind != zenoh.SampleKind.PUT:
+                return  # a DELETE carries no payload
+            try:
+                payload = self.payload_type.decode(sample.payload.to_bytes())
+            except PayloadError as exc:
+                if self._count(self.dropped, key) == 1:
+                    self.logger.warning("dropping malformed %s on %s: %s (further ones on this key are only counted)",
+                                        self.payload_type.__name__, key, exc.reason)
+                return
+            self._count(self.received, key)
+            self.on_payload(key, payload)
+        except Exception:  # nothing may escape into zenoh's thread
+            if self._count(self.handler_errors, key) == 1:
+                self.logger.exception("handler for %s on %s failed (further failures on this key are only counted)",
+                                      self.payload_type.__name__, key)
+
+    def _count(self, table: dict[str, int], key: str) -> int:
+        with self._lock:
+            table[key] = n = table.get(key, 0) + 1
+        return n
+
+    def counts(self) -> dict[str, dict[str, int]]:
+        """A snapshot {"received": {...}, "dropped": {...}, "handler_errors": {...}} keyed by key expression."""
+        with self._lock:
+            return self._snapshot()
+
+    def _snapshot(self) -> dict[str, dict[str, int]]:
+        return {"received": dict(self.received), "dropped": dict(self.dropped),
+                "handler_errors": dict(self.handler_errors)}
+
+    def wait_for(self, predicate: Callable[[dict[str, dict[str, int]]], bool], timeout: float) -> bool:
+        """Block until predicate(counts()) holds after a sample was fully handled, or `timeout` s pass."""
+        with self._processed:
+            return self._processed.wait_for(lambda: predicate(self._snapshot()), timeout)
+
+
+class Subscription(Generic[P]):
+    """A declared zenoh subscriber and its DecodingSubscriber (counters as attributes)."""
+
+    def __init__(self, subscriber: zenoh.Subscriber, decoder: DecodingSubscriber[P]) -> None:
+        self.subscriber = subscriber
+        self.decoder = decoder
+
+    @property
+    def received(self) -> dict[str, int]:
+        return self.decoder.counts()["received"]
+
+    @property
+    def dropped(self) -> dict[str, int]:
+        return self.decoder.counts()["dropped"]
+
+    @property
+    def handler_errors(self) -> dict[str, int]:
+        return self.decoder.counts()["handler_errors"]
+
+    def wait_for(self, predicate: Callable[[dict[str, dict[str, int]]], bool], timeout: float) -> bool:
+        return self.decoder.wait_for(predicate, timeout)
+
+    def undeclare(self) -> None:
+        self.subscriber.undeclare()
+
+
+def subscribe(session: zenoh.Session, key_expr: str, payload_type: type[P], on_payload: Callable[[str, P], None], *,
+              logger: logging.Logger = log) -> Subscription[P]:
+    """Declare a subscriber on `key_expr` whose samples reach on_payload(key, payload) decoded, or are dropped."""
+    decoder = DecodingSubscriber(payload_type, on_payload, logger=logger)
+    return Subscription(session.declare_subscriber(key_expr, decoder), decoder)
+
+
+class LivelinessWatcher:
+    """Who holds a liveliness token under `key_expr` (e.g. keys.ALL_ALIVE), kept current by zenoh.
+
+    on_change(key, alive) is called for each token that appears (also those that
+    existed before the watcher: history) or disappears; `alive` is the current set.
+    """
+
+    def __init__(self, session: zenoh.Session, key_expr: str,
+                 on_change: Callable[[str, bool], None] | None = None, *, logger: logging.Logger = log) -> None:
+        self.on_change = on_change
+        self.logger = logger
+        self._alive: set[str] = set()
+        self._lock = threading.Lock()
+        self._changed = threading.Condition(self._lock)
+        self._subscriber = session.liveliness().declare_subscriber(key_expr, self._on_sample, history=True)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        try:
+            key, up = str(sample.key_expr), sample.kind == zenoh.SampleKind.PUT
+            with self._changed:
+                (self._alive.add if up else self._alive.discard)(key)
+                self._changed.notify_all()
+            if self.on_change is not None:
+                self.on_change(key, up)
+        except Exception:  # nothing may escape into zenoh's thread
+            self.logger.exception("liveliness handler failed")
+
+    @property
+    def alive(self) -> frozenset[str]:
+        with self._lock:
+            return frozenset(self._alive)
+
+    def wait_for(self, predicate: Callable[[frozenset[str]], bool], timeout: float) -> bool:
+        """Block until predicate(alive keys) holds or `timeout` s pass; returns whether it holds."""
+        with self._changed:
+            return self._changed.wait_for(lambda: predicate(frozenset(self._alive)), timeout)
+
+    def undeclare(self) -> None:
+        self._subscriber.undeclare()

@@ -1,0 +1,41 @@
+"""The `gs` command (also installed as `groundstation`).
+
+Each concern registers its subcommands from its own module, so that adding a
+command is adding a file and one line here.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+from rich.console import Console
+
+from groundstation.errors import InputError
+
+app = typer.Typer(
+    name="gs",
+    help="Ground station for pattern-forming drone swarms (GRF-MPPI planner, zenoh bus, sim or real Crazyflies).",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    add_completion=False,
+)
+
+from groundstation.cli import patterns_cmd  # noqa: E402
+
+app.add_typer(patterns_cmd.app, name="patterns")
+
+_err = Console(stderr=True)
+
+
+def main() -> None:
+    """Entry point: bad input is a message and exit code 2, never a traceback."""
+    try:
+        app()
+    except InputError as exc:
+        _err.print(f"[bold red]error:[/] {exc}", highlight=False)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

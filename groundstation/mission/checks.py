@@ -1,0 +1,295 @@
+"""Checks of a mission that span fields, run after the schema has typed every value.
+
+Each raises SchemaError(path, message) at the first problem it finds. The
+pattern and planner checks hand their sections to the code that will use them
+(groundstation.patterns.build_pattern, groundstation.planner.PlannerConfig),
+imported only here, so that a mission is checked by exactly the rules it will
+run under.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from groundstation.bus.keys import RESERVED_NAMES
+from groundstation.errors import InputError
+from groundstation.mission.declarative import SchemaError, format_path
+from groundstation.mission.schema import (BROADCAST_ADDRESS, BUILTIN_ROBOT_TYPES, Mission, Phase, Radio, RadioLink,
+                                          TimeoutTrigger, Vec4, WaypointTrigger)
+
+
+def checked(mission: Mission) -> Mission:
+    """`mission` after every cross-field check, with derived defaults filled in (the radios)."""
+    check_arena(mission)
+    check_clock(mission)
+    check_names(mission)
+    mission = with_radios(mission)
+    check_robots(mission)
+    check_groups(mission)
+    check_takeoff(mission)
+    check_obstacles(mission)
+    check_phases(mission)
+    check_events(mission)
+    check_planner(mission)
+    return mission
+
+
+def check_arena(m: Mission) -> None:
+    a = m.arena
+    if (a.size is None) == (a.bounds is None):
+        raise SchemaError(("arena",), "give exactly one of size ([width, depth]) and bounds ([xmin, ymin, xmax, ymax])")
+    if a.bounds is not None:
+        xmin, ymin, xmax, ymax = a.bounds
+        if not (xmin < xmax and ymin < ymax):
+            raise SchemaError(("arena", "bounds"), f"expected xmin < xmax and ymin < ymax, found {list(a.bounds)}")
+    if not a.floor < a.ceiling:
+        raise SchemaError(("arena", "ceiling"), f"expected a ceiling above the floor ({a.floor:g} m), found {a.ceiling:g}")
+
+
+def check_clock(m: Mission) -> None:
+    if m.clock.physics_hz < m.clock.planner_hz:
+        raise SchemaError(("clock", "physics_hz"),
+                          f"expected at least planner_hz ({m.clock.planner_hz:g}), found {m.clock.physics_hz:g}")
+    if m.drivers.sim and m.drivers.mocap.source == "sim" and m.drivers.mocap.rate_hz > m.clock.physics_hz:
+        raise SchemaError(("drivers", "mocap", "rate_hz"),
+                          f"expected at most clock.physics_hz ({m.clock.physics_hz:g}), found {m.drivers.mocap.rate_hz:g}")
+    if m.drivers.mocap.source == "sim" and not m.drivers.sim:
+        raise SchemaError(("drivers", "mocap", "source"), "mocap source 'sim' needs drivers.sim: true "
+                                                          "(with real drones use source: external)")
+
+
+def check_names(m: Mission) -> None:
+    for section, names in (("robots", m.robots), ("groups", m.groups), ("robot_types", m.robot_types)):
+        for name in names:
+            if name in RESERVED_NAMES:
+                raise SchemaError((section, name), f"{name!r} is reserved (a fixed chunk of the bus keys); choose another name")
+    for robot in m.robots.values():
+        if robot.group in RESERVED_NAMES:
+            raise SchemaError(("robots", robot.name, "group"), f"{robot.group!r} is reserved; choose another group name")
+
+
+def with_radios(m: Mission) -> Mission:
+    """The mission with drivers.radio.radios filled in from the URIs when the file gives none."""
+    if m.drivers.radio.radios is not None:
+        ids = [r.id for r in m.drivers.radio.radios]
+        for i, radio_id in enumerate(ids):
+            if radio_id in ids[:i]:
+                raise SchemaError(("drivers", "radio", "radios", i, "id"), f"dongle {radio_id} is listed twice")
+        return m
+    links: dict[int, RadioLink] = {}
+    for robot in m.drones:
+        uri = robot.radio_uri
+        links.setdefault(uri.dongle, RadioLink(id=uri.dongle, channel=uri.channel, datarate=uri.datarate))
+    radio = dataclasses.replace(m.drivers.radio, radios=tuple(links[k] for k in sorted(links)))
+    return dataclasses.replace(m, drivers=dataclasses.replace(m.drivers, radio=radio))
+
+
+def check_robots(m: Mission) -> None:
+    if not m.drones:
+        raise SchemaError(("robots",), "every robot is disabled: enable at least one")
+    types = {**BUILTIN_ROBOT_TYPES, **m.robot_types}
+    radios = {r.id: r for r in _radios(m.drivers.radio)}
+    seen_uri: dict[tuple, str] = {}
+    box = m.arena.box
+    for robot in m.drones:
+        where = ("robots", robot.name)
+        if robot.type not in types:
+            raise SchemaError(where + ("type",), f"unknown robot type {robot.type!r}; known: {', '.join(types)}")
+        uri = robot.radio_uri
+        if uri.address == BROADCAST_ADDRESS:
+            raise SchemaError(where + ("uri",), f"address {BROADCAST_ADDRESS} is the broadcast address; give each drone its own")
+        link = radios.get(uri.dongle)
+        if link is None:
+            raise SchemaError(where + ("uri",), f"dongle {uri.dongle} is not among drivers.radio.radios "
+                                                f"(ids {', '.join(map(str, radios))})")
+        if (uri.channel, uri.datarate) != (link.channel, link.datarate):
+            raise SchemaError(where + ("uri",), f"dongle {uri.dongle} is on channel {link.channel} at {link.datarate}, "
+                                                f"found channel {uri.channel} at {uri.datarate} (one dongle, one channel)")
+        same_air = (uri.channel, uri.datarate, uri.address)
+        if same_air in seen_uri:
+            raise SchemaError(where + ("uri",), f"same channel, datarate and address as {seen_uri[same_air]} "
+                                                f"({robot.uri}): both drones would take the same packets")
+        seen_uri[same_air] = robot.name
+        x, y, z = robot.initial_position
+        if not _inside(box, x, y) or not m.arena.floor <= z <= m.arena.ceiling:
+            raise SchemaError(where + ("initial_position",),
+                              f"expected a point inside the arena (x {box[0]:g}..{box[2]:g}, y {box[1]:g}..{box[3]:g}, "
+                              f"z {m.arena.floor:g}..{m.arena.ceiling:g} m), found {list(robot.initial_position)}")
+    drones = m.drones
+    for i, a in enumerate(drones):
+        for b in drones[:i]:
+            d = math.dist(a.initial_position[:2], b.initial_position[:2])
+            limit = types[a.type].radius + types[b.type].radius
+            if d < limit:
+                raise SchemaError(("robots", a.name, "initial_position"),
+                                  f"{d:.2f} m from {b.name}, closer than their collision distance {limit:.2f} m "
+                                  f"(the sum of their radii)")
+    r_max = max(types[r.type].radius for r in drones)
+    hex_spacing = math.sqrt(2 * m.area_per_agent / math.sqrt(3))
+    if hex_spacing < 2 * r_max:
+        least = math.sqrt(3) / 2 * (2 * r_max) ** 2
+        raise SchemaError(("area_per_agent",), f"{m.area_per_agent:g} m^2 per drone packs drones {hex_spacing:.2f} m apart "
+                                               f"(hexagonal spacing), closer than their collision distance "
+                                               f"{2 * r_max:.2f} m; give at least {least:.3f}")
+
+
+def _radios(radio: Radio) -> tuple[RadioLink, ...]:
+    assert radio.radios is not None, "with_radios fills them in"
+    return radio.radios
+
+
+def _inside(box: Vec4, x: float, y: float) -> bool:
+    return box[0] <= x <= box[2] and box[1] <= y <= box[3]
+
+
+def check_groups(m: Mission) -> None:
+    used = set(m.group_names)
+    if m.groups:
+        for robot in m.drones:
+            if robot.group not in m.groups:
+                raise SchemaError(("robots", robot.name, "group"),
+                                  f"unknown group {robot.group!r}; groups: {', '.join(m.groups)}")
+        for name in m.groups:
+            if name not in used:
+                raise SchemaError(("groups", name), "no enabled robot is in this group")
+
+
+def check_takeoff(m: Mission) -> None:
+    h = m.takeoff.height
+    if not m.arena.floor < h <= m.arena.ceiling:
+        raise SchemaError(("takeoff", "height"),
+                          f"expected a height above the floor ({m.arena.floor:g}) and at most the ceiling "
+                          f"({m.arena.ceiling:g}), found {h:g}")
+
+
+def check_obstacles(m: Mission) -> None:
+    box = m.arena.box
+    types = {**BUILTIN_ROBOT_TYPES, **m.robot_types}
+    for i, ob in enumerate(m.obstacles.static):
+        where = ("obstacles", "static", i)
+        if not _inside(box, *ob.centre):
+            raise SchemaError(where + ("centre",), f"expected a point inside the arena, found {list(ob.centre)}")
+        for robot in m.drones:
+            d = math.dist(ob.centre, robot.initial_position[:2])
+            if d < ob.radius + types[robot.type].radius:
+                raise SchemaError(("robots", robot.name, "initial_position"),
+                                  f"{d:.2f} m from static obstacle {i} ({ob.name or 'unnamed'}): inside it or touching it")
+    for i, ob in enumerate(m.obstacles.dynamic):
+        where = ("obstacles", "dynamic", i)
+        if not _inside(box, *ob.centre):
+            raise SchemaError(where + ("centre",), f"expected a point inside the arena, found {list(ob.centre)}")
+        if math.hypot(*ob.direction) < 1e-9:
+            raise SchemaError(where + ("direction",), f"expected a non-zero direction, found {list(ob.direction)}")
+        if (ob.speed is None) == (ob.omega is None):
+            raise SchemaError(where, "give exactly one of speed (peak, m/s) and omega (rad/s)")
+        if ob.speed is not None and ob.amplitude == 0:
+            raise SchemaError(where + ("speed",), "a speed needs a positive amplitude (omega = speed / amplitude)")
+
+
+def check_phases(m: Mission) -> None:
+    names: dict[str, int] = {}
+    for i, phase in enumerate(m.phases):
+        where = ("phases", i)
+        if phase.name in names:
+            raise SchemaError(where + ("name",), f"phase name {phase.name!r} is already used by phases[{names[phase.name]}]")
+        names[phase.name] = i
+        for group in phase.groups:
+            if group not in m.group_names:
+                raise SchemaError(where + ("groups", group), f"no enabled robot is in group {group!r}; "
+                                                             f"groups: {', '.join(m.group_names)}")
+        _check_placement(m, phase, where)
+        if isinstance(phase.trigger, WaypointTrigger):
+            for group in m.group_names:
+                if phase.for_group(group).path is None:
+                    raise SchemaError(where + ("trigger",), f"a waypoint trigger needs a path (group {group!r} has none)")
+        if isinstance(phase.trigger, TimeoutTrigger) and phase.timeout_s is not None and phase.timeout_s < phase.trigger.after_s:
+            raise SchemaError(where + ("timeout_s",), f"the safety cap ({phase.timeout_s:g} s) ends the phase before "
+                                                      f"its trigger (after_s {phase.trigger.after_s:g} s)")
+        _check_patterns(m, phase, where)
+
+
+def _check_placement(m: Mission, phase: Phase, where: tuple) -> None:
+    """centre or path, never both; a path needs a speed; a speed needs a path (its own or the phase's)."""
+    parts = [(where, phase)] + [(where + ("groups", g), own) for g, own in phase.groups.items()]
+    for part_where, part in parts:
+        if part.centre is not None and part.path is not None:
+            raise SchemaError(part_where, "give centre or path, not both (a path starts at its first point)")
+    for group in m.group_names:
+        own = phase.groups.get(group)
+        placed = phase.for_group(group)
+        if placed.path is not None and placed.speed is None:
+            raise SchemaError(where + ("speed",), f"required with a path (group {group!r} follows one): "
+                                                  "the speed of the centre along it, m/s")
+        if own is not None and own.speed is not None and placed.path is None:
+            raise SchemaError(where + ("groups", group, "speed"), "a speed needs a path to move along")
+    if phase.speed is not None and all(phase.for_group(g).path is None for g in m.group_names):
+        raise SchemaError(where + ("speed",), "a speed needs a path to move along")
+
+
+def _check_patterns(m: Mission, phase: Phase, where: tuple) -> None:
+    """Build each group's pattern with the pattern library and check that it stays inside the arena."""
+    try:
+        from groundstation.patterns import build_pattern
+    except ModuleNotFoundError as exc:  # the patterns package is optional only while it is being written
+        if exc.name != "groundstation.patterns":
+            raise
+        return
+    box = m.arena.box
+    for group in m.group_names:
+        part = phase.for_group(group)
+        own = phase.groups.get(group)
+        desc_where = where + (("groups", group, "pattern") if own is not None and own.pattern is not None else ("pattern",))
+        try:
+            pattern = build_pattern(part.pattern, agents=len(m.group_members(group)), area_per_agent=m.area_per_agent,
+                                    where=format_path(desc_where))
+        except InputError as exc:
+            raise _from_input_error(exc, desc_where) from None
+        placements = [((), (0.0, 0.0))] if part.centre is None and part.path is None else (
+            [(("centre",), part.centre)] if part.centre is not None else
+            [(("path", k), point) for k, point in enumerate(part.path or ())])
+        for suffix, (cx, cy) in placements:
+            xmin, ymin, xmax, ymax = pattern.bounds
+            reach = (xmin + cx, ymin + cy, xmax + cx, ymax + cy)
+            if not (box[0] <= reach[0] and box[1] <= reach[1] and reach[2] <= box[2] and reach[3] <= box[3]):
+                placed_where = (where + ("groups", group) if own is not None and (own.centre or own.path) else where)
+                raise SchemaError(placed_where + (suffix or ("pattern",)),
+                                  f"the pattern reaches x {reach[0]:.2f}..{reach[2]:.2f}, y {reach[1]:.2f}..{reach[3]:.2f} m "
+                                  f"(group {group!r}, {len(m.group_members(group))} drones), outside the arena "
+                                  f"x {box[0]:g}..{box[2]:g}, y {box[1]:g}..{box[3]:g} m")
+
+
+def check_events(m: Mission) -> None:
+    enabled = set(m.drone_names)
+    killed: dict[str, int] = {}
+    for i, event in enumerate(m.events):
+        for k, name in enumerate(event.kill):
+            where = ("events", i, "kill", k)
+            if name not in enabled:
+                known = "disabled" if name in m.robots else "not a robot of this mission"
+                raise SchemaError(where, f"cannot kill {name!r}: {known}")
+            if name in killed:
+                raise SchemaError(where, f"{name!r} is already killed by events[{killed[name]}]")
+            killed[name] = i
+
+
+def check_planner(m: Mission) -> None:
+    """Hand the planner section to PlannerConfig.from_mapping, the class that will run it."""
+    try:
+        from groundstation.planner import PlannerConfig
+    except ImportError as exc:  # the planner package is optional only while it is being written
+        if exc.name != "groundstation.planner":
+            raise
+        return
+    try:
+        PlannerConfig.from_mapping(m.planner, where="planner")
+    except InputError as exc:
+        raise _from_input_error(exc, ("planner",)) from None
+
+
+def _from_input_error(exc: InputError, fallback: tuple) -> SchemaError:
+    """The SchemaError for an InputError raised by patterns or planner code (its `where` is a field path)."""
+    where = exc.where
+    text = str(exc)
+    message = text[len(where) + 2:] if where and text.startswith(f"{where}: ") else text
+    return SchemaError(where if where else fallback, message)

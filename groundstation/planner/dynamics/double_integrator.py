@@ -1,0 +1,56 @@
+"""Quadrotor in the plane as a double integrator with acceleration and speed limits."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from groundstation.planner.dynamics.base import Dynamics
+from groundstation.planner.typed_mapping import check_settings, positive, setting
+
+
+def _clamp_norm(v: Tensor, limit: float) -> Tensor:
+    """v [..., 2] scaled down where its norm exceeds `limit` -> [..., 2]."""
+    norm = torch.linalg.vector_norm(v, dim=-1, keepdim=True)
+    return v * torch.clamp(limit / torch.clamp_min(norm, 1e-12), max=1.0)
+
+
+@dataclass(frozen=True)
+class DoubleIntegrator(Dynamics):
+    """State x = [p_x, p_y, v_x, v_y] (m, m/s), control u = [a_x, a_y] (m/s^2).
+
+    v' = clamp(v + clamp(u) dt, max_speed); p' = p + (v + v') dt / 2, with both
+    clamps on the Euclidean norm (a quadrotor's tilt bounds |a|, its controller |v|).
+    """
+
+    max_speed: float = setting(1.5, "speed limit |v| <= max_speed (m/s)", positive)
+    max_accel: float = setting(3.0, "acceleration limit |a| <= max_accel (m/s^2)", positive)
+
+    state_dim = 4
+    control_dim = 2
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+    @property
+    def control_scale(self) -> tuple[float, ...]:
+        return (self.max_accel, self.max_accel)
+
+    def step(self, state: Tensor, control: Tensor, dt: float) -> Tensor:
+        p, v = state[..., :2], state[..., 2:]
+        v_next = _clamp_norm(v + self.clamp_control(control) * dt, self.max_speed)
+        return torch.cat((p + 0.5 * (v + v_next) * dt, v_next), dim=-1)
+
+    def clamp_control(self, control: Tensor) -> Tensor:
+        return _clamp_norm(control, self.max_accel)
+
+    def position(self, state: Tensor) -> Tensor:
+        return state[..., :2]
+
+    def velocity(self, state: Tensor) -> Tensor:
+        return state[..., 2:]
+
+    def state_from(self, position: Tensor, velocity: Tensor) -> Tensor:
+        return torch.cat((position, velocity.to(position)), dim=-1)

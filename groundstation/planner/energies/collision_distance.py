@@ -1,0 +1,56 @@
+"""Distance-based pairwise collision potential (the paper's baseline; eq:psi_obstacle with
+eq:psi_chance's barrier at zero covariance).
+
+For every entity e (a neighbour's shared plan or an obstacle track) at the same step t:
+psi = gain (d_safe - d)^2 for d < d_safe, plus crash_penalty when d < r_agent + r_e,
+with d = |p_i,t - mean_e,t| and d_safe = r_agent + r_e + margin. Covariances are ignored.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import torch
+from torch import Tensor
+
+from groundstation.planner.context import Entities, PlanningContext
+from groundstation.planner.geometry import squared_distances, to_time_major
+from groundstation.planner.rollout import Rollout
+from groundstation.planner.typed_mapping import check_settings, non_negative, one_of, setting
+
+if TYPE_CHECKING:
+    from groundstation.planner.config import PlannerConfig
+
+
+@dataclass(frozen=True)
+class DistanceCollision:
+    """Gains of the distance potential (planner section `collision: {potential: distance, ...}`)."""
+
+    potential: str = setting("distance", "name of this pairwise collision potential", one_of("distance"))
+    gain: float = setting(200.0, "weight of (d_safe - d)^2 (per m^2)", non_negative)
+    margin: float = setting(0.25, "d_safe - (r_agent + r_entity): clearance the potential keeps (m)", non_negative)
+    crash_penalty: float = setting(1000.0, "added while the bodies overlap, d < r_agent + r_entity", non_negative)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
+def pairwise(rollout: Rollout, entities: Entities, cfg: PlannerConfig) -> Tensor:
+    """One entity set: rollout [B, N, K, H+1, 2], entities [B, N or 1, J, H+1, 2] -> [B, N, K, H]."""
+    g: DistanceCollision = cfg.collision  # type: ignore[assignment]
+    p_t = to_time_major(rollout.future_positions)  # [B, N, H, K, 2]
+    q_t = to_time_major(entities.mean[..., 1:, :].to(p_t))  # [B, N|1, H, J, 2]
+    d = squared_distances(p_t, q_t, rollout.positions[:, :, :1, :1, :]).sqrt()  # [B, N, H, K, J]
+    contact = (cfg.agent_radius + entities.radius.to(d))[:, :, None, None, :]
+    psi = g.gain * torch.relu(contact + g.margin - d).square() + g.crash_penalty * (d < contact)
+    psi = psi * entities.valid[:, :, None, None, :]
+    return psi.sum(dim=-1).transpose(2, 3)
+
+
+def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
+    """Sum over neighbours and obstacles (eq:psi_obstacle) -> [B, N, K, H]."""
+    total = rollout.future_positions.new_zeros(rollout.future_positions.shape[:-1])
+    for entities in context.collision_entities:
+        total = total + pairwise(rollout, entities, cfg)
+    return total

@@ -1,0 +1,64 @@
+"""A pattern's signed distance sampled once on a grid and interpolated (a speed-up of eq:psi_boundary).
+
+Evaluating an exact polygon or stroke SDF at every rollout state costs O(edges) per state
+(a star: ~0.7 us per state on 2 cores, 3 s for a 10-trial batch); sampling Phi once on a
+0.05 m grid and reading it bilinearly costs the same for every shape. The error is zero
+where Phi is linear (along straight edges) and at most about spacing / 2 at corners and
+on the medial axis. Beyond the grid, Phi(p) ~ Phi(q) + |p - q| with q the nearest grid
+point (exact far away from the pattern, and an upper bound everywhere).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from groundstation.planner.context import PatternBatch, Region, sdf_per_problem
+
+
+@dataclass(frozen=True)
+class SampledPattern:
+    """Phi at grid nodes, values [P, 1, Gy, Gx] with P = B problems (a PatternBatch) or 1 (one pattern for all).
+
+    sdf(p [B, ..., 2]) -> [B, ...] metres; bounds as the sampled pattern's.
+    """
+
+    values: Tensor
+    x0: float
+    y0: float
+    spacing: float
+    bounds: tuple[float, float, float, float]
+
+    @staticmethod
+    def sample(region: Region, spacing: float, margin: float, *, device: torch.device, dtype: torch.dtype) -> SampledPattern:
+        """Sample `region` on nodes that are multiples of `spacing` over its bounds grown by `margin` metres."""
+        xmin, ymin, xmax, ymax = region.bounds
+        ix0, ix1 = math.floor((xmin - margin) / spacing), math.ceil((xmax + margin) / spacing)
+        iy0, iy1 = math.floor((ymin - margin) / spacing), math.ceil((ymax + margin) / spacing)
+        xs = torch.arange(ix0, ix1 + 1, device=device, dtype=torch.float64) * spacing
+        ys = torch.arange(iy0, iy1 + 1, device=device, dtype=torch.float64) * spacing
+        gy, gx = torch.meshgrid(ys, xs, indexing="ij")
+        nodes = torch.stack((gx, gy), dim=-1)
+        problems = len(region.patterns) if isinstance(region, PatternBatch) else 1
+        values = sdf_per_problem(region, nodes, problems).to(dtype).unsqueeze(1)
+        return SampledPattern(values=values, x0=ix0 * spacing, y0=iy0 * spacing, spacing=spacing, bounds=region.bounds)
+
+    @property
+    def problems(self) -> int:
+        """How many problems have their own pattern (1: one pattern broadcast over all)."""
+        return self.values.shape[0]
+
+    def sdf(self, p: Tensor) -> Tensor:
+        gy, gx = self.values.shape[-2:]
+        lo = torch.tensor((self.x0, self.y0), dtype=p.dtype, device=p.device)
+        hi = lo + torch.tensor(((gx - 1) * self.spacing, (gy - 1) * self.spacing), dtype=p.dtype, device=p.device)
+        q = torch.minimum(torch.maximum(p, lo), hi)
+        outside = torch.linalg.vector_norm(p - q, dim=-1)
+        norm = (q - lo) / (hi - lo) * 2 - 1
+        grid = norm.reshape(self.problems, -1, 1, 2)
+        inside = F.grid_sample(self.values.to(p.dtype), grid, mode="bilinear", padding_mode="border", align_corners=True)
+        return inside.reshape(p.shape[:-1]) + outside

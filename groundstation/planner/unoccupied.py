@@ -1,0 +1,141 @@
+"""Unoccupied regions of the pattern and the mean shift towards them (paper eq:attraction).
+
+Candidate points g_k are the nodes of a square grid (spacing `grid_spacing`)
+that lie inside the pattern (Phi(g_k) < 0); a node is unoccupied when no swarm
+member is within r_occupy (ComputeUnoccupiedRegions in Algorithm 1). The mean
+shift at p is a(p) = S1(p) / S0(p) - p with
+
+    S0(p) = sum_k K(|p - g_k| / h) 1_unocc(g_k),   S1(p) = sum_k K(|p - g_k| / h) g_k 1_unocc(g_k),
+
+K(u) = exp(-u^2 / 2). Two evaluations:
+
+- `exact_centroid`: the sums over every unoccupied point at every query (a softmax, stable at any distance);
+- `MeanShiftField`: S0 and S1 once per cycle at every grid node (the Gaussian is separable, so the
+  sums over the whole grid are two small matrix products, exact at the nodes), then bilinear
+  interpolation at the queries. Queries beyond the grid read the centroid at the nearest grid
+  point: far from the pattern the centroid barely moves, and a = centroid - p stays exact in its
+  dominant part (the distance). The field is kept in float64 so that S0 does not underflow within
+  ~38 h of the nearest unoccupied point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from groundstation.planner.context import Region, sdf_per_problem
+
+
+@dataclass(frozen=True)
+class UnoccupiedGrid:
+    """Candidate grid of one cycle.
+
+    xs: [Gx] node x coordinates (m), ys: [Gy] node y coordinates (m), both evenly spaced by `spacing`.
+    unoccupied: [B, Gy, Gx] bool, inside the pattern of problem b and farther than r_occupy from its swarm.
+    """
+
+    xs: Tensor
+    ys: Tensor
+    spacing: float
+    unoccupied: Tensor
+
+    @property
+    def points(self) -> Tensor:
+        """All nodes, [Gy * Gx, 2] metres, row-major (y slow, x fast) like `unoccupied.flatten(1)`."""
+        gy, gx = torch.meshgrid(self.ys, self.xs, indexing="ij")
+        return torch.stack((gx, gy), dim=-1).reshape(-1, 2)
+
+
+def unoccupied_grid(
+    pattern: Region,
+    occupants: Tensor,
+    occupant_valid: Tensor | None,
+    r_occupy: float,
+    spacing: float,
+    margin: float,
+) -> UnoccupiedGrid:
+    """Grid over the pattern's bounds grown by `margin` metres, snapped to multiples of `spacing`.
+
+    occupants [B, M, 2] metres, occupant_valid [B, M] bool or None -> UnoccupiedGrid with B problems.
+    """
+    dtype, device = occupants.dtype, occupants.device
+    xmin, ymin, xmax, ymax = pattern.bounds
+    ix0, ix1 = math.floor((xmin - margin) / spacing), math.ceil((xmax + margin) / spacing)
+    iy0, iy1 = math.floor((ymin - margin) / spacing), math.ceil((ymax + margin) / spacing)
+    xs = torch.arange(ix0, ix1 + 1, device=device, dtype=dtype) * spacing
+    ys = torch.arange(iy0, iy1 + 1, device=device, dtype=dtype) * spacing
+    gy, gx = torch.meshgrid(ys, xs, indexing="ij")
+    nodes = torch.stack((gx, gy), dim=-1)  # [Gy, Gx, 2]
+    batch = occupants.shape[0]
+    inside = sdf_per_problem(pattern, nodes, batch) < 0  # [B, Gy, Gx]
+    d2 = torch.cdist(nodes.reshape(1, -1, 2).expand(batch, -1, -1), occupants).square()  # [B, G, M]
+    if occupant_valid is not None:
+        d2 = d2.masked_fill(~occupant_valid.unsqueeze(1), math.inf)
+    occupied = (d2 <= r_occupy**2).any(dim=-1).reshape(inside.shape) if occupants.shape[1] else torch.zeros_like(inside)
+    return UnoccupiedGrid(xs=xs, ys=ys, spacing=spacing, unoccupied=inside & ~occupied)
+
+
+def exact_centroid(grid: UnoccupiedGrid, p: Tensor, bandwidth: float, chunk: int = 4096) -> tuple[Tensor, Tensor]:
+    """S1(p) / S0(p) summed over every unoccupied point: p [B, P, 2] -> (centroid [B, P, 2], has_points [B, P]).
+
+    has_points is False where the problem has no unoccupied point at all (the centroid is then p).
+    Queries are processed `chunk` at a time to bound memory (B x chunk x G).
+    """
+    points = grid.points.to(p)  # [G, 2]
+    mask = grid.unoccupied.flatten(1)  # [B, G]
+    has = mask.any(dim=1, keepdim=True).expand(p.shape[:2])
+    out = []
+    for start in range(0, p.shape[1], chunk):
+        q = p[:, start : start + chunk]
+        logits = -torch.cdist(q, points.expand(p.shape[0], -1, -1)).square() / (2 * bandwidth**2)
+        logits = logits.masked_fill(~mask.unsqueeze(1), -math.inf)
+        w = torch.softmax(logits, dim=-1).nan_to_num(0.0)  # all -inf rows (no unoccupied point) give NaN
+        out.append(w @ points)
+    centroid = torch.cat(out, dim=1)
+    return torch.where(has.unsqueeze(-1), centroid, p), has
+
+
+@dataclass(frozen=True)
+class MeanShiftField:
+    """S0, S1x, S1y at every grid node: sums [B, 3, Gy, Gx] (float64), with the grid's geometry."""
+
+    sums: Tensor
+    x0: float
+    y0: float
+    spacing: float
+
+    @staticmethod
+    def build(grid: UnoccupiedGrid, bandwidth: float) -> MeanShiftField:
+        """Exact node sums via the separable kernel: S = Ky @ (U * [1, g_x, g_y]) @ Kx^T."""
+        xs, ys = grid.xs.double(), grid.ys.double()
+        kx = torch.exp(-(xs[:, None] - xs[None, :]).square() / (2 * bandwidth**2))  # [Gx, Gx]
+        ky = torch.exp(-(ys[:, None] - ys[None, :]).square() / (2 * bandwidth**2))  # [Gy, Gy]
+        u = grid.unoccupied.double()  # [B, Gy, Gx]
+        channels = torch.stack((u, u * xs, u * ys[:, None]), dim=1)  # [B, 3, Gy, Gx]
+        sums = ky @ channels @ kx.T
+        return MeanShiftField(sums=sums, x0=float(grid.xs[0]), y0=float(grid.ys[0]), spacing=grid.spacing)
+
+    def centroid(self, p: Tensor) -> tuple[Tensor, Tensor]:
+        """Interpolated S1 / S0 at p [B, ..., 2] -> (centroid [B, ..., 2] in p's dtype, has_points [B, ...]).
+
+        has_points is False where S0 underflows (no unoccupied point within reach); the centroid is then p.
+        """
+        batch, gy, gx = self.sums.shape[0], self.sums.shape[2], self.sums.shape[3]
+        flat = p.reshape(batch, -1, 1, 2).double()
+        # align_corners=True maps -1 / +1 to the first / last node; border padding clamps outside queries
+        norm = torch.stack(
+            (
+                (flat[..., 0] - self.x0) / (self.spacing * (gx - 1)) * 2 - 1,
+                (flat[..., 1] - self.y0) / (self.spacing * (gy - 1)) * 2 - 1,
+            ),
+            dim=-1,
+        )
+        s = F.grid_sample(self.sums, norm, mode="bilinear", padding_mode="border", align_corners=True)  # [B, 3, P, 1]
+        s0, s1 = s[:, 0, :, 0], s[:, 1:, :, 0].transpose(1, 2)  # [B, P], [B, P, 2]
+        has = s0 > 1e-280
+        centroid = torch.where(has.unsqueeze(-1), s1 / s0.clamp_min(1e-300).unsqueeze(-1), flat[:, :, 0])
+        return centroid.to(p.dtype).reshape(p.shape), has.reshape(p.shape[:-1])

@@ -1,0 +1,1 @@
+"""Stand-ins for the Crazyflies and the motion-capture room."""
