@@ -137,7 +137,7 @@ class RadioMedium:
             now = self._clock()
             airtime = 1.0 / self.config.packets_per_s[radio.datarate]
             depart = max(now, self._busy_until.get(radio.dongle, now))
-            if depart - now > self.config.max_queue_s:
+            if depart - now > self.config.max_queue_s + 1e-9:  # tolerance: busy_until accumulates air times
                 counters.dropped += 1
                 return False
             self._busy_until[radio.dongle] = depart + airtime

@@ -265,8 +265,9 @@ class VirtualCrazyflie:
 
     # ------------------------------------------------------------------ world side
     def crash(self) -> None:
-        """The world detected a collision: motors off, the drone falls and ignores commands."""
+        """The world detected a collision: it stops where it hit, falls to the floor and ignores commands."""
         self.crashed = True
+        self.velocity[0] = self.velocity[1] = 0.0
         self._cut_motors()
 
     def reboot(self) -> None:

@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from groundstation.errors import InputError
-from groundstation.patterns import (ALLOWED_KEYS, LIBRARY_NAMES, Circle, build_pattern, elastic_scale, inside_lattice,
+from groundstation.patterns import (ALLOWED_KEYS, LIBRARY_NAMES, build_pattern, elastic_scale, inside_lattice,
                                     lattice_points, library_shape, moving_sdf, pattern_area, sized_to_area)
 
 

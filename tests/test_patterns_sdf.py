@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 import torch
 from shapely.geometry import LineString, Point, Polygon as ShapelyPolygon
 

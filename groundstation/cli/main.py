@@ -22,8 +22,10 @@ app = typer.Typer(
 )
 
 from groundstation.cli import patterns_cmd  # noqa: E402
+from groundstation.cli import validate_cmd  # noqa: E402
 
 app.add_typer(patterns_cmd.app, name="patterns")
+app.command("validate")(validate_cmd.validate)
 
 _err = Console(stderr=True)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import torch
 from torch import Tensor
@@ -21,6 +22,7 @@ from torch import Tensor
 from groundstation.metrics import cover_radius, coverage, min_separation, pattern_score, uniformity
 from groundstation.patterns import Pattern, elastic_scale, inside_lattice, pattern_area
 from groundstation.planner import (
+    Entities,
     GrfMppi,
     PlannerConfig,
     PlanningContext,
@@ -49,7 +51,7 @@ class SimResult:
     alive:          [T+1, B, N] bool.
     coverage, uniformity, pattern_score: [T, B] against each trial's current (elastically sized) pattern.
     min_separation: [T, B] metres, the closest pair of living agents after each step (before collision removal).
-    collisions:     [B] agents removed because they collided.
+    collisions:     [B] agents removed because they collided (with each other or with the world's obstacles).
     scale:          [T, B] elastic scale s = sqrt(N_alive / N_ref) of each trial's pattern.
     """
 
@@ -61,6 +63,7 @@ class SimResult:
     min_separation: Tensor
     collisions: Tensor
     scale: Tensor
+    controls: Tensor  # [T, B, N, nu] the planned control applied at each step (zero for dead agents)
 
 
 class _SizedPatterns:
@@ -76,6 +79,23 @@ class _SizedPatterns:
             lattice = inside_lattice(pattern, METRIC_SPACING, device=self.device)
             self._cache[agents] = (pattern, lattice, cover_radius(pattern_area(pattern, METRIC_SPACING), agents))
         return self._cache[agents]
+
+
+class World(Protocol):
+    """What the sim advances besides the agents, e.g. an obstacle field (experiments.collision_scenarios)."""
+
+    def observe(self) -> Entities | None:
+        """What the planner sees of the world now (tracked obstacles), taken before planning."""
+
+    def advance(self) -> None:
+        """Move the world one step of dt."""
+
+    def collided(self, positions: Tensor, alive: Tensor, agent_radius: float) -> Tensor:
+        """[B, N] living agents at positions [B, N, 2] that hit something of the world."""
+
+
+# shared plans of the previous cycle [B, N, H+1, 2] -> (plans aligned to start now, their covariance or None)
+NeighbourPrediction = Callable[[Tensor], "tuple[Tensor, Tensor | None]"]
 
 
 def random_positions(
@@ -127,12 +147,16 @@ def simulate(
     process_noise_std: float = 0.1,
     seed: int = 0,
     on_step: Callable[[int], None] | None = None,
+    world: World | None = None,
+    neighbour_prediction: NeighbourPrediction | None = None,
 ) -> SimResult:
     """Run B trials of N agents for `steps` steps of cfg.dt seconds from rest at initial_positions [B, N, 2].
 
     The planner's sampler is seeded with cfg.seed, the process noise and the removals with `seed`.
     process_noise_std: std of the true controls' perturbation on each channel (control units).
     on_step(t) is called after every step (progress bars).
+    world: obstacles seen by the planner and hit by the agents; neighbour_prediction replaces
+    advance_plans (e.g. the UKF roll-forward with covariance, groundstation.prediction).
     """
     device, dtype = torch.device(cfg.device), cfg.torch_dtype
     planner = GrfMppi(cfg)
@@ -147,7 +171,7 @@ def simulate(
     shared: Tensor | None = None
     collisions = torch.zeros(b, dtype=torch.long, device=device)
     positions, alives = [pos0], [alive]
-    records: dict[str, list[Tensor]] = {k: [] for k in ("coverage", "uniformity", "pattern_score", "min_separation", "scale")}
+    records: dict[str, list[Tensor]] = {k: [] for k in ("coverage", "uniformity", "pattern_score", "min_separation", "scale", "controls")}
 
     with torch.inference_mode():
         for t in range(steps):
@@ -156,18 +180,34 @@ def simulate(
             counts = alive.sum(dim=1).tolist()
             region = pattern_batch([sized.get(c)[0] for c in counts]) if len(set(counts)) > 1 else sized.get(counts[0])[0]
             pos = dyn.position(state)
-            plans = hold_plans(pos, cfg.horizon) if shared is None else advance_plans(shared)
-            neighbours = neighbour_entities(pos, plans, alive, cfg.sensing_radius, cfg.max_neighbours, cfg.agent_radius)
-            context = PlanningContext(pattern=region, occupants=pos, occupant_valid=alive, neighbours=neighbours, alive=alive)
+            plan_cov = None
+            if shared is None:
+                plans = hold_plans(pos, cfg.horizon)
+            elif neighbour_prediction is None:
+                plans = advance_plans(shared)
+            else:
+                plans, plan_cov = neighbour_prediction(shared)
+            neighbours = neighbour_entities(
+                pos, plans, alive, cfg.sensing_radius, cfg.max_neighbours, cfg.agent_radius, shared_cov=plan_cov
+            )
+            obstacles = None if world is None else world.observe()
+            context = PlanningContext(
+                pattern=region, occupants=pos, occupant_valid=alive, neighbours=neighbours, obstacles=obstacles, alive=alive
+            )
             plan = planner.step(state, context)
+            records["controls"].append(plan.control)
             shared = plan.trajectory
             noise = torch.randn(plan.control.shape, generator=gen, device=device, dtype=dtype) * process_noise_std
             moved = dyn.step(state, plan.control + noise, cfg.dt)
             state = torch.where(alive.unsqueeze(-1), moved, state)
             pos = dyn.position(state)
+            if world is not None:
+                world.advance()
 
             records["min_separation"].append(min_separation(pos, alive))
             hit = _collided(pos, alive, 2 * cfg.agent_radius)
+            if world is not None:
+                hit = hit | world.collided(pos, alive, cfg.agent_radius)
             collisions += hit.sum(dim=1)
             alive = alive & ~hit
             _record_metrics(records, pos, alive, sized, n)
@@ -186,6 +226,7 @@ def simulate(
         min_separation=stacked["min_separation"].cpu(),
         collisions=collisions.cpu(),
         scale=stacked["scale"].cpu(),
+        controls=stacked["controls"].cpu(),
     )
 
 

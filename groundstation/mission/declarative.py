@@ -163,7 +163,7 @@ def expected(tp: Any, rules: Spec | None = None) -> str:
 
 
 def _plural(tp: Any) -> str:
-    return {bool: "true/false values", int: "whole numbers", float: "numbers", str: "texts"}.get(
+    return {bool: "true/false values", int: "whole numbers", float: "numbers", str: "texts", Any: "values"}.get(
         tp, "mappings" if _is_record(tp) or _union_records(tp) else f"({expected(tp)})")
 
 
@@ -259,7 +259,7 @@ def _value(value: Any, tp: Any, rules: Spec, path: Path) -> Any:
             if not isinstance(k, str):
                 raise SchemaError(path, f"keys must be names (texts), found {show(k)}")
             if rules.pattern is not None and not re.fullmatch(rules.pattern, k):
-                raise SchemaError(path + (k,), f"expected a name that is {rules.pattern_hint or rules.pattern}, found {k!r}")
+                raise SchemaError(path + (k,), f"expected {rules.pattern_hint or 'a name matching ' + rules.pattern}, found {k!r}")
             out[k] = _record(item_tp, v, path + (k,), key=k) if _is_record(item_tp) else _value(v, item_tp, Spec(doc=""), path + (k,))
         return out
     if _is_record(tp):

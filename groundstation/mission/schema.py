@@ -22,7 +22,7 @@ Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
 
-NAME_HINT = "a letter then letters, digits, '_' or '-'"
+NAME_HINT = "a name: a letter followed by letters, digits, '_' or '-'"
 URI_PATTERN = r"radio://(\d{1,2})/(\d{1,3})/(250K|1M|2M)/([0-9A-Fa-f]{10})"
 URI_HINT = "a Crazyflie radio URI like radio://0/80/2M/E7E7E7E701 (dongle/channel/datarate/10 hex digits)"
 BROADCAST_ADDRESS = "FFE7E7E7E7"  # Crazyswarm's broadcast address: no single drone may use it
@@ -48,7 +48,7 @@ def parse_uri(uri: str) -> RadioUri:
 
 # --- arena and clock ----------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Arena:
     size: Vec2 | None = spec(None, gt=0, doc="[width along x, depth along y], m, centred on the origin (give size or bounds)")
     bounds: Vec4 | None = spec(None, doc="[xmin, ymin, xmax, ymax], m (give size or bounds)")
@@ -65,7 +65,7 @@ class Arena:
         return (-w / 2, -d / 2, w / 2, d / 2)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Clock:
     mode: Literal["lockstep", "realtime"] = spec(
         "lockstep", doc="lockstep: the sim advances a tick only when every living worker answered (tests, benchmarks); "
@@ -83,7 +83,7 @@ class Clock:
 
 # --- drivers ------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RadioLink:
     id: int = spec(ge=0, le=15, doc="dongle index: the 0 in radio://0/80/2M/...")
     channel: int = spec(80, ge=0, le=125, doc="radio channel the dongle listens on")
@@ -94,7 +94,7 @@ class RadioLink:
     packets_per_s: float = spec(1000.0, gt=0, doc="mock radio: packet budget of the dongle (unicast + broadcast)")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Radio:
     driver: Literal["mock", "cflib"] = spec("mock", doc="mock: the emulated Crazyradio; cflib: the real one "
                                                         "(or cflib's udp driver against the sim)")
@@ -103,7 +103,7 @@ class Radio:
                                "Default: one dongle per index the URIs use, with the default link settings")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Mocap:
     source: Literal["sim", "external"] = spec("sim", doc="sim: the sim's emitter; external: a motion-capture bridge")
     rate_hz: float = spec(120.0, gt=0, doc="frame rate (Crazyswarm2 warns outside 80..120 Hz)")
@@ -111,7 +111,7 @@ class Mocap:
     dropout: float = spec(0.0, ge=0, lt=1, doc="sim: probability that a body is missing from a frame")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Drivers:
     sim: bool = spec(True, doc="true: sim_backend stands in for the drones and the room")
     radio: Radio = spec(default_factory=Radio, doc="the radio link to the drones")
@@ -122,13 +122,13 @@ class Drivers:
 
 # --- robots and groups --------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Battery:
     voltage_warning: float = spec(3.8, gt=0, doc="warn the operator below this voltage, V")
     voltage_critical: float = spec(3.7, gt=0, doc="land below this voltage, V")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class RobotType:
     radius: float = spec(0.2, gt=0, doc="collision radius, m: two drones collide closer than the sum of their radii")
     battery: Battery = spec(default_factory=Battery, doc="battery thresholds (Crazyswarm2 robot_types style)")
@@ -137,7 +137,7 @@ class RobotType:
 BUILTIN_ROBOT_TYPES: dict[str, RobotType] = {"cf21": RobotType()}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Robot:
     name: str = spec(doc="the key under robots", from_key=True)
     uri: str = spec(pattern=URI_PATTERN, pattern_hint=URI_HINT, doc="radio://<dongle>/<channel>/<datarate>/<address>")
@@ -152,7 +152,7 @@ class Robot:
         return parse_uri(self.uri)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Group:
     name: str = spec(doc="the key under groups", from_key=True)
     description: str = spec("", doc="what the group is for")
@@ -162,13 +162,13 @@ class Group:
 
 # --- flight ------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Takeoff:
     height: float = spec(1.0, gt=0, doc="height to take off to, m (within floor..ceiling)")
     duration_s: float = spec(2.5, gt=0, doc="time the high-level takeoff takes, s")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class WorkerPolicy:
     on_death: Literal["land", "redispatch"] = spec(
         "land", doc="when a worker dies: land its drones, or hand them to another living worker")
@@ -177,25 +177,25 @@ class WorkerPolicy:
 
 # --- phases -------------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ConvergedTrigger:
     type: Literal["converged"] = spec(doc="ends when coverage has stayed at or above `coverage` for hold_s")
     coverage: float = spec(0.9, gt=0, le=1, doc="coverage threshold (a fraction)")
     hold_s: float = spec(2.0, ge=0, doc="how long coverage must stay at or above the threshold, s")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TimeoutTrigger:
     type: Literal["timeout"] = spec(doc="ends after_s after the phase started")
     after_s: float = spec(gt=0, doc="phase duration, s")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class WaypointTrigger:
     type: Literal["waypoint"] = spec(doc="ends when the moving pattern reaches the end of its path")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class OperatorTrigger:
     type: Literal["operator"] = spec(doc="ends when the operator runs `gs advance`")
 
@@ -203,7 +203,7 @@ class OperatorTrigger:
 Trigger = Union[ConvergedTrigger, TimeoutTrigger, WaypointTrigger, OperatorTrigger]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class GroupPhase:
     name: str = spec(doc="the group's name (the key)", from_key=True)
     pattern: Any = spec(None, doc="this group's pattern instead of the phase's")
@@ -212,7 +212,7 @@ class GroupPhase:
     speed: float | None = spec(None, gt=0, doc="this group's speed along its path, m/s")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Phase:
     name: str = spec(pattern=PHASE_NAME_PATTERN, pattern_hint="a short name (letters, digits, space, _ . + -)",
                      doc="what status, events and the summary call it")
@@ -243,21 +243,21 @@ class Phase:
 
 # --- events and obstacles -----------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class KillEvent:
     at_s: float = spec(ge=0, doc="when, s after the first phase started")
     kill: tuple[str, ...] = spec(min_items=1, doc="names of the drones to remove")
     mode: Literal["land", "crash"] = spec("land", doc="land: they land; crash: their workers are killed (SIGKILL)")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StaticObstacle:
     centre: Vec2 = spec(doc="[x, y], m")
     radius: float = spec(gt=0, doc="m (a vertical cylinder)")
     name: str | None = spec(None, doc="a label for the dashboard")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class DynamicObstacle:
     centre: Vec2 = spec(doc="middle of its motion, [x, y], m")
     radius: float = spec(gt=0, doc="m")
@@ -277,7 +277,7 @@ class DynamicObstacle:
         return self.speed / self.amplitude
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Obstacles:
     static: tuple[StaticObstacle, ...] = spec((), doc="obstacles that stand still (circles)")
     dynamic: tuple[DynamicObstacle, ...] = spec((), doc="obstacles moving sinusoidally; planners see them only "
@@ -286,7 +286,7 @@ class Obstacles:
 
 # --- the mission --------------------------------------------------------------------------------
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Mission:
     name: str = spec(pattern=NAME_PATTERN, pattern_hint=NAME_HINT, doc="the mission's name (status, summary)")
     description: str = spec("", doc="what it shows, for people")

@@ -49,6 +49,8 @@ def parse(text: str) -> tuple[Any, Marks]:
 
 
 def _index(node: yaml.Node, path: Path, marks: Marks) -> None:
+    if len(path) > 64:
+        return  # a self-referencing alias; the schema refuses what it builds
     if isinstance(node, yaml.MappingNode):
         first: dict[str, yaml.Node] = {}
         for key_node, value_node in node.value:

@@ -35,7 +35,7 @@ def build_pattern(desc: Mapping[str, Any] | str, *, agents: int | None = None, a
     """The Pattern a description gives (see the module docstring for the format).
 
     agents, area_per_agent: a top-level node without size, area or scale gets
-    area = agents x area_per_agent m^2 (within 0.2 %, measured on the 0.05 m lattice).
+    area = agents x area_per_agent m^2 (the nearest area on the 0.05 m lattice; see lattice.sized_to_area).
     Raises InputError naming the field path, e.g. "pattern.union[1].size: expected a positive number, found -3".
     """
     if agents is not None and (isinstance(agents, bool) or not isinstance(agents, int) or agents <= 0):

@@ -69,7 +69,7 @@ def pattern_area(pattern: Pattern, spacing: float = DEFAULT_SPACING) -> float:
 
 
 def sized_to_area(pattern: Pattern, target_area: float, spacing: float = DEFAULT_SPACING,
-                  rel_tol: float = 0.002, max_iter: int = 30) -> Pattern:
+                  rel_tol: float = 0.002, max_iter: int = 24) -> Pattern:
     """The pattern scaled about its own origin so that its lattice area is target_area (m^2) within rel_tol.
 
     Area is s^2 times the unit area only in the continuum; on the lattice it is a
@@ -106,6 +106,8 @@ def sized_to_area(pattern: Pattern, target_area: float, spacing: float = DEFAULT
             lo = max(lo, scale)
         else:
             hi = min(hi, scale)
+        if hi - lo < 1e-4 * scale:
+            break  # the bracket straddles one jump of the step function: both sides have been seen
         step = scale * math.sqrt(target_area / area) if area > 0 else 2 * scale
         scale = step if lo < step < hi else (lo + hi) / 2 if math.isfinite(hi) else 2 * scale
     if best[0] > 0.1:

@@ -42,8 +42,9 @@ def draw_pattern(ax: Axes, pattern: Pattern, title: str, spacing: float = DEFAUL
     ax.set_xlabel("x [m]", fontsize=8)
     ax.set_ylabel("y [m]", fontsize=8)
     ax.tick_params(labelsize=7)
-    ax.text(0.01, 0.01, f"dots: every {k}th of {len(inside)} lattice points ({spacing} m)" if k > 1
-            else f"dots: all {len(inside)} lattice points ({spacing} m)", transform=ax.transAxes, fontsize=6, color="#555555")
+    shown_text = f"1 in {k}x{k} of" if k > 1 else "all"
+    ax.text(0.01, 0.01, f"dots: {shown_text} {len(inside)} lattice points ({spacing} m)",
+            transform=ax.transAxes, fontsize=6, color="#555555")
 
 
 def area_title(name: str, pattern: Pattern, spacing: float = DEFAULT_SPACING) -> str:

@@ -43,10 +43,11 @@ def rollout(dynamics: Dynamics, state: Tensor, controls: Tensor, dt: float) -> R
     rollout, the weighted average and the applied control all see the same inputs.
     """
     controls = dynamics.clamp_control(controls)
-    x = state.unsqueeze(2).expand(*controls.shape[:3], state.shape[-1])
-    states = [x]
-    for t in range(controls.shape[3]):
-        x = dynamics.step(x, controls[:, :, :, t], dt)
-        states.append(x)
-    stacked = torch.stack(states, dim=3)
-    return Rollout(states=stacked, positions=dynamics.position(stacked), controls=controls, dt=dt)
+    b, n, k, h = controls.shape[:4]
+    x = state.unsqueeze(2).expand(b, n, k, state.shape[-1])
+    states = x.new_empty(b, n, k, h + 1, state.shape[-1])
+    states[:, :, :, 0] = x
+    for t in range(h):
+        x = dynamics.advance(x, controls[:, :, :, t], dt)
+        states[:, :, :, t + 1] = x
+    return Rollout(states=states, positions=dynamics.position(states), controls=controls, dt=dt)

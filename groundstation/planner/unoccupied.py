@@ -10,12 +10,12 @@ shift at p is a(p) = S1(p) / S0(p) - p with
 K(u) = exp(-u^2 / 2). Two evaluations:
 
 - `exact_centroid`: the sums over every unoccupied point at every query (a softmax, stable at any distance);
-- `MeanShiftField`: S0 and S1 once per cycle at every grid node (the Gaussian is separable, so the
-  sums over the whole grid are two small matrix products, exact at the nodes), then bilinear
-  interpolation at the queries. Queries beyond the grid read the centroid at the nearest grid
-  point: far from the pattern the centroid barely moves, and a = centroid - p stays exact in its
-  dominant part (the distance). The field is kept in float64 so that S0 does not underflow within
-  ~38 h of the nearest unoccupied point.
+- `MeanShiftField`: the centroid S1 / S0 once per cycle at every grid node (the Gaussian is
+  separable, so the sums over the whole grid are two small matrix products, exact at the nodes,
+  done in float64 so that S0 does not underflow within ~38 h of the nearest unoccupied point),
+  then bilinear interpolation of the centroid at the queries. Queries beyond the grid read the
+  centroid at the nearest grid point: far from the pattern the centroid barely moves, and
+  a = centroid - p keeps its dominant part (the distance) exact.
 """
 
 from __future__ import annotations
@@ -101,41 +101,49 @@ def exact_centroid(grid: UnoccupiedGrid, p: Tensor, bandwidth: float, chunk: int
 
 @dataclass(frozen=True)
 class MeanShiftField:
-    """S0, S1x, S1y at every grid node: sums [B, 3, Gy, Gx] (float64), with the grid's geometry."""
+    """The centroid S1 / S0 at every grid node, [B, 2, Gy, Gx] in the queries' dtype, and the grid's geometry.
 
-    sums: Tensor
+    has_points [B]: whether problem b has any unoccupied point (otherwise there is nothing to attract to).
+    """
+
+    centroids: Tensor
+    has_points: Tensor
     x0: float
     y0: float
     spacing: float
 
     @staticmethod
     def build(grid: UnoccupiedGrid, bandwidth: float) -> MeanShiftField:
-        """Exact node sums via the separable kernel: S = Ky @ (U * [1, g_x, g_y]) @ Kx^T."""
+        """Exact node sums via the separable kernel, S = Ky @ (U * [1, g_x, g_y]) @ Kx^T, in float64."""
         xs, ys = grid.xs.double(), grid.ys.double()
         kx = torch.exp(-(xs[:, None] - xs[None, :]).square() / (2 * bandwidth**2))  # [Gx, Gx]
         ky = torch.exp(-(ys[:, None] - ys[None, :]).square() / (2 * bandwidth**2))  # [Gy, Gy]
         u = grid.unoccupied.double()  # [B, Gy, Gx]
-        channels = torch.stack((u, u * xs, u * ys[:, None]), dim=1)  # [B, 3, Gy, Gx]
-        sums = ky @ channels @ kx.T
-        return MeanShiftField(sums=sums, x0=float(grid.xs[0]), y0=float(grid.ys[0]), spacing=grid.spacing)
+        sums = ky @ torch.stack((u, u * xs, u * ys[:, None]), dim=1) @ kx.T  # [B, 3, Gy, Gx]
+        s0 = sums[:, :1]
+        nodes = torch.stack(torch.meshgrid(ys, xs, indexing="ij")[::-1])  # [2, Gy, Gx] (x, y)
+        # S0 underflows only ~38 h away from every unoccupied point; such a node reads its own position
+        centroids = torch.where(s0 > 1e-300, sums[:, 1:] / s0.clamp_min(1e-300), nodes)
+        return MeanShiftField(
+            centroids=centroids.to(grid.xs.dtype),
+            has_points=grid.unoccupied.flatten(1).any(dim=1),
+            x0=float(grid.xs[0]),
+            y0=float(grid.ys[0]),
+            spacing=grid.spacing,
+        )
+
+    def centroid_xy(self, p: Tensor) -> tuple[Tensor, Tensor]:
+        """Bilinearly interpolated centroid at p [B, ..., 2] -> (c_x, c_y), each [B, ...] metres."""
+        batch, gy, gx = self.centroids.shape[0], self.centroids.shape[2], self.centroids.shape[3]
+        lo = torch.tensor((self.x0, self.y0), dtype=p.dtype, device=p.device)
+        extent = torch.tensor(((gx - 1) * self.spacing, (gy - 1) * self.spacing), dtype=p.dtype, device=p.device)
+        # align_corners=True maps -1 / +1 to the first / last node; border padding clamps outside queries
+        grid = ((p - lo) * (2 / extent) - 1).reshape(batch, -1, 1, 2)
+        c = F.grid_sample(self.centroids.to(p.dtype), grid, mode="bilinear", padding_mode="border", align_corners=True)
+        return c[:, 0].reshape(p.shape[:-1]), c[:, 1].reshape(p.shape[:-1])
 
     def centroid(self, p: Tensor) -> tuple[Tensor, Tensor]:
-        """Interpolated S1 / S0 at p [B, ..., 2] -> (centroid [B, ..., 2] in p's dtype, has_points [B, ...]).
-
-        has_points is False where S0 underflows (no unoccupied point within reach); the centroid is then p.
-        """
-        batch, gy, gx = self.sums.shape[0], self.sums.shape[2], self.sums.shape[3]
-        flat = p.reshape(batch, -1, 1, 2).double()
-        # align_corners=True maps -1 / +1 to the first / last node; border padding clamps outside queries
-        norm = torch.stack(
-            (
-                (flat[..., 0] - self.x0) / (self.spacing * (gx - 1)) * 2 - 1,
-                (flat[..., 1] - self.y0) / (self.spacing * (gy - 1)) * 2 - 1,
-            ),
-            dim=-1,
-        )
-        s = F.grid_sample(self.sums, norm, mode="bilinear", padding_mode="border", align_corners=True)  # [B, 3, P, 1]
-        s0, s1 = s[:, 0, :, 0], s[:, 1:, :, 0].transpose(1, 2)  # [B, P], [B, P, 2]
-        has = s0 > 1e-280
-        centroid = torch.where(has.unsqueeze(-1), s1 / s0.clamp_min(1e-300).unsqueeze(-1), flat[:, :, 0])
-        return centroid.to(p.dtype).reshape(p.shape), has.reshape(p.shape[:-1])
+        """Interpolated centroid at p [B, ..., 2] -> (centroid [B, ..., 2], has_points [B, ...])."""
+        cx, cy = self.centroid_xy(p)
+        has = self.has_points.reshape(-1, *([1] * (p.dim() - 2))).expand(p.shape[:-1])
+        return torch.where(has.unsqueeze(-1), torch.stack((cx, cy), dim=-1), p), has

@@ -24,9 +24,13 @@ class Dynamics(ABC):
     def control_scale(self) -> tuple[float, ...]:
         """Magnitude of a full control on each channel (control units); normalises the effort term."""
 
-    @abstractmethod
     def step(self, state: Tensor, control: Tensor, dt: float) -> Tensor:
-        """x_{t+1} = f(x_t, u_t): state [..., nx], control [..., nu], dt seconds -> [..., nx]."""
+        """x_{t+1} = f(x_t, u_t): state [..., nx], any control [..., nu] (made feasible first), dt seconds -> [..., nx]."""
+        return self.advance(state, self.clamp_control(control), dt)
+
+    @abstractmethod
+    def advance(self, state: Tensor, control: Tensor, dt: float) -> Tensor:
+        """x_{t+1} = f(x_t, u_t) for a control already feasible (rollouts clamp all steps at once)."""
 
     @abstractmethod
     def clamp_control(self, control: Tensor) -> Tensor:

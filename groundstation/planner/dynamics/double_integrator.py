@@ -13,8 +13,8 @@ from groundstation.planner.typed_mapping import check_settings, positive, settin
 
 def _clamp_norm(v: Tensor, limit: float) -> Tensor:
     """v [..., 2] scaled down where its norm exceeds `limit` -> [..., 2]."""
-    norm = torch.linalg.vector_norm(v, dim=-1, keepdim=True)
-    return v * torch.clamp(limit / torch.clamp_min(norm, 1e-12), max=1.0)
+    norm = torch.hypot(v[..., 0], v[..., 1]).unsqueeze(-1)
+    return v * (limit / norm.clamp_min(limit))
 
 
 @dataclass(frozen=True)
@@ -38,10 +38,10 @@ class DoubleIntegrator(Dynamics):
     def control_scale(self) -> tuple[float, ...]:
         return (self.max_accel, self.max_accel)
 
-    def step(self, state: Tensor, control: Tensor, dt: float) -> Tensor:
+    def advance(self, state: Tensor, control: Tensor, dt: float) -> Tensor:
         p, v = state[..., :2], state[..., 2:]
-        v_next = _clamp_norm(v + self.clamp_control(control) * dt, self.max_speed)
-        return torch.cat((p + 0.5 * (v + v_next) * dt, v_next), dim=-1)
+        v_next = _clamp_norm(v + control * dt, self.max_speed)
+        return torch.cat((p + (v + v_next) * (0.5 * dt), v_next), dim=-1)
 
     def clamp_control(self, control: Tensor) -> Tensor:
         return _clamp_norm(control, self.max_accel)

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import torch
 from torch import Tensor
 
 from groundstation.planner.context import PlanningContext
 from groundstation.planner.rollout import Rollout
-from groundstation.planner.unoccupied import MeanShiftField, exact_centroid, unoccupied_grid
+from groundstation.planner.unoccupied import MeanShiftField, UnoccupiedGrid, exact_centroid, unoccupied_grid
 
 if TYPE_CHECKING:
     from groundstation.planner.config import PlannerConfig
@@ -23,10 +24,9 @@ if TYPE_CHECKING:
 FIELD_MARGIN_BANDWIDTHS = 4.0  # the field extends 4 h beyond the pattern, where the centroid is nearly constant
 
 
-def mean_shift(positions: Tensor, context: PlanningContext, cfg: PlannerConfig) -> tuple[Tensor, Tensor]:
-    """a(p) at positions [B, ..., 2] -> (a [B, ..., 2] metres, has_points [B, ...] bool)."""
+def _grid(positions: Tensor, context: PlanningContext, cfg: PlannerConfig) -> UnoccupiedGrid:
     g = cfg.attraction
-    grid = unoccupied_grid(
+    return unoccupied_grid(
         context.pattern,
         context.occupants.to(positions),
         context.occupant_valid,
@@ -34,16 +34,27 @@ def mean_shift(positions: Tensor, context: PlanningContext, cfg: PlannerConfig) 
         g.grid_spacing,
         FIELD_MARGIN_BANDWIDTHS * g.bandwidth,
     )
-    if g.method == "field":
-        centroid, has = MeanShiftField.build(grid, g.bandwidth).centroid(positions)
+
+
+def mean_shift(positions: Tensor, context: PlanningContext, cfg: PlannerConfig) -> tuple[Tensor, Tensor]:
+    """a(p) at positions [B, ..., 2] -> (a [B, ..., 2] metres, has_points [B, ...] bool; a = 0 where False)."""
+    grid = _grid(positions, context, cfg)
+    if cfg.attraction.method == "field":
+        centroid, has = MeanShiftField.build(grid, cfg.attraction.bandwidth).centroid(positions)
     else:
         flat = positions.reshape(positions.shape[0], -1, 2)
-        centroid, has = exact_centroid(grid, flat, g.bandwidth)
+        centroid, has = exact_centroid(grid, flat, cfg.attraction.bandwidth)
         centroid, has = centroid.reshape(positions.shape), has.reshape(positions.shape[:-1])
     return centroid - positions, has
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
     """Rollout positions [B, N, K, H+1, 2] -> attraction energy [B, N, K, H]; zero where nothing is unoccupied."""
-    a, has = mean_shift(rollout.future_positions, context, cfg)
-    return cfg.attraction.gain * a.norm(dim=-1) * has
+    p = rollout.future_positions
+    if cfg.attraction.method == "exact":
+        a, has = mean_shift(p, context, cfg)
+        return cfg.attraction.gain * torch.hypot(a[..., 0], a[..., 1]) * has
+    field = MeanShiftField.build(_grid(p, context, cfg), cfg.attraction.bandwidth)
+    cx, cy = field.centroid_xy(p)
+    gain = cfg.attraction.gain * field.has_points.to(p.dtype).reshape(-1, 1, 1, 1)
+    return torch.hypot(cx - p[..., 0], cy - p[..., 1]) * gain

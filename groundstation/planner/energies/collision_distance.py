@@ -11,11 +11,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import torch
 from torch import Tensor
 
 from groundstation.planner.context import Entities, PlanningContext
-from groundstation.planner.geometry import squared_distances, to_time_major
+from groundstation.planner.geometry import step_distances, to_time_major
 from groundstation.planner.rollout import Rollout
 from groundstation.planner.typed_mapping import check_settings, non_negative, one_of, setting
 
@@ -41,11 +40,13 @@ def pairwise(rollout: Rollout, entities: Entities, cfg: PlannerConfig) -> Tensor
     g: DistanceCollision = cfg.collision  # type: ignore[assignment]
     p_t = to_time_major(rollout.future_positions)  # [B, N, H, K, 2]
     q_t = to_time_major(entities.mean[..., 1:, :].to(p_t))  # [B, N|1, H, J, 2]
-    d = squared_distances(p_t, q_t, rollout.positions[:, :, :1, :1, :]).sqrt()  # [B, N, H, K, J]
+    d = step_distances(p_t, q_t, rollout.positions[:, :, :1, :1, :])  # [B, N, H, K, J]
     contact = (cfg.agent_radius + entities.radius.to(d))[:, :, None, None, :]
-    psi = g.gain * torch.relu(contact + g.margin - d).square() + g.crash_penalty * (d < contact)
-    psi = psi * entities.valid[:, :, None, None, :]
-    return psi.sum(dim=-1).transpose(2, 3)
+    valid = entities.valid[:, :, None, None, :]
+    crashes = ((d < contact) & valid).sum(dim=-1)
+    # in place: d is not needed once the crashes are counted, and the block is the term's largest
+    barrier = d.neg_().add_(contact + g.margin).clamp_min_(0.0).square_().mul_(valid).sum(dim=-1)
+    return (g.gain * barrier + g.crash_penalty * crashes).transpose(2, 3)
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:

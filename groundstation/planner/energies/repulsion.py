@@ -14,7 +14,7 @@ import torch
 from torch import Tensor
 
 from groundstation.planner.context import PlanningContext
-from groundstation.planner.geometry import squared_distances, to_time_major
+from groundstation.planner.geometry import step_distances, to_time_major
 from groundstation.planner.rollout import Rollout
 
 if TYPE_CHECKING:
@@ -30,9 +30,9 @@ def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Te
     p_t = to_time_major(p)  # [B, N, H, K, 2]
     q_t = to_time_major(nb.mean[..., 1:, :].to(p))  # [B, N, H, J, 2]
     origin = rollout.positions[:, :, :1, :1, :]
-    logits = -squared_distances(p_t, q_t, origin) / (2 * cfg.repulsion.bandwidth**2)  # [B, N, H, K, J]
+    logits = step_distances(p_t, q_t, origin).square_().mul_(-0.5 / cfg.repulsion.bandwidth**2)  # [B, N, H, K, J]
     valid = nb.valid[:, :, None, None, :]
     w = torch.softmax(logits.masked_fill(~valid, -math.inf), dim=-1).nan_to_num(0.0)
     m = w @ q_t - p_t  # [B, N, H, K, 2]
-    has = nb.valid.any(dim=-1)[:, :, None, None]
-    return (-cfg.repulsion.gain * m.norm(dim=-1) * has).transpose(2, 3)
+    gain = -cfg.repulsion.gain * nb.valid.any(dim=-1)[:, :, None, None].to(p.dtype)
+    return (torch.hypot(m[..., 0], m[..., 1]) * gain).transpose(2, 3)

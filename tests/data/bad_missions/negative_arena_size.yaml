@@ -1,0 +1,10 @@
+# a negative arena width
+# field: arena.size[0]
+# message: expected a positive number, found -4.0
+name: bad
+arena: {size: [-4.0, 4.0]}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: circle}

@@ -1,0 +1,11 @@
+# planner settings that are not a mapping
+# field: planner
+# message: expected a mapping
+name: bad
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: circle}
+planner: [1024, 15]

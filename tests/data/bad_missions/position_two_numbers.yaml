@@ -1,0 +1,10 @@
+# an initial position without z
+# field: robots.cf1.initial_position
+# message: expected a list of 3 numbers, found a list of 2 items
+name: bad
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: circle}

@@ -1,0 +1,10 @@
+# a trigger type that does not exist
+# field: phases[0].trigger.type
+# message: expected one of 'converged', 'timeout', 'waypoint', 'operator', found the text 'converge'
+name: bad
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: circle, trigger: {type: converge}}

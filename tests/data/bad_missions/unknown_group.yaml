@@ -1,0 +1,12 @@
+# a robot in a group the groups section does not declare
+# field: robots.cf2.group
+# message: unknown group 'green'
+name: bad
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0], group: red}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0], group: green}
+phases:
+  - {name: one, pattern: circle}
+groups:
+  red: {}

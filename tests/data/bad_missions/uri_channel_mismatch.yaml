@@ -1,0 +1,13 @@
+# a URI on a channel its dongle is not on
+# field: robots.cf2.uri
+# message: dongle 0 is on channel 80
+name: bad
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/81/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: circle}
+drivers:
+  radio:
+    radios: [{id: 0, channel: 80}]
