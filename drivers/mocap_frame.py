@@ -9,8 +9,10 @@ Payload v1 is UTF-8 JSON (see docs/radio_and_sim.md):
 
 frame: capture counter, +1 per frame; t: capture time in seconds on the
 source's clock (sim time for the sim); p: metres; q: unit quaternion. An
-occluded body (a dropout) has no pose. `decode_frame` never raises: a
-malformed or wrong-version payload returns a PayloadError naming the field.
+occluded body (a dropout) has no pose. `MocapFrame.decode` raises the bus's
+PayloadError (groundstation.bus.codec) naming the field for a malformed or
+wrong-version payload, so groundstation.bus.subscriber drops and counts it
+like any other payload.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass
+
+from groundstation.bus.codec import PayloadError
 
 PAYLOAD_VERSION = 1
 
@@ -49,35 +53,69 @@ class MocapFrame:
     def body(self, name: str) -> RigidBody | None:
         return next((b for b in self.bodies if b.name == name), None)
 
+    def encode(self) -> bytes:
+        """Payload v1 bytes (positions and quaternions to 1e-6)."""
+        bodies = []
+        for b in self.bodies:
+            if b.occluded:
+                bodies.append({"name": b.name, "p": None, "q": None, "occluded": True})
+            else:
+                bodies.append(
+                    {
+                        "name": b.name,
+                        "p": [round(v, 6) for v in b.position],  # type: ignore[union-attr]
+                        "q": [round(v, 6) for v in b.quaternion],  # type: ignore[union-attr]
+                        "occluded": False,
+                    }
+                )
+        doc = {"v": PAYLOAD_VERSION, "frame": self.frame, "t": round(self.timestamp, 9), "bodies": bodies}
+        return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
 
-@dataclass(frozen=True)
-class PayloadError:
-    """Why a payload was rejected: `field` is the path of the offending field ("" for the whole payload)."""
-
-    field: str
-    reason: str
-
-    def __str__(self) -> str:
-        return f"{self.field}: {self.reason}" if self.field else self.reason
-
-
-def encode_frame(frame: MocapFrame) -> bytes:
-    """MocapFrame -> payload v1 bytes (positions and quaternions to 1e-6)."""
-    bodies = []
-    for b in frame.bodies:
-        if b.occluded:
-            bodies.append({"name": b.name, "p": None, "q": None, "occluded": True})
-        else:
-            bodies.append(
-                {
-                    "name": b.name,
-                    "p": [round(v, 6) for v in b.position],  # type: ignore[union-attr]
-                    "q": [round(v, 6) for v in b.quaternion],  # type: ignore[union-attr]
-                    "occluded": False,
-                }
-            )
-    doc = {"v": PAYLOAD_VERSION, "frame": frame.frame, "t": round(frame.timestamp, 9), "bodies": bodies}
-    return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+    @classmethod
+    def decode(cls, payload: bytes | str) -> MocapFrame:
+        """Payload v1 -> MocapFrame; PayloadError naming the field for malformed JSON, a wrong version or a bad field."""
+        try:
+            doc = json.loads(payload)
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise _error("", f"not JSON: {exc}") from exc
+        if not isinstance(doc, dict):
+            raise _error("", f"expected a JSON object, found {type(doc).__name__}")
+        if doc.get("v") != PAYLOAD_VERSION:
+            raise _error("v", f"unsupported payload version {doc.get('v')!r} (this reader knows {PAYLOAD_VERSION})")
+        frame = doc.get("frame")
+        if not isinstance(frame, int) or isinstance(frame, bool) or frame < 0:
+            raise _error("frame", f"expected a non-negative integer, found {frame!r}")
+        t = doc.get("t")
+        if not isinstance(t, (int, float)) or isinstance(t, bool) or not math.isfinite(t):
+            raise _error("t", f"expected a finite number of seconds, found {t!r}")
+        raw_bodies = doc.get("bodies")
+        if not isinstance(raw_bodies, list):
+            raise _error("bodies", f"expected a list, found {type(raw_bodies).__name__}")
+        bodies = []
+        for i, b in enumerate(raw_bodies):
+            where = f"bodies[{i}]"
+            if not isinstance(b, dict):
+                raise _error(where, "expected an object")
+            name = b.get("name")
+            if not isinstance(name, str) or not name:
+                raise _error(f"{where}.name", f"expected a non-empty string, found {name!r}")
+            occluded = b.get("occluded")
+            if not isinstance(occluded, bool):
+                raise _error(f"{where}.occluded", f"expected true or false, found {occluded!r}")
+            if occluded:
+                bodies.append(RigidBody(name, None, None))
+                continue
+            p, q = b.get("p"), b.get("q")
+            if not _numbers(p, 3):
+                raise _error(f"{where}.p", f"expected [x, y, z] finite numbers, found {p!r}")
+            if not _numbers(q, 4):
+                raise _error(f"{where}.q", f"expected [qx, qy, qz, qw] finite numbers, found {q!r}")
+            norm = math.sqrt(sum(v * v for v in q))
+            if abs(norm - 1.0) > 1e-3:
+                raise _error(f"{where}.q", f"expected a unit quaternion, found norm {norm:.6f}")
+            position = (float(p[0]), float(p[1]), float(p[2]))
+            bodies.append(RigidBody(name, position, (float(q[0]), float(q[1]), float(q[2]), float(q[3]))))
+        return cls(frame, float(t), tuple(bodies))
 
 
 def _numbers(value: object, n: int) -> bool:
@@ -88,46 +126,5 @@ def _numbers(value: object, n: int) -> bool:
     )
 
 
-def decode_frame(payload: bytes | str) -> MocapFrame | PayloadError:
-    """Payload bytes -> MocapFrame, or PayloadError for malformed JSON, a wrong version or a bad field."""
-    try:
-        doc = json.loads(payload)
-    except (ValueError, UnicodeDecodeError) as exc:
-        return PayloadError("", f"not JSON: {exc}")
-    if not isinstance(doc, dict):
-        return PayloadError("", f"expected a JSON object, found {type(doc).__name__}")
-    if doc.get("v") != PAYLOAD_VERSION:
-        return PayloadError("v", f"unsupported payload version {doc.get('v')!r} (this reader knows {PAYLOAD_VERSION})")
-    frame = doc.get("frame")
-    if not isinstance(frame, int) or isinstance(frame, bool) or frame < 0:
-        return PayloadError("frame", f"expected a non-negative integer, found {frame!r}")
-    t = doc.get("t")
-    if not isinstance(t, (int, float)) or isinstance(t, bool) or not math.isfinite(t):
-        return PayloadError("t", f"expected a finite number of seconds, found {t!r}")
-    raw_bodies = doc.get("bodies")
-    if not isinstance(raw_bodies, list):
-        return PayloadError("bodies", f"expected a list, found {type(raw_bodies).__name__}")
-    bodies = []
-    for i, b in enumerate(raw_bodies):
-        where = f"bodies[{i}]"
-        if not isinstance(b, dict):
-            return PayloadError(where, "expected an object")
-        name = b.get("name")
-        if not isinstance(name, str) or not name:
-            return PayloadError(f"{where}.name", f"expected a non-empty string, found {name!r}")
-        occluded = b.get("occluded")
-        if not isinstance(occluded, bool):
-            return PayloadError(f"{where}.occluded", f"expected true or false, found {occluded!r}")
-        if occluded:
-            bodies.append(RigidBody(name, None, None))
-            continue
-        p, q = b.get("p"), b.get("q")
-        if not _numbers(p, 3):
-            return PayloadError(f"{where}.p", f"expected [x, y, z] finite numbers, found {p!r}")
-        if not _numbers(q, 4):
-            return PayloadError(f"{where}.q", f"expected [qx, qy, qz, qw] finite numbers, found {q!r}")
-        norm = math.sqrt(sum(v * v for v in q))
-        if abs(norm - 1.0) > 1e-3:
-            return PayloadError(f"{where}.q", f"expected a unit quaternion, found norm {norm:.6f}")
-        bodies.append(RigidBody(name, (float(p[0]), float(p[1]), float(p[2])), tuple(float(v) for v in q)))  # type: ignore[arg-type]
-    return MocapFrame(frame, float(t), tuple(bodies))
+def _error(field: str, reason: str) -> PayloadError:
+    return PayloadError(f"mocap frame {field}: {reason}" if field else f"mocap frame: {reason}")

@@ -17,7 +17,16 @@ Model (deterministic for a given seed):
 - Delivery happens when the owner of the clock calls `deliver_due(now)`, i.e.
   when sim time passes the packet's arrival time; the world does this every
   physics step.
-Conditions can differ per drone (`set_conditions`), e.g. one drone far away.
+Conditions can differ per dongle and per drone (`set_dongle`, `set_conditions`),
+e.g. one drone far away.
+
+Across processes (the radio manager in one, the sim in another), the air is
+the bus key sim/air/<channel>: the radio side registers the mission's drones
+with `register_remote(uri)`, decides loss and arrival time as above, and
+publishes what `take_relayed()` returns (AirPacket, one per delivery, counted
+as delivered when relayed); the sim side feeds each decoded AirPacket to
+`inject`, which delivers it to the local drone when sim time passes its
+arrival time.
 """
 
 from __future__ import annotations
@@ -26,13 +35,15 @@ import heapq
 import itertools
 import math
 import random
+import struct
 import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from drivers.crtp import CrtpPacket
 from drivers.link import Link, LinkStats, RadioDriver
-from drivers.uri import BROADCAST_ADDRESS, RadioUri, parse_radio_uri
+from drivers.uri import BROADCAST_ADDRESS, DATA_RATES, MAX_CHANNEL, RadioUri, parse_radio_uri
+from groundstation.bus.codec import PayloadError
 from groundstation.errors import InputError
 
 DEFAULT_PACKETS_PER_S: Mapping[str, float] = {"2M": 1000.0, "1M": 500.0, "250K": 125.0}
@@ -86,6 +97,44 @@ class _Counters:
 
 Receiver = Callable[[bytes], None]
 
+AIR_PACKET_VERSION = 1
+_AIR_HEADER = "<BBBQd"  # version, channel, data rate index, address, arrival time
+
+
+@dataclass(frozen=True)
+class AirPacket:
+    """One delivery on the mocked air, as it travels between processes on sim/air/<channel>.
+
+    Wire form (little-endian): u8 version 1, u8 channel, u8 data rate (0 250K, 1 1M, 2 2M),
+    u64 destination address (40 bits used), f64 arrival time (sim s), then the CRTP
+    frame (header byte + payload, 1-31 bytes).
+    """
+
+    channel: int
+    datarate: str
+    address: int
+    arrival: float
+    raw: bytes
+
+    def encode(self) -> bytes:
+        rate = DATA_RATES.index(self.datarate)
+        return struct.pack(_AIR_HEADER, AIR_PACKET_VERSION, self.channel, rate, self.address, self.arrival) + self.raw
+
+    @classmethod
+    def decode(cls, payload: bytes) -> AirPacket:
+        """Parse the wire form; PayloadError (with the reason) for anything malformed."""
+        size = struct.calcsize(_AIR_HEADER)
+        if len(payload) < size + 1 or len(payload) > size + 31:
+            raise PayloadError(f"AirPacket: expected {size + 1}-{size + 31} bytes, found {len(payload)}")
+        version, channel, rate, address, arrival = struct.unpack_from(_AIR_HEADER, payload)
+        if version != AIR_PACKET_VERSION:
+            raise PayloadError(f"AirPacket.v: unsupported version {version} (this reader knows {AIR_PACKET_VERSION})")
+        if channel > MAX_CHANNEL or rate >= len(DATA_RATES) or address >> 40 or not math.isfinite(arrival):
+            raise PayloadError(
+                f"AirPacket: channel {channel}, data rate index {rate}, address {address:#x} or arrival {arrival} out of range"
+            )
+        return cls(channel, DATA_RATES[rate], address, arrival, bytes(payload[size:]))
+
 
 class RadioMedium:
     """The air: registered receivers, the dongles' transmit queues and the packets in flight."""
@@ -95,14 +144,22 @@ class RadioMedium:
         self._clock = clock
         self._rng = random.Random(self.config.seed)
         self._lock = threading.Lock()
-        self._receivers: dict[tuple[int, str], dict[int, Receiver]] = {}
+        self._receivers: dict[tuple[int, str], dict[int, Receiver | None]] = {}  # None: a remote drone
         self._conditions: dict[int, LinkConditions] = {}
+        self._dongle_conditions: dict[int, LinkConditions] = {}
+        self._dongle_rate: dict[int, float] = {}
         self._busy_until: dict[int, float] = {}
         self._in_flight: list[tuple[float, int, Receiver, bytes, _Counters, float]] = []
+        self._relay: list[tuple[AirPacket, _Counters, float]] = []
+        self._injected = _Counters()  # the links of injected packets count in the radio's process
+        self.unroutable = 0  # injected packets for an address no local drone has
         self._seq = itertools.count()
 
     def register(self, uri: RadioUri | str, receive: Receiver) -> None:
         """Listen on the URI's channel and data rate, at its address and the broadcast address."""
+        self._register(uri, receive)
+
+    def _register(self, uri: RadioUri | str, receive: Receiver | None) -> None:
         radio = parse_radio_uri(uri) if isinstance(uri, str) else uri
         if radio.is_broadcast:
             raise InputError(f"{radio} is the broadcast address; a drone needs its own address", where="uri")
@@ -112,30 +169,32 @@ class RadioMedium:
                 raise InputError(f"two drones share {radio} (channel, data rate and address)", where="uri")
             on_air[radio.address] = receive
 
-    def unregister(self, uri: RadioUri | str) -> None:
-        radio = parse_radio_uri(uri) if isinstance(uri, str) else uri
-        with self._lock:
-            self._receivers.get(radio.air, {}).pop(radio.address, None)
+    def register_remote(self, uri: RadioUri | str) -> None:
+        """A drone that lives in another process: its deliveries wait in `take_relayed` instead of a callable."""
+        self._register(uri, None)
 
     def set_conditions(self, address: int, conditions: LinkConditions) -> None:
-        """Conditions for deliveries to the drone with this address (others keep the default)."""
+        """Conditions for deliveries to the drone with this address (overrides its dongle's and the default)."""
         with self._lock:
             self._conditions[address] = conditions
 
-    @property
-    def in_flight(self) -> int:
-        """Packets transmitted and not yet delivered."""
-        return len(self._in_flight)
-
-    def next_arrival(self) -> float | None:
+    def set_dongle(
+        self, dongle: int, *, packets_per_s: float | None = None, conditions: LinkConditions | None = None
+    ) -> None:
+        """One dongle's own packet budget and link conditions (a mission's `radios:` entry)."""
+        if packets_per_s is not None and not (isinstance(packets_per_s, (int, float)) and packets_per_s > 0):
+            raise InputError(f"expected a positive packet rate, found {packets_per_s!r}", where=f"radios[{dongle}].packets_per_s")
         with self._lock:
-            return self._in_flight[0][0] if self._in_flight else None
+            if packets_per_s is not None:
+                self._dongle_rate[dongle] = float(packets_per_s)
+            if conditions is not None:
+                self._dongle_conditions[dongle] = conditions
 
     def transmit(self, radio: RadioUri, raw: bytes, counters: _Counters) -> bool:
         """Put one packet on the air from `radio`'s dongle; False when the dongle's queue is over budget."""
         with self._lock:
             now = self._clock()
-            airtime = 1.0 / self.config.packets_per_s[radio.datarate]
+            airtime = 1.0 / self._dongle_rate.get(radio.dongle, self.config.packets_per_s[radio.datarate])
             depart = max(now, self._busy_until.get(radio.dongle, now))
             if depart - now > self.config.max_queue_s + 1e-9:  # tolerance: busy_until accumulates air times
                 counters.dropped += 1
@@ -146,21 +205,48 @@ class RadioMedium:
             if radio.address == BROADCAST_ADDRESS:
                 targets = list(on_air.items())
             else:
-                target = on_air.get(radio.address)
-                if target is None:
+                if radio.address not in on_air:
                     counters.lost += 1  # nobody acknowledges: the dongle gives up after its retries
                     return True
-                targets = [(radio.address, target)]
+                targets = [(radio.address, on_air[radio.address])]
             for address, receive in targets:
-                cond = self._conditions.get(address, self.config.conditions)
+                cond = self._conditions.get(address) or self._dongle_conditions.get(radio.dongle, self.config.conditions)
                 if self._rng.random() < cond.loss:
                     counters.lost += 1
                     continue
                 delay = cond.latency_s + (self._rng.gauss(0.0, cond.jitter_s) if cond.jitter_s > 0 else 0.0)
                 arrival = max(depart + airtime + max(delay, 0.0), counters.last_arrival.get(address, now))
                 counters.last_arrival[address] = arrival
-                heapq.heappush(self._in_flight, (arrival, next(self._seq), receive, raw, counters, now))
+                if receive is None:
+                    self._relay.append((AirPacket(radio.channel, radio.datarate, address, arrival, raw), counters, now))
+                else:
+                    heapq.heappush(self._in_flight, (arrival, next(self._seq), receive, raw, counters, now))
             return True
+
+    def take_relayed(self) -> list[AirPacket]:
+        """The deliveries to remote drones since the last call (to publish on sim/air/<channel>)."""
+        with self._lock:
+            relay, self._relay = self._relay, []
+            for packet, counters, sent_at in relay:
+                self._count_delivery(counters, packet.arrival - sent_at)
+        return [packet for packet, _, _ in relay]
+
+    def inject(self, packet: AirPacket) -> bool:
+        """A delivery decided by a remote radio: hand it to the local drone when sim time passes its arrival."""
+        with self._lock:
+            receive = self._receivers.get((packet.channel, packet.datarate), {}).get(packet.address)
+            if receive is None:
+                self.unroutable += 1
+                return False
+            entry = (packet.arrival, next(self._seq), receive, packet.raw, self._injected, packet.arrival)
+            heapq.heappush(self._in_flight, entry)
+            return True
+
+    @staticmethod
+    def _count_delivery(counters: _Counters, latency: float) -> None:
+        counters.delivered += 1
+        counters.latency_sum += latency
+        counters.latency_max = max(counters.latency_max, latency)
 
     def deliver_due(self, now: float) -> int:
         """Hand every packet whose arrival time is <= now to its receiver; returns how many."""
@@ -168,10 +254,7 @@ class RadioMedium:
         with self._lock:
             while self._in_flight and self._in_flight[0][0] <= now:
                 arrival, _, receive, raw, counters, sent_at = heapq.heappop(self._in_flight)
-                latency = arrival - sent_at
-                counters.delivered += 1
-                counters.latency_sum += latency
-                counters.latency_max = max(counters.latency_max, latency)
+                self._count_delivery(counters, arrival - sent_at)
                 due.append((receive, raw))
         for receive, raw in due:  # outside the lock: a receiver may transmit in reply
             receive(raw)
@@ -194,7 +277,8 @@ class MockLink(Link):
         return self._medium.transmit(self.radio, packet.to_bytes(), self._counters)
 
     def stats(self) -> LinkStats:
-        c = self._counters
+        with self._medium._lock:  # the world's thread updates deliveries under the same lock
+            c = _Counters(**{k: v for k, v in vars(self._counters).items() if k != "last_arrival"})
         return LinkStats(
             uri=self.uri,
             sent=c.sent,

@@ -43,7 +43,13 @@ robots:
   cf11: {uri: radio://1/90/2M/E7E7E7E70B, initial_position: [1.5, 1.2, 0.0], group: blue}
   cf12: {uri: radio://1/90/2M/E7E7E7E70C, initial_position: [0.9, 1.2, 0.0], group: blue}
 
-planner: {}                 # CVaR avoidance of the other group's tracks: the planner's defaults
+planner:                    # groundstation.planner.PlannerConfig (docs/planner.md); unset keys keep its defaults
+  samples: 1024
+  horizon: 15
+  dt: 0.1
+  agent_radius: 0.2
+  dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
+  collision: {potential: cvar, alpha: 0.9}   # uncertainty-aware avoidance of what mocap tracks
 
 phases:
   - name: form

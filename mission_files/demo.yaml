@@ -26,7 +26,10 @@ robots:
   cf5: {uri: radio://0/80/2M/E7E7E7E705, initial_position: [-0.600, -1.039, 0.0]}
   cf6: {uri: radio://0/80/2M/E7E7E7E706, initial_position: [0.600, -1.039, 0.0]}
 
-planner: {}
+planner:                    # groundstation.planner.PlannerConfig (docs/planner.md); unset keys keep its defaults
+  samples: 512              # a light setting for a first run on a laptop
+  horizon: 15
+  dt: 0.1
 
 phases:
   - name: circle

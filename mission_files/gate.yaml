@@ -24,7 +24,13 @@ robots:
   cf3: {uri: radio://0/80/2M/E7E7E7E703, initial_position: [-3.3, 0.0, 0.0]}
   cf4: {uri: radio://0/80/2M/E7E7E7E704, initial_position: [-4.6, 0.0, 0.0]}
 
-planner: {}
+planner:                    # groundstation.planner.PlannerConfig (docs/planner.md); unset keys keep its defaults
+  samples: 1024
+  horizon: 15
+  dt: 0.1
+  agent_radius: 0.2
+  dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
+  collision: {potential: cvar, alpha: 0.9}   # uncertainty-aware avoidance of what mocap tracks
 
 # The triangle has a 3.5 m side and points along +x: 4 drones spread in it about 2 m apart.
 phases:

@@ -43,7 +43,13 @@ robots:                     # on a circle of radius 2.2 m, as in aero.yaml
   cf14: {uri: radio://2/100/2M/E7E7E7E70E, initial_position: [1.472, -1.635, 0.0]}
   cf15: {uri: radio://2/100/2M/E7E7E7E70F, initial_position: [2.010, -0.895, 0.0]}
 
-planner: {}
+planner:                    # groundstation.planner.PlannerConfig (docs/planner.md); unset keys keep its defaults
+  samples: 1024             # K, the runtime's swarm setting
+  horizon: 15               # H
+  dt: 0.1                   # = 1 / clock.planner_hz
+  agent_radius: 0.2
+  dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
+  collision: {potential: distance}
 
 phases:
   - name: A

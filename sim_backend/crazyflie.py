@@ -4,8 +4,10 @@
 - High-level takeoff / land / go_to run smooth 7th-order trajectories
   (`sim_backend.trajectory`); a land to the floor ends with the motors off.
 - Low-level setpoints (full-state, position, velocity-world) have priority over
-  the high-level commander until notify-setpoints-stop; then the high-level
-  commander hovers where the drone is and takes go_to / land again.
+  the high-level commander until notify-setpoints-stop; then (once the last
+  setpoint's remain-valid time is over, or at once when a high-level command
+  follows) the high-level commander hovers where the drone is and takes
+  go_to / land again.
 - Commander watchdog on low-level setpoints: none for 0.5 s -> hold position;
   none for 2 s -> land and disarm (the firmware levels out at 0.5 s and cuts
   the motors at 2 s; holding and landing is the behaviour the brief asks of
@@ -171,7 +173,10 @@ class VirtualCrazyflie:
         yaw: float = 0.0,
         config: CrazyflieConfig | None = None,
     ) -> None:
-        if len(initial_position) != 3 or not all(math.isfinite(float(v)) for v in initial_position):
+        numbers = isinstance(initial_position, (tuple, list)) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in initial_position
+        )
+        if not (numbers and len(initial_position) == 3):
             raise InputError(f"expected [x, y, z] in metres, found {initial_position!r}", where=f"{name}.initial_position")
         self.name = name
         self.radio: RadioUri = parse_radio_uri(uri, where=f"{name}.uri")
@@ -271,12 +276,11 @@ class VirtualCrazyflie:
         self._cut_motors()
 
     def reboot(self) -> None:
-        """Power cycle: clears the emergency lock and all commander state (the drone stays where it is)."""
+        """Power cycle: motors off, the emergency lock and all commander state cleared (a crash stays)."""
+        self._cut_motors()
         self.locked = False
         self.group_mask = 0
         self._setpoint = None
-        self._segment = None
-        self._notify_stop_at = None
 
     def step(self, t: float, dt: float) -> None:
         """Handle the packets that arrived, run the watchdog, then integrate from t to t + dt."""
@@ -366,8 +370,11 @@ class VirtualCrazyflie:
             self.ignored["not in the command's group"] += 1
             return
         if self.mode in (Mode.LOW_LEVEL, Mode.HOLD):
-            self.ignored["low-level setpoints have priority until notify-setpoints-stop"] += 1
-            return
+            if self._notify_stop_at is None:
+                self.ignored["low-level setpoints have priority until notify-setpoints-stop"] += 1
+                return
+            # after notify-setpoints-stop the next high-level command takes over at once
+            self._release_low_level(t)
         if isinstance(msg, Takeoff):
             if self.mode is not Mode.IDLE:
                 self.ignored["takeoff while not landed"] += 1
@@ -410,14 +417,18 @@ class VirtualCrazyflie:
     def _hl_reference(self, t: float) -> Reference:
         return self._segment.at(t) if self._segment is not None else self._current_state_reference()
 
+    def _release_low_level(self, t: float) -> None:
+        """The high-level commander takes over where the drone is and brings it to rest there."""
+        here = self._current_state_reference()
+        self._setpoint = None
+        self._notify_stop_at = None
+        self._start_segment(Segment(t, 1.0, here, here.position, self.yaw), "hovering", disarm=False)
+
     def _watchdog(self, t: float) -> None:
         if self.mode not in (Mode.LOW_LEVEL, Mode.HOLD):
             return
         if self._notify_stop_at is not None and t >= self._notify_stop_at:
-            # the high-level commander takes over where the drone is and brings it to rest there
-            here = self._current_state_reference()
-            self._setpoint = None
-            self._start_segment(Segment(t, 1.0, here, here.position, self.yaw), "hovering", disarm=False)
+            self._release_low_level(t)
             return
         age = t - self._last_setpoint_t
         if self.mode is Mode.LOW_LEVEL and age >= self.config.watchdog_hold_s:
@@ -461,7 +472,7 @@ class VirtualCrazyflie:
         kp = c.position_gain if use_position else 0.0
         p, v, a = self.position, self.velocity, self.acceleration
         cmd = [ref.acceleration[i] + kp * (ref.position[i] - p[i]) + c.velocity_gain * (ref.velocity[i] - v[i]) for i in range(3)]
-        norm = math.sqrt(cmd[0] ** 2 + cmd[1] ** 2 + cmd[2] ** 2)
+        norm = math.hypot(*cmd)
         if norm > c.max_acceleration:
             cmd = [x * c.max_acceleration / norm for x in cmd]
         alpha = 1.0 - math.exp(-dt / c.response_time_s)

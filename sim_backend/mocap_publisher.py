@@ -1,4 +1,4 @@
-"""Puts motion-capture frames on the zenoh bus (key "mocap/frame", payload v1 of drivers.mocap_frame).
+"""Puts motion-capture frames on the zenoh bus (key "mocap/frame", payload v1: drivers.mocap_frame).
 
 The session comes from `groundstation.bus.session.open_session`; the caller owns
 it. Congestion control DROP by default: a stale pose is worth less than a stalled
@@ -7,9 +7,11 @@ sim. BLOCK (block=True) delivers every frame, for tests and recordings.
 
 from __future__ import annotations
 
+import threading
+
 import zenoh
 
-from drivers.mocap_frame import MocapFrame, encode_frame
+from drivers.mocap_frame import MocapFrame
 
 MOCAP_KEY = "mocap/frame"
 
@@ -32,8 +34,17 @@ class MocapPublisher:
         """Whether any subscriber on the network matches the key."""
         return bool(self._publisher.matching_status)
 
+    def wait_for_subscribers(self, timeout: float) -> bool:
+        """Block until a matching subscriber is known (True) or `timeout` seconds pass (False)."""
+        matched = threading.Event()
+        listener = self._publisher.declare_matching_listener(lambda status: matched.set() if status.matching else None)
+        try:
+            return self.has_subscribers or matched.wait(timeout)
+        finally:
+            listener.undeclare()
+
     def publish(self, frame: MocapFrame) -> None:
-        self._publisher.put(encode_frame(frame))
+        self._publisher.put(frame.encode())
         self.published += 1
 
     def close(self) -> None:

@@ -22,7 +22,8 @@ def _check_positive(value: float, where: str) -> None:
 
 
 def _check_point(value: object, where: str) -> Vec2:
-    if not (isinstance(value, (tuple, list)) and len(value) == 2 and all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)):
+    numbers = isinstance(value, (tuple, list)) and all(isinstance(v, (int, float)) and math.isfinite(v) for v in value)
+    if not (numbers and len(value) == 2):
         raise InputError(f"expected [x, y] in metres, found {value!r}", where=where)
     return (float(value[0]), float(value[1]))
 

@@ -3,9 +3,10 @@
 Time is sim time, `step_count / physics_hz` (no accumulated rounding). Each step:
 deliver the mocked radio's packets that have arrived, step every drone from t to
 t + dt, then test for crashes at t + dt (EVALUATION.md, "survival"):
-drone-drone closer than 2 r_agent (3-D centre distance; not between two
-drones that are both on the floor), drone-obstacle closer than
+drone-drone closer than r_i + r_j, i.e. 2 r_agent (3-D centre distance; not
+between two drones that are both on the floor), drone-obstacle closer than
 r_agent + r_obstacle (horizontal distance: obstacles are vertical cylinders).
+Every drone has r_agent = config.agent_radius unless added with its own radius.
 A crashed drone's motors stop (it falls to the floor) and it ignores commands;
 each crash is reported once as a CrashEvent.
 
@@ -77,6 +78,7 @@ class World:
         self.radio: RadioMedium | None = RadioMedium(lambda: self.time, radio) if radio is not None else None
         self.step_count = 0
         self.crazyflies: dict[str, VirtualCrazyflie] = {}
+        self.radii: dict[str, float] = {}
         self.obstacles: dict[str, Obstacle] = {}
         self.crash_events: list[CrashEvent] = []
 
@@ -84,9 +86,14 @@ class World:
     def time(self) -> float:
         return self.step_count / self.config.physics_hz
 
-    def add_crazyflie(self, cf: VirtualCrazyflie) -> VirtualCrazyflie:
+    def add_crazyflie(self, cf: VirtualCrazyflie, *, radius: float | None = None) -> VirtualCrazyflie:
+        """Add a drone; `radius` (m) is its collision radius, config.agent_radius by default."""
         if cf.name in self.crazyflies or cf.name in self.obstacles:
             raise InputError(f"a rigid body named {cf.name!r} already exists", where=f"{cf.name}.name")
+        r = self.config.agent_radius if radius is None else radius
+        if not (isinstance(r, (int, float)) and math.isfinite(r) and r > 0):
+            raise InputError(f"expected a positive number, found {radius!r}", where=f"{cf.name}.radius")
+        self.radii[cf.name] = float(r)
         if self.radio is not None:
             self.radio.register(cf.radio, cf.receive)
         self.crazyflies[cf.name] = cf
@@ -122,7 +129,7 @@ class World:
 
     def rigid_bodies(self) -> list[BodyPose]:
         """True poses of what motion capture tracks: every drone and every moving obstacle."""
-        bodies = [BodyPose(cf.name, tuple(cf.position), cf.quaternion) for cf in self.crazyflies.values()]  # type: ignore[arg-type]
+        bodies = [BodyPose(cf.name, (cf.position[0], cf.position[1], cf.position[2]), cf.quaternion) for cf in self.crazyflies.values()]
         t = self.time
         for obstacle in self.obstacles.values():
             if obstacle.moving:
@@ -134,14 +141,14 @@ class World:
         live = [cf for cf in self.crazyflies.values() if not cf.crashed]
         if not live:
             return []
-        r = self.config.agent_radius
+        r = np.array([self.radii[cf.name] for cf in live])
         pos = np.array([cf.position for cf in live])
         airborne = np.array([cf.airborne for cf in live])
         events: list[CrashEvent] = []
         hit: set[int] = set()
         if len(live) > 1:
             dist = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=-1)
-            close = (dist < 2 * r) & (airborne[:, None] | airborne[None, :])
+            close = (dist < r[:, None] + r[None, :]) & (airborne[:, None] | airborne[None, :])
             for i, j in zip(*np.nonzero(np.triu(close, k=1))):
                 events.append(CrashEvent(t, "drone-drone", live[i].name, live[j].name, float(dist[i, j])))
                 hit.update((int(i), int(j)))
@@ -150,7 +157,7 @@ class World:
             centres = np.array([o.position(t) for o in obstacles])
             radii = np.array([o.radius for o in obstacles])
             dist = np.linalg.norm(pos[:, None, :2] - centres[None, :, :], axis=-1)
-            for i, k in zip(*np.nonzero(dist < r + radii[None, :])):
+            for i, k in zip(*np.nonzero(dist < r[:, None] + radii[None, :])):
                 events.append(CrashEvent(t, "drone-obstacle", live[i].name, obstacles[k].name, float(dist[i, k])))
                 hit.add(int(i))
         for i in hit:

@@ -1,12 +1,14 @@
-"""The mocked Crazyradio on a manual clock: addressing, broadcast, sim-clock delivery, loss, latency, budget, URIs."""
+"""The mocked Crazyradio on a manual clock: addressing, broadcast, sim-clock delivery, loss, latency, budget,
+the air between processes, URIs."""
 
 from __future__ import annotations
 
 import pytest
 
 from drivers.crtp import PositionSetpoint, StopSetpoint, decode
-from drivers.mock_radio import LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
+from drivers.mock_radio import AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
 from drivers.uri import parse_link_uri, parse_radio_uri, parse_udp_uri
+from groundstation.bus.codec import PayloadError
 from groundstation.errors import InputError
 
 
@@ -192,3 +194,53 @@ def test_link_conditions_and_config_are_validated():
         LinkConditions(latency_s=-1)
     with pytest.raises(InputError, match="radio.packets_per_s.2M"):
         MockRadioConfig(packets_per_s={"2M": 0, "1M": 1, "250K": 1})
+
+
+def test_air_packets_carry_remote_deliveries_between_two_media():
+    """The radio manager's medium (drones registered remote) and the sim's medium (drones local), as in two
+    processes joined by sim/air/<channel>: loss and arrival are decided once, on the radio side."""
+    radio_clock, radio_air, radio_driver, _ = _air(MockRadioConfig(LinkConditions(latency_s=0.004)))
+    for uri in ("radio://0/80/2M/E7E7E7E701", "radio://0/80/2M/E7E7E7E702"):
+        radio_air.register_remote(uri)
+    sim_clock, sim_air, _, inbox = _air(None, {"cf1": "radio://0/80/2M/E7E7E7E701", "cf2": "radio://0/80/2M/E7E7E7E702"})
+    link = radio_driver.connect("radio://0/80/2M/FFE7E7E7E7")
+    link.send(PositionSetpoint(1, 2, 3).encode())
+    relayed = radio_air.take_relayed()
+    assert [(p.channel, p.datarate, p.address) for p in relayed] == [(80, "2M", 0xE7E7E7E701), (80, "2M", 0xE7E7E7E702)]
+    assert radio_air.take_relayed() == [] and link.stats().delivered == 2
+    for packet in relayed:
+        wire = packet.encode()
+        assert AirPacket.decode(wire) == packet
+        assert sim_air.inject(AirPacket.decode(wire))
+    sim_air.deliver_due(0.004)
+    assert inbox == {"cf1": [], "cf2": []}  # arrival is 1 ms air time + 4 ms latency after sending
+    sim_air.deliver_due(0.005)
+    assert inbox["cf1"] == inbox["cf2"] == [PositionSetpoint(1, 2, 3).encode().to_bytes()]
+    assert not sim_air.inject(AirPacket(80, "2M", 0xE7E7E7E777, 0.0, b"\x7c\x00")) and sim_air.unroutable == 1
+
+
+@pytest.mark.parametrize(
+    ("wire", "words"),
+    [
+        (b"\x01\x50", "expected 20-50 bytes"),
+        (b"\x02\x50\x02" + bytes(16) + b"\x7c\x00", "unsupported version 2"),
+        (b"\x01\xff\x02" + bytes(16) + b"\x7c\x00", "out of range"),
+        (b"\x01\x50\x07" + bytes(16) + b"\x7c\x00", "out of range"),
+    ],
+)
+def test_malformed_air_packets_raise_payload_errors(wire, words):
+    with pytest.raises(PayloadError, match=words):
+        AirPacket.decode(wire)
+
+
+def test_a_dongle_can_have_its_own_budget_and_conditions():
+    drones = {"cf1": "radio://0/80/2M/E7E7E7E701", "cf2": "radio://1/90/2M/E7E7E7E702"}
+    clock, medium, driver, inbox = _air(MockRadioConfig(LinkConditions(latency_s=0.0), max_queue_s=0.05), drones)
+    medium.set_dongle(1, packets_per_s=100.0, conditions=LinkConditions(loss=1.0))
+    fast, slow = driver.connect(drones["cf1"]), driver.connect(drones["cf2"])
+    assert sum(slow.send(StopSetpoint().encode()) for _ in range(20)) == 6  # 10 ms per packet, 50 ms of queue
+    assert sum(fast.send(StopSetpoint().encode()) for _ in range(20)) == 20
+    medium.deliver_due(1.0)
+    assert (len(inbox["cf1"]), len(inbox["cf2"]), slow.stats().lost) == (20, 0, 6)
+    with pytest.raises(InputError, match=r"radios\[1\].packets_per_s"):
+        medium.set_dongle(1, packets_per_s=0)

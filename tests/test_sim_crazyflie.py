@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import random
 
 import pytest
 
@@ -120,6 +121,21 @@ def test_low_level_setpoints_are_tracked_and_take_priority_over_high_level():
     link.send(GoTo(1.0, 0.5, 1.0, 0.0, 1.0).encode())
     world.run_for(1.5)
     assert _dist(cf.position, (1.0, 0.5, 1.0)) < 0.02
+
+
+def test_notify_setpoints_stop_hands_over_after_the_remain_valid_time_or_at_the_next_command():
+    world, (cf,), (link,) = _setup()
+    _stream(world, link, PositionSetpoint(0.0, 0.0, 1.0), 3.0)
+    link.send(NotifySetpointsStop(300).encode())
+    world.run_for(0.25)
+    assert cf.status == "streaming"  # the last setpoint stays valid for 300 ms
+    world.run_for(0.1)
+    assert cf.status == "hovering"
+    _stream(world, link, PositionSetpoint(0.0, 0.0, 1.2), 1.0)
+    link.send(NotifySetpointsStop(1000).encode())
+    link.send(Land(0.0, 2.0).encode())  # a high-level command right after takes over at once
+    world.run_for(0.1)
+    assert cf.status == "landing"
 
 
 def test_watchdog_holds_after_half_a_second_and_lands_after_two():
@@ -266,3 +282,18 @@ def test_bad_configuration_and_positions_are_input_errors():
         VirtualCrazyflie("cf9", (0.0, float("nan"), 0.0))
     with pytest.raises(InputError, match="cf9.uri"):
         VirtualCrazyflie("cf9", (0.0, 0.0, 0.0), uri="radio://0/300/2M/E7E7E7E701")
+
+
+def test_random_frames_never_break_the_firmware():
+    rng = random.Random(2)
+    world, (cf,), _ = _setup()
+    headers = [0x7C, 0x7D, 0x8C, 0x6C, 0x6D, 0x9D, 0xFF]
+    for k in range(3000):
+        size = rng.randrange(0, 31)
+        head = bytes([rng.choice(headers)]) if k % 2 else b""
+        cf.receive(head + bytes(rng.randrange(256) for _ in range(size)))
+        if k % 50 == 0:
+            world.step()
+    world.run_for(1.0)
+    assert cf.packets_received == 3000
+    assert sum(cf.rejected.values()) > 1000  # and the rest was handled without an exception

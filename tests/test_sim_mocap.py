@@ -5,12 +5,12 @@ from __future__ import annotations
 import json
 import math
 import queue
-import threading
 
 import numpy as np
 import pytest
 
-from drivers.mocap_frame import MocapFrame, PayloadError, RigidBody, decode_frame, encode_frame
+from drivers.mocap_frame import MocapFrame, RigidBody
+from groundstation.bus.codec import PayloadError
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
 from groundstation.errors import InputError
 from sim_backend.crazyflie import VirtualCrazyflie
@@ -105,10 +105,10 @@ def test_payload_round_trips():
         0.35,
         (RigidBody("cf1", (1.0, -2.0, 0.5), (0.0, 0.0, 0.6, 0.8)), RigidBody("cf2", None, None)),
     )
-    payload = encode_frame(frame)
+    payload = frame.encode()
     doc = json.loads(payload)
     assert doc["v"] == 1 and doc["bodies"][1] == {"name": "cf2", "p": None, "q": None, "occluded": True}
-    assert decode_frame(payload) == frame
+    assert MocapFrame.decode(payload) == frame
 
 
 @pytest.mark.parametrize(
@@ -128,9 +128,10 @@ def test_payload_round_trips():
     ],
 )
 def test_malformed_payloads_are_rejected_with_the_field(payload, field, words):
-    result = decode_frame(payload)
-    assert isinstance(result, PayloadError)
-    assert result.field == field and words in result.reason
+    with pytest.raises(PayloadError) as err:
+        MocapFrame.decode(payload)
+    assert err.value.reason.startswith(f"mocap frame {field}:" if field else "mocap frame:")
+    assert words in err.value.reason
 
 
 def test_frames_arrive_over_a_real_zenoh_session_on_loopback():
@@ -141,18 +142,15 @@ def test_frames_arrive_over_a_real_zenoh_session_on_loopback():
         received: queue.Queue[bytes] = queue.Queue()
         tracker_side.declare_subscriber(MOCAP_KEY, lambda sample: received.put(sample.payload.to_bytes()))
         publisher = MocapPublisher(sim_side, block=True)
-        matched = threading.Event()
-        listener = publisher._publisher.declare_matching_listener(lambda status: matched.set() if status.matching else None)
-        assert publisher.has_subscribers or matched.wait(10.0), "the subscriber never became visible to the publisher"
+        assert publisher.wait_for_subscribers(10.0), "the subscriber never became visible to the publisher"
         world = _world()
         emitter = MocapEmitter(MocapConfig(seed=2))
         sent = _collect(world, emitter, 0.5)
         for frame in sent:
             publisher.publish(frame)
-        got = [decode_frame(received.get(timeout=5.0)) for _ in sent]
+        got = [MocapFrame.decode(received.get(timeout=5.0)) for _ in sent]
         assert [f.frame for f in got] == [f.frame for f in sent]
         assert got[-1].body("cf1").position == pytest.approx(sent[-1].body("cf1").position, abs=1e-6)
-        listener.undeclare()
         publisher.close()
     finally:
         close_quietly(tracker_side)

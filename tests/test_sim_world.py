@@ -118,3 +118,18 @@ def test_rigid_bodies_are_the_drones_and_the_moving_obstacles():
     assert set(bodies) == {"cf1", "cf2", "walker"}
     assert bodies["walker"].position == pytest.approx((5.0 + math.sin(0.5), -5.0, world.config.obstacle_marker_z))
     assert bodies["cf2"].quaternion == (0.0, 0.0, 0.0, 1.0)
+
+
+def test_a_drone_can_have_its_own_collision_radius():
+    world = World(radio=MockRadioConfig())
+    small = [
+        world.add_crazyflie(VirtualCrazyflie(f"s{i}", (0.3 * i, 0.0, 1.0), uri=f"radio://0/80/2M/E7E7E7E70{i}"), radius=0.1)
+        for i in range(2)
+    ]
+    world.add_crazyflie(VirtualCrazyflie("big", (5.0, 0.0, 1.0), uri="radio://0/80/2M/E7E7E7E709"))
+    world.add_crazyflie(VirtualCrazyflie("big2", (5.3, 0.0, 1.0), uri="radio://0/80/2M/E7E7E7E708"))
+    events = world.step()  # all four start 1 m up and 0.3 m apart in pairs: only the 0.2 m pair collides
+    assert [(e.drone, e.other) for e in events] == [("big", "big2")]
+    assert not any(cf.crashed for cf in small)
+    with pytest.raises(InputError, match="s9.radius"):
+        world.add_crazyflie(VirtualCrazyflie("s9", (9.0, 9.0, 0.0), uri="radio://0/80/2M/E7E7E7E7A9"), radius=-1.0)

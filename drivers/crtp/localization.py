@@ -16,8 +16,8 @@ import struct
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from drivers.crtp.packet import MAX_PAYLOAD, CrtpPacket, CrtpPort, DecodeError, error, unpack_exact
 from drivers.crtp.emergency import LOCALIZATION_EMERGENCY_STOP, EmergencyStop
+from drivers.crtp.packet import MAX_PAYLOAD, CrtpPacket, CrtpPort, DecodeError, error, unpack_exact
 from drivers.crtp.quaternion import compress_quaternion, decompress_quaternion
 
 POSITION_CHANNEL = 0

@@ -158,6 +158,17 @@ def _to_json(value: Any) -> Any:
     return value
 
 
+def _same(a: Any, b: Any) -> bool:
+    """Equality that compares arrays by value, also inside tuples and dicts."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return isinstance(a, np.ndarray) and isinstance(b, np.ndarray) and np.array_equal(a, b)
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return a == b
+
+
 _R = TypeVar("_R", bound="Record")
 
 
@@ -191,14 +202,7 @@ class Record:
     def __eq__(self, other: object) -> bool:
         if type(other) is not type(self):
             return NotImplemented
-        for field in self._field_types():
-            a, b = getattr(self, field), getattr(other, field)
-            if isinstance(a, np.ndarray):
-                if not np.array_equal(a, b):
-                    return False
-            elif a != b:
-                return False
-        return True
+        return all(_same(getattr(self, f), getattr(other, f)) for f in self._field_types())
 
     __hash__ = None  # type: ignore[assignment]  # arrays inside: not hashable
 

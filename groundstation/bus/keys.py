@@ -14,7 +14,7 @@ from __future__ import annotations
 import re
 
 NAME_PATTERN = r"[A-Za-z][A-Za-z0-9_-]{0,62}"
-RESERVED_NAMES = frozenset({"alive"})
+RESERVED_NAMES = frozenset({"alive", "state", "plan", "setpoint"})  # the fixed chunks under swarm/
 _NAME_RE = re.compile(NAME_PATTERN)
 
 # Data path (docs/bus.md "The data path").

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, TypeVar
@@ -39,32 +40,43 @@ class _Server(Generic[Q]):
         self._lock = threading.Lock()
 
     def __call__(self, query: zenoh.Query) -> None:
-        key = "?"
         try:
             key = str(query.key_expr)
-            request = None
-            if self.request_type is not None:
-                if query.payload is None:
-                    query.reply_err(f"{self.request_type.__name__}: the query carries no payload".encode())
-                    return
-                try:
-                    request = self.request_type.decode(query.payload.to_bytes())
-                except PayloadError as exc:
-                    query.reply_err(exc.reason.encode())
-                    return
-            reply = self.handler(key, request)
-            # a reply needs a concrete key: ours, unless we serve a wildcard (then the one asked for)
-            query.reply(self.key_expr if "*" not in self.key_expr else key, reply.encode())
-        except Exception as exc:  # nothing may escape into zenoh's thread
+            payload = query.payload.to_bytes() if query.payload is not None else None
+            reply, error = self._answer(key, payload)
+            if reply is not None:
+                # a reply needs a concrete key: ours, unless we serve a wildcard (then the one asked for)
+                query.reply(self.key_expr if "*" not in self.key_expr else key, reply)
+            else:
+                query.reply_err(error.encode())
+        except Exception as exc:  # nothing may escape into zenoh's thread (the query may be finalised already)
+            self.logger.error("queryable %s could not reply: %s: %s", self.key_expr, type(exc).__name__, exc)
+
+    def _answer(self, key: str, payload: bytes | None) -> tuple[bytes | None, str]:
+        """(reply bytes, "") or (None, error).
+
+        A failure is logged as text, not with exc_info: a log handler that kept the traceback would keep the
+        calling frame, and with it the query, alive, and zenoh finalises a query (ends the caller's get) only
+        when the query is dropped.
+        """
+        request = None
+        if self.request_type is not None:
+            if payload is None:
+                return None, f"{self.request_type.__name__}: the query carries no payload"
+            try:
+                request = self.request_type.decode(payload)
+            except PayloadError as exc:
+                return None, exc.reason
+        try:
+            return self.handler(key, request).encode(), ""
+        except Exception as exc:
             with self._lock:
                 first = key not in self._failed
                 self._failed.add(key)
             if first:
-                self.logger.exception("queryable %s failed on %s (further failures are not logged)", self.key_expr, key)
-            try:
-                query.reply_err(f"internal error: {type(exc).__name__}: {exc}".encode())
-            except Exception:  # the query may already be finalised
-                pass
+                self.logger.error("queryable %s failed on %s (further failures are not logged):\n%s",
+                                  self.key_expr, key, traceback.format_exc())
+            return None, f"internal error: {type(exc).__name__}: {exc}"
 
 
 def serve(session: zenoh.Session, key_expr: str, request_type: type[Q] | None,

@@ -3,8 +3,9 @@
 Each raises SchemaError(path, message) at the first problem it finds. The
 pattern and planner checks hand their sections to the code that will use them
 (groundstation.patterns.build_pattern, groundstation.planner.PlannerConfig),
-imported only here, so that a mission is checked by exactly the rules it will
-run under.
+so that a mission is checked by exactly the rules it will run under. They are
+imported inside the checks: importing groundstation.mission (for its types)
+does not pull in torch, loading a mission does.
 """
 
 from __future__ import annotations
@@ -12,10 +13,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
+from drivers.uri import BROADCAST_ADDRESS
 from groundstation.bus.keys import RESERVED_NAMES
 from groundstation.errors import InputError
 from groundstation.mission.declarative import SchemaError, format_path
-from groundstation.mission.schema import (BROADCAST_ADDRESS, BUILTIN_ROBOT_TYPES, Mission, Phase, Radio, RadioLink,
+from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, Mission, Phase, Radio, RadioLink,
                                           TimeoutTrigger, Vec4, WaypointTrigger)
 
 
@@ -60,7 +62,7 @@ def check_clock(m: Mission) -> None:
 
 
 def check_names(m: Mission) -> None:
-    for section, names in (("robots", m.robots), ("groups", m.groups), ("robot_types", m.robot_types)):
+    for section, names in (("robots", m.robots), ("groups", m.groups)):
         for name in names:
             if name in RESERVED_NAMES:
                 raise SchemaError((section, name), f"{name!r} is reserved (a fixed chunk of the bus keys); choose another name")
@@ -98,7 +100,8 @@ def check_robots(m: Mission) -> None:
             raise SchemaError(where + ("type",), f"unknown robot type {robot.type!r}; known: {', '.join(types)}")
         uri = robot.radio_uri
         if uri.address == BROADCAST_ADDRESS:
-            raise SchemaError(where + ("uri",), f"address {BROADCAST_ADDRESS} is the broadcast address; give each drone its own")
+            raise SchemaError(where + ("uri",), f"address {BROADCAST_ADDRESS:010X} is the broadcast address; "
+                                                "give each drone its own")
         link = radios.get(uri.dongle)
         if link is None:
             raise SchemaError(where + ("uri",), f"dongle {uri.dongle} is not among drivers.radio.radios "
@@ -229,12 +232,8 @@ def _check_placement(m: Mission, phase: Phase, where: tuple) -> None:
 
 def _check_patterns(m: Mission, phase: Phase, where: tuple) -> None:
     """Build each group's pattern with the pattern library and check that it stays inside the arena."""
-    try:
-        from groundstation.patterns import build_pattern
-    except ModuleNotFoundError as exc:  # the patterns package is optional only while it is being written
-        if exc.name != "groundstation.patterns":
-            raise
-        return
+    from groundstation.patterns import build_pattern
+
     box = m.arena.box
     for group in m.group_names:
         part = phase.for_group(group)
@@ -245,18 +244,22 @@ def _check_patterns(m: Mission, phase: Phase, where: tuple) -> None:
                                     where=format_path(desc_where))
         except InputError as exc:
             raise _from_input_error(exc, desc_where) from None
-        placements = [((), (0.0, 0.0))] if part.centre is None and part.path is None else (
-            [(("centre",), part.centre)] if part.centre is not None else
-            [(("path", k), point) for k, point in enumerate(part.path or ())])
-        for suffix, (cx, cy) in placements:
-            xmin, ymin, xmax, ymax = pattern.bounds
+        # where the pattern sits (an offset from its own geometry), and which field put it there
+        placed_by = where + ("groups", group) if own is not None and (own.centre or own.path) else where
+        if part.path is not None:
+            placements = [(placed_by + ("path", k), point) for k, point in enumerate(part.path)]
+        elif part.centre is not None:
+            placements = [(placed_by + ("centre",), part.centre)]
+        else:
+            placements = [(desc_where, (0.0, 0.0))]
+        xmin, ymin, xmax, ymax = pattern.bounds
+        n = len(m.group_members(group))
+        for field, (cx, cy) in placements:
             reach = (xmin + cx, ymin + cy, xmax + cx, ymax + cy)
             if not (box[0] <= reach[0] and box[1] <= reach[1] and reach[2] <= box[2] and reach[3] <= box[3]):
-                placed_where = (where + ("groups", group) if own is not None and (own.centre or own.path) else where)
-                raise SchemaError(placed_where + (suffix or ("pattern",)),
-                                  f"the pattern reaches x {reach[0]:.2f}..{reach[2]:.2f}, y {reach[1]:.2f}..{reach[3]:.2f} m "
-                                  f"(group {group!r}, {len(m.group_members(group))} drones), outside the arena "
-                                  f"x {box[0]:g}..{box[2]:g}, y {box[1]:g}..{box[3]:g} m")
+                raise SchemaError(field, f"the pattern reaches x {reach[0]:.2f}..{reach[2]:.2f}, y {reach[1]:.2f}.."
+                                         f"{reach[3]:.2f} m (group {group!r}, {n} drone{'' if n == 1 else 's'}), "
+                                         f"outside the arena x {box[0]:g}..{box[2]:g}, y {box[1]:g}..{box[3]:g} m")
 
 
 def check_events(m: Mission) -> None:
@@ -275,12 +278,8 @@ def check_events(m: Mission) -> None:
 
 def check_planner(m: Mission) -> None:
     """Hand the planner section to PlannerConfig.from_mapping, the class that will run it."""
-    try:
-        from groundstation.planner import PlannerConfig
-    except ImportError as exc:  # the planner package is optional only while it is being written
-        if exc.name != "groundstation.planner":
-            raise
-        return
+    from groundstation.planner import PlannerConfig
+
     try:
         PlannerConfig.from_mapping(m.planner, where="planner")
     except InputError as exc:

@@ -67,6 +67,7 @@ class Spec:
     min_items: int | None = None
     from_key: bool = False  # filled from the mapping key this record sits under (robots: name -> {...})
     internal: bool = False  # set by the loader, never read from the file
+    shown_as: str | None = None  # how docs/missions.md names the type, where the annotation says little (Any)
 
 
 def spec(default: Any = MISSING, *, default_factory: Callable[[], Any] | Any = MISSING, doc: str, **rules: Any) -> Any:
@@ -131,7 +132,7 @@ def _union_records(tp: Any) -> tuple[type, ...] | None:
     return None
 
 
-def expected(tp: Any, rules: Spec | None = None) -> str:
+def expected(tp: Any) -> str:
     """How to describe a value of annotation `tp` to a person ("a list of 3 numbers")."""
     origin, args = typing.get_origin(tp), typing.get_args(tp)
     if tp is bool:
@@ -163,6 +164,9 @@ def expected(tp: Any, rules: Spec | None = None) -> str:
 
 
 def _plural(tp: Any) -> str:
+    args = typing.get_args(tp)
+    if typing.get_origin(tp) is tuple and args and args[-1] is not Ellipsis and len(set(args)) == 1:
+        return f"lists of {len(args)} {_plural(args[0])}"
     return {bool: "true/false values", int: "whole numbers", float: "numbers", str: "texts", Any: "values"}.get(
         tp, "mappings" if _is_record(tp) or _union_records(tp) else f"({expected(tp)})")
 

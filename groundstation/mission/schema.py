@@ -11,10 +11,10 @@ events, ...) are in groundstation.mission.checks.
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
-from typing import Any, Literal, NamedTuple, Union
+from typing import Any, Literal, Union
 
+from drivers.uri import RadioUri, parse_radio_uri
 from groundstation.bus.keys import DEFAULT_GROUP, NAME_PATTERN
 from groundstation.mission.declarative import spec
 
@@ -23,27 +23,10 @@ Vec3 = tuple[float, float, float]
 Vec4 = tuple[float, float, float, float]
 
 NAME_HINT = "a name: a letter followed by letters, digits, '_' or '-'"
-URI_PATTERN = r"radio://(\d{1,2})/(\d{1,3})/(250K|1M|2M)/([0-9A-Fa-f]{10})"
+# Stricter than cflib (drivers.uri): a mission names channel, datarate and the full address of every drone.
+URI_PATTERN = r"radio://\d{1,2}/\d{1,3}/(250K|1M|2M)/[0-9A-Fa-f]{10}"
 URI_HINT = "a Crazyflie radio URI like radio://0/80/2M/E7E7E7E701 (dongle/channel/datarate/10 hex digits)"
-BROADCAST_ADDRESS = "FFE7E7E7E7"  # Crazyswarm's broadcast address: no single drone may use it
 PHASE_NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_ .+-]{0,39}"
-
-
-class RadioUri(NamedTuple):
-    """The parts of radio://<dongle>/<channel>/<datarate>/<address>; address upper-case hex."""
-
-    dongle: int
-    channel: int
-    datarate: str
-    address: str
-
-
-def parse_uri(uri: str) -> RadioUri:
-    """RadioUri of a URI that matches URI_PATTERN (the schema checked it); ValueError otherwise."""
-    m = re.fullmatch(URI_PATTERN, uri)
-    if m is None:
-        raise ValueError(f"not a radio URI: {uri!r}")
-    return RadioUri(int(m[1]), int(m[2]), m[3], m[4].upper())
 
 
 # --- arena and clock ----------------------------------------------------------------------------
@@ -149,7 +132,8 @@ class Robot:
 
     @property
     def radio_uri(self) -> RadioUri:
-        return parse_uri(self.uri)
+        """The URI parsed by the radio drivers' own parser (drivers.uri), address as an int."""
+        return parse_radio_uri(self.uri, where=f"robots.{self.name}.uri")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -206,7 +190,7 @@ Trigger = Union[ConvergedTrigger, TimeoutTrigger, WaypointTrigger, OperatorTrigg
 @dataclass(frozen=True, kw_only=True)
 class GroupPhase:
     name: str = spec(doc="the group's name (the key)", from_key=True)
-    pattern: Any = spec(None, doc="this group's pattern instead of the phase's")
+    pattern: Any = spec(None, shown_as="a shape name or a mapping", doc="this group's pattern instead of the phase's")
     centre: Vec2 | None = spec(None, doc="this group's centre instead of the phase's, m")
     path: tuple[Vec2, ...] | None = spec(None, min_items=2, doc="this group's path instead of the phase's, m")
     speed: float | None = spec(None, gt=0, doc="this group's speed along its path, m/s")
@@ -216,7 +200,8 @@ class GroupPhase:
 class Phase:
     name: str = spec(pattern=PHASE_NAME_PATTERN, pattern_hint="a short name (letters, digits, space, _ . + -)",
                      doc="what status, events and the summary call it")
-    pattern: Any = spec(doc="a pattern description (docs/missions.md, Patterns): a library name or a mapping")
+    pattern: Any = spec(shown_as="a shape name or a mapping",
+                        doc="the pattern description, handed to groundstation.patterns.build_pattern (see Patterns)")
     centre: Vec2 | None = spec(None, doc="where the pattern sits, m (an offset; default: where its description puts it)")
     path: tuple[Vec2, ...] | None = spec(None, min_items=2, doc="a moving pattern's centre follows these points, m")
     speed: float | None = spec(None, gt=0, doc="speed of the centre along path, m/s (required with path)")
@@ -299,7 +284,7 @@ class Mission:
                                              doc="robot types besides the built-in cf21")
     groups: dict[str, Group] = spec(default_factory=dict, pattern=NAME_PATTERN, pattern_hint=NAME_HINT,
                                     doc="the groups robots name; default: one group per name used, sharing plans")
-    planner: dict[str, Any] = spec(default_factory=dict, doc="planner settings, handed to "
+    planner: dict[str, Any] = spec(default_factory=dict, shown_as="a mapping", doc="planner settings, handed to "
                                                              "groundstation.planner.PlannerConfig.from_mapping")
     area_per_agent: float = spec(0.6, gt=0, doc="m^2 of pattern per drone when a pattern gives neither size nor area")
     takeoff: Takeoff = spec(default_factory=Takeoff, doc="takeoff before the first phase")

@@ -11,14 +11,14 @@ against the temperature lambda).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any, Literal
 
 import torch
 
 from groundstation.errors import InputError
 from groundstation.planner import typed_mapping
-from groundstation.planner.dynamics import Dynamics, DoubleIntegrator, build_dynamics
+from groundstation.planner.dynamics import DYNAMICS_MODELS, DoubleIntegrator, Dynamics, build_dynamics
 from groundstation.planner.energies import COLLISION_POTENTIALS, UNARY_TERMS, CollisionSettings, build_collision
 from groundstation.planner.energies.collision_distance import DistanceCollision
 from groundstation.planner.typed_mapping import (
@@ -84,6 +84,18 @@ class ControlEffortGains:
 
     def __post_init__(self) -> None:
         check_settings(self)
+
+
+def _plain(value: Any) -> Any:
+    if is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _model_name(dynamics: Dynamics) -> str:
+    return next(name for name, cls in DYNAMICS_MODELS.items() if isinstance(dynamics, cls))
 
 
 def _device(value: Any) -> str | None:
@@ -158,6 +170,13 @@ class PlannerConfig:
                 # a cross-field check in __post_init__ names the field without the section
                 raise InputError(str(exc).split(": ", 1)[1], where=f"{where}.{exc.where}") from None
             raise
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The settings as plain data that from_mapping reads back (for results files and missions)."""
+        data = _plain(self)
+        data["dynamics"] = {"model": _model_name(self.dynamics), **data["dynamics"]}
+        data["collision"] = "none" if self.collision is None else data["collision"]
+        return data
 
     def with_(self, **changes: Any) -> PlannerConfig:
         """A copy with some fields replaced (e.g. `cfg.with_(samples=64)`)."""

@@ -85,12 +85,12 @@ class GrfMppi:
         b, n = state.shape[:2]
         nominal = self._nominal(b, n)
         noise = sample_perturbations(b, n, self.cfg.samples, self.cfg.horizon, self.noise_std, self.generator)
-        return self.optimise(state, context, nominal.unsqueeze(2) + noise)
+        return self.optimise(state, context, nominal.unsqueeze(3) + noise)
 
     def optimise(self, state: Tensor, context: PlanningContext, candidates: Tensor) -> Plan:
         """Score given candidate sequences and update (the deterministic part of a cycle).
 
-        state [B, N, nx], candidates U_k = Ubar + eps_k [B, N, K, H, nu] -> Plan; stores the warm start.
+        state [B, N, nx], candidates U_k = Ubar + eps_k [B, N, H, K, nu] -> Plan; stores the warm start.
         """
         with torch.inference_mode():
             context = self._with_sampled_pattern(context)
@@ -101,13 +101,13 @@ class GrfMppi:
             best = self.dynamics.clamp_control(weighted_controls(weights, samples.controls))  # [B, N, H, nu]
             if context.alive is not None:
                 best = best * context.alive.to(best)[..., None, None]
-            optimal = rollout(self.dynamics, state, best.unsqueeze(2), self.cfg.dt)
+            optimal = rollout(self.dynamics, state, best.unsqueeze(3), self.cfg.dt)
             self.nominal = shift_nominal(best)
             return Plan(
                 control=best[:, :, 0],
                 controls=best,
-                states=optimal.states[:, :, 0],
-                trajectory=optimal.positions[:, :, 0],
+                states=torch.cat((state.unsqueeze(2), optimal.states[:, :, :, 0]), dim=2),
+                trajectory=torch.cat((optimal.start_position.unsqueeze(2), optimal.step_positions[:, :, :, 0]), dim=2),
                 cost=costs.min(dim=-1).values,
             )
 

@@ -5,20 +5,24 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-
-def to_time_major(x: Tensor) -> Tensor:
-    """[B, N, A, H, C] -> [B, N, H, A, C] (A = samples K or entities J), so each step is one distance block."""
-    return x.transpose(2, 3)
+from groundstation.planner.context import Entities
+from groundstation.planner.rollout import Rollout
 
 
-def step_distances(p: Tensor, q: Tensor, origin: Tensor) -> Tensor:
+def entity_steps(entities: Entities, like: Tensor) -> Tensor:
+    """Entity positions at steps 1..H, time-major: mean [B, N|1, J, H+1, 2] -> [B, N|1, H, J, 2]."""
+    return entities.mean[:, :, :, 1:].transpose(2, 3).to(like)
+
+
+def step_distances(samples: Rollout, q: Tensor) -> Tensor:
     """|p_k,t - q_j,t| for every sample k and entity j at the same step t.
 
-    p [B, N, H, K, 2], q [B, N or 1, H, J, 2] metres, origin [B, N, 1, 1, 2] (the agents' current
-    positions: distances are taken relative to it, which keeps cdist's expanded form accurate in
-    float32) -> [B, N, H, K, J] metres.
+    samples.step_positions [B, N, H, K, 2], q [B, N or 1, H, J, 2] metres -> [B, N, H, K, J] metres.
+    Both are taken relative to the agents' current positions, which keeps cdist's
+    expanded form (|p|^2 + |q|^2 - 2 p.q) accurate in float32 anywhere in the arena.
     """
-    b, n, h, k, _ = p.shape
-    p = (p - origin).reshape(b * n * h, k, 2)
+    b, n, h, k, _ = samples.step_positions.shape
+    origin = samples.start_position[:, :, None, None, :]
+    p = (samples.step_positions - origin).reshape(b * n * h, k, 2)
     q = (q - origin).reshape(b * n * h, -1, 2)
     return torch.cdist(p, q).reshape(b, n, h, k, -1)

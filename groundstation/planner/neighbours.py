@@ -34,13 +34,19 @@ def hold_plans(positions: Tensor, horizon: int) -> Tensor:
 
 
 def select_neighbours(
-    positions: Tensor, alive: Tensor | None, sensing_radius: float, max_neighbours: int
+    positions: Tensor,
+    alive: Tensor | None,
+    sensing_radius: float,
+    max_neighbours: int,
+    plans: Tensor | None = None,
 ) -> tuple[Tensor, Tensor]:
     """The nearest other living agents within `sensing_radius` of each agent.
 
-    positions [B, N, 2] metres, alive [B, N] bool or None ->
+    positions [B, N, 2] metres, alive [B, N] bool or None, plans [B, N, H+1, 2] or None ->
     (index [B, N, J] long into the N agents, valid [B, N, J] bool), J = min(max_neighbours, N - 1).
-    Padding slots (fewer neighbours than J) have valid False. Dead agents have no neighbours.
+    With plans, "nearest" is the closest approach of the two plans over the horizon, so that an
+    agent rushing in from beyond the nearest few is seen before it arrives; without, the current
+    distance. Padding slots (fewer neighbours than J) have valid False; dead agents have none.
     """
     b, n = positions.shape[:2]
     j = min(max_neighbours, n - 1)
@@ -49,12 +55,14 @@ def select_neighbours(
         return empty, empty.bool()
     d = torch.cdist(positions, positions)
     eye = torch.eye(n, dtype=torch.bool, device=positions.device)
-    blocked = eye.expand(b, n, n)
+    blocked = eye.expand(b, n, n) | (d > sensing_radius)
     if alive is not None:
         blocked = blocked | ~alive.unsqueeze(1) | ~alive.unsqueeze(2)
-    d = d.masked_fill(blocked, math.inf)
-    dist, index = torch.topk(d, j, dim=-1, largest=False)
-    return index, dist <= sensing_radius
+    if plans is not None:
+        steps = plans.transpose(1, 2)  # [B, H+1, N, 2]
+        d = torch.cdist(steps, steps).amin(dim=1)  # closest approach [B, N, N]
+    dist, index = torch.topk(d.masked_fill(blocked, math.inf), j, dim=-1, largest=False)
+    return index, dist.isfinite()
 
 
 def neighbour_entities(
@@ -69,9 +77,10 @@ def neighbour_entities(
     """Neighbours of every agent as Entities, from the swarm's shared plans.
 
     positions [B, N, 2] now (who is within range), shared_plans [B, N, H+1, 2] already aligned to
-    start now (see advance_plans), shared_cov [B, N, H+1, 2, 2] or None -> Entities [B, N, J, H+1, 2].
+    start now (see advance_plans; they also rank the neighbours by closest approach),
+    shared_cov [B, N, H+1, 2, 2] or None -> Entities [B, N, J, H+1, 2].
     """
-    index, valid = select_neighbours(positions, alive, sensing_radius, max_neighbours)
+    index, valid = select_neighbours(positions, alive, sensing_radius, max_neighbours, shared_plans)
     b, n, j = index.shape
     batch = torch.arange(b, device=positions.device)[:, None, None]
     mean = shared_plans[batch, index]  # [B, N, J, H+1, 2]

@@ -14,8 +14,8 @@ from torch import Tensor
 def sample_perturbations(
     batch: int, agents: int, samples: int, horizon: int, noise_std: Tensor, generator: torch.Generator
 ) -> Tensor:
-    """eps ~ N(0, diag(noise_std^2)): noise_std [nu] -> [B, N, K, H, nu], drawn from `generator`."""
-    shape = (batch, agents, samples, horizon, noise_std.shape[0])
+    """eps ~ N(0, diag(noise_std^2)): noise_std [nu] -> [B, N, H, K, nu] (time-major), drawn from `generator`."""
+    shape = (batch, agents, horizon, samples, noise_std.shape[0])
     eps = torch.randn(shape, generator=generator, dtype=noise_std.dtype, device=noise_std.device)
     return eps * noise_std
 
@@ -30,8 +30,8 @@ def mppi_weights(costs: Tensor, temperature: float) -> Tensor:
 
 
 def weighted_controls(weights: Tensor, controls: Tensor) -> Tensor:
-    """u*_t = sum_k w_k u_{k,t}: weights [..., K], controls [..., K, H, nu] -> [..., H, nu]."""
-    return torch.einsum("...k,...khu->...hu", weights, controls)
+    """u*_t = sum_k w_k u_{k,t}: weights [..., K], controls [..., H, K, nu] -> [..., H, nu]."""
+    return (weights.unsqueeze(-2).unsqueeze(-2) @ controls).squeeze(-2)
 
 
 def shift_nominal(controls: Tensor) -> Tensor:

@@ -66,12 +66,14 @@ def unoccupied_grid(
     xmin, ymin, xmax, ymax = pattern.bounds
     ix0, ix1 = math.floor((xmin - margin) / spacing), math.ceil((xmax + margin) / spacing)
     iy0, iy1 = math.floor((ymin - margin) / spacing), math.ceil((ymax + margin) / spacing)
-    xs = torch.arange(ix0, ix1 + 1, device=device, dtype=dtype) * spacing
-    ys = torch.arange(iy0, iy1 + 1, device=device, dtype=dtype) * spacing
+    # nodes in float64, like groundstation.patterns.inside_lattice, so the inside set does not depend on dtype
+    xs = torch.arange(ix0, ix1 + 1, device=device, dtype=torch.float64) * spacing
+    ys = torch.arange(iy0, iy1 + 1, device=device, dtype=torch.float64) * spacing
     gy, gx = torch.meshgrid(ys, xs, indexing="ij")
     nodes = torch.stack((gx, gy), dim=-1)  # [Gy, Gx, 2]
     batch = occupants.shape[0]
     inside = sdf_per_problem(pattern, nodes, batch) < 0  # [B, Gy, Gx]
+    xs, ys, nodes = xs.to(dtype), ys.to(dtype), nodes.to(dtype)
     d2 = torch.cdist(nodes.reshape(1, -1, 2).expand(batch, -1, -1), occupants).square()  # [B, G, M]
     if occupant_valid is not None:
         d2 = d2.masked_fill(~occupant_valid.unsqueeze(1), math.inf)

@@ -1,7 +1,7 @@
 """Gibbs potentials of the local energy H_i (paper eq:local_gibbs_energy), one module per term.
 
 Every term has one signature, `energy(rollout, context, cfg) -> Tensor[B, N, K, H]` (the energy of
-each sample at steps 1..H); the planner sums the unary terms named in `PlannerConfig.energies`
+each sample k at steps 1..H; a transposed view of time-major memory is fine); the planner sums the unary terms named in `PlannerConfig.energies`
 and the pairwise collision potential named by `PlannerConfig.collision.potential`.
 
 Adding a collision potential (e.g. chance constraint, CVaR) is adding a module with a settings

@@ -49,12 +49,12 @@ def mean_shift(positions: Tensor, context: PlanningContext, cfg: PlannerConfig) 
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
-    """Rollout positions [B, N, K, H+1, 2] -> attraction energy [B, N, K, H]; zero where nothing is unoccupied."""
-    p = rollout.future_positions
+    """Rollout positions at steps 1..H -> attraction energy [B, N, K, H]; zero where nothing is unoccupied."""
+    p = rollout.step_positions  # [B, N, H, K, 2]
     if cfg.attraction.method == "exact":
         a, has = mean_shift(p, context, cfg)
-        return cfg.attraction.gain * torch.hypot(a[..., 0], a[..., 1]) * has
+        return (cfg.attraction.gain * torch.hypot(a[..., 0], a[..., 1]) * has).transpose(2, 3)
     field = MeanShiftField.build(_grid(p, context, cfg), cfg.attraction.bandwidth)
     cx, cy = field.centroid_xy(p)
     gain = cfg.attraction.gain * field.has_points.to(p.dtype).reshape(-1, 1, 1, 1)
-    return torch.hypot(cx - p[..., 0], cy - p[..., 1]) * gain
+    return (torch.hypot(cx - p[..., 0], cy - p[..., 1]) * gain).transpose(2, 3)

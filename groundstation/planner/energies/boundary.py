@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
-    """Rollout positions [B, N, K, H+1, 2] -> boundary energy [B, N, K, H] at steps 1..H."""
+    """Rollout positions at steps 1..H -> boundary energy [B, N, K, H]."""
     g = cfg.boundary
-    phi_b = torch.relu(context.pattern.sdf(rollout.future_positions) + g.margin)
-    return g.weight * (g.kappa * phi_b.square() + g.linear * phi_b)
+    phi_b = torch.relu(context.pattern.sdf(rollout.step_positions) + g.margin)  # [B, N, H, K]
+    return (g.weight * (g.kappa * phi_b.square() + g.linear * phi_b)).transpose(2, 3)

@@ -71,12 +71,12 @@ def chance_constraint_influence(cov: Tensor | None, r_ref: Tensor, alpha: float)
 def barrier_cost(positions: Tensor, mean: Tensor, cov: Tensor | None, r_ref: Tensor, *, alpha: float, kappa: float) -> Tensor:
     """psi^CC per pair, rollout and step (paper eq:psi_chance); with cov None the plain distance barrier.
 
-    positions: [P, K, T, 2] agent rollouts (m); mean: [P, T, 2] entity means; cov: [P, T, 2, 2] or None;
-    r_ref: [P] (m). Returns [P, K, T].
+    positions: [P, T, K, 2] agent rollouts (m); mean: [P, T, 2] entity means; cov: [P, T, 2, 2] or None;
+    r_ref: [P] (m). Returns [P, T, K].
     """
-    offset = mean.unsqueeze(1) - positions
+    offset = mean.unsqueeze(2) - positions
     d = planar_norm(offset)
-    d_safe = chance_constraint_safe_distance(offset, None if cov is None else cov.unsqueeze(1), r_ref[:, None, None], alpha)
+    d_safe = chance_constraint_safe_distance(offset, None if cov is None else cov.unsqueeze(2), r_ref[:, None, None], alpha)
     return kappa * torch.clamp_min(d_safe - d, 0.0) ** 2
 
 

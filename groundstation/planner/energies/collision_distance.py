@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 from torch import Tensor
 
 from groundstation.planner.context import Entities, PlanningContext
-from groundstation.planner.geometry import step_distances, to_time_major
+from groundstation.planner.geometry import entity_steps, step_distances
 from groundstation.planner.rollout import Rollout
 from groundstation.planner.typed_mapping import check_settings, non_negative, one_of, setting
 
@@ -36,22 +36,20 @@ class DistanceCollision:
 
 
 def pairwise(rollout: Rollout, entities: Entities, cfg: PlannerConfig) -> Tensor:
-    """One entity set: rollout [B, N, K, H+1, 2], entities [B, N or 1, J, H+1, 2] -> [B, N, K, H]."""
+    """One entity set: rollout [B, N, H, K, 2] at steps 1..H, entities [B, N or 1, J, H+1, 2] -> [B, N, H, K]."""
     g: DistanceCollision = cfg.collision  # type: ignore[assignment]
-    p_t = to_time_major(rollout.future_positions)  # [B, N, H, K, 2]
-    q_t = to_time_major(entities.mean[..., 1:, :].to(p_t))  # [B, N|1, H, J, 2]
-    d = step_distances(p_t, q_t, rollout.positions[:, :, :1, :1, :])  # [B, N, H, K, J]
+    d = step_distances(rollout, entity_steps(entities, rollout.step_positions))  # [B, N, H, K, J]
     contact = (cfg.agent_radius + entities.radius.to(d))[:, :, None, None, :]
     valid = entities.valid[:, :, None, None, :]
     crashes = ((d < contact) & valid).sum(dim=-1)
     # in place: d is not needed once the crashes are counted, and the block is the term's largest
     barrier = d.neg_().add_(contact + g.margin).clamp_min_(0.0).square_().mul_(valid).sum(dim=-1)
-    return (g.gain * barrier + g.crash_penalty * crashes).transpose(2, 3)
+    return g.gain * barrier + g.crash_penalty * crashes
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
     """Sum over neighbours and obstacles (eq:psi_obstacle) -> [B, N, K, H]."""
-    total = rollout.future_positions.new_zeros(rollout.future_positions.shape[:-1])
+    total = rollout.step_positions.new_zeros(rollout.step_positions.shape[:-1])
     for entities in context.collision_entities:
         total = total + pairwise(rollout, entities, cfg)
-    return total
+    return total.transpose(2, 3)

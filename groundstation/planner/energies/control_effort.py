@@ -19,6 +19,6 @@ if TYPE_CHECKING:
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
-    """Controls [B, N, K, H, nu] -> effort [B, N, K, H]."""
+    """Controls [B, N, H, K, nu] -> effort [B, N, K, H]."""
     scale = torch.tensor(cfg.dynamics.control_scale, dtype=rollout.controls.dtype, device=rollout.controls.device)
-    return cfg.control_effort.weight * (rollout.controls / scale).square().sum(dim=-1)
+    return (cfg.control_effort.weight * (rollout.controls / scale).square().sum(dim=-1)).transpose(2, 3)

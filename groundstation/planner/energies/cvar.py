@@ -109,31 +109,31 @@ def cvar_cost(
 ) -> Tensor:
     """psi^CVaR per pair, rollout and step (paper eq:psi_cvar).
 
-    positions: [P, K, T, 2] agent rollouts (m); mean: [P, T, 2]; cov: [P, T, 2, 2] or None; r_ref: [P] (m);
-    draws: [N_s, 2] fixed standard normals. Returns [P, K, T].
+    positions: [P, T, K, 2] agent rollouts (m); mean: [P, T, 2]; cov: [P, T, 2, 2] or None; r_ref: [P] (m);
+    draws: [N_s, 2] fixed standard normals. Returns [P, T, K].
 
     Only (rollout, step) points within r_ref + the largest sample offset of the mean can have a
     non-zero cost; the sample-level work is done for those points alone (the result is the same).
     """
-    k, t = positions.shape[1:3]
+    t, k = positions.shape[1:3]
     samples = entity_samples(mean, cov, draws)  # [P, T, N_s, 2]
     reach = r_ref[:, None] + planar_norm(samples - mean.unsqueeze(-2)).amax(dim=-1)  # [P, T]
-    d_mean = planar_norm(positions - mean.unsqueeze(1))  # [P, K, T]
+    d_mean = planar_norm(positions - mean.unsqueeze(2))  # [P, T, K]
     out = torch.zeros_like(d_mean)
-    pi, ki, ti = (d_mean < reach.unsqueeze(1)).nonzero(as_tuple=True)
+    pi, ti, ki = (d_mean < reach.unsqueeze(2)).nonzero(as_tuple=True)
     flat = out.view(-1)
     for s in range(0, pi.numel(), _CHUNK):
-        p_, k_, t_ = pi[s : s + _CHUNK], ki[s : s + _CHUNK], ti[s : s + _CHUNK]
-        gap = planar_norm(positions[p_, k_, t_].unsqueeze(-2) - samples[p_, t_])  # [M, N_s]
+        p_, t_, k_ = pi[s : s + _CHUNK], ti[s : s + _CHUNK], ki[s : s + _CHUNK]
+        gap = planar_norm(positions[p_, t_, k_].unsqueeze(-2) - samples[p_, t_])  # [M, N_s]
         costs = violation_cost(r_ref[p_].unsqueeze(-1) - gap, kappa_1, kappa_2)
-        flat[(p_ * k + k_) * t + t_] = kappa_cvar * cvar_of_costs(costs, alpha)
+        flat[(p_ * t + t_) * k + k_] = kappa_cvar * cvar_of_costs(costs, alpha)
     return out
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
     """psi^CVaR summed over neighbours and obstacles (eq:psi_obstacle) -> [B, N, K, H]."""
     g: CvarCollision = cfg.collision  # type: ignore[assignment]
-    p = rollout.future_positions
+    p = rollout.step_positions
     draws = standard_normal_draws(g.samples, seed=cfg.seed, dtype=p.dtype, device=p.device)
     cost = partial(cvar_cost, draws=draws, alpha=g.alpha, kappa_1=g.kappa_1, kappa_2=g.kappa_2, kappa_cvar=g.kappa_cvar)
     return collision_energy(rollout, context, cfg, cost, partial(cvar_influence, draws=draws))

@@ -14,7 +14,7 @@ import torch
 from torch import Tensor
 
 from groundstation.planner.context import PlanningContext
-from groundstation.planner.geometry import step_distances, to_time_major
+from groundstation.planner.geometry import entity_steps, step_distances
 from groundstation.planner.rollout import Rollout
 
 if TYPE_CHECKING:
@@ -22,17 +22,15 @@ if TYPE_CHECKING:
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
-    """Rollout positions [B, N, K, H+1, 2], neighbours [B, N, J, H+1, 2] -> repulsion energy [B, N, K, H]."""
+    """Rollout [B, N, H, K, 2] at steps 1..H, neighbours [B, N, J, H+1, 2] -> repulsion energy [B, N, K, H]."""
     nb = context.neighbours
-    p = rollout.future_positions
+    p = rollout.step_positions
     if nb is None or nb.count == 0:
-        return p.new_zeros(p.shape[:-1])
-    p_t = to_time_major(p)  # [B, N, H, K, 2]
-    q_t = to_time_major(nb.mean[..., 1:, :].to(p))  # [B, N, H, J, 2]
-    origin = rollout.positions[:, :, :1, :1, :]
-    logits = step_distances(p_t, q_t, origin).square_().mul_(-0.5 / cfg.repulsion.bandwidth**2)  # [B, N, H, K, J]
+        return rollout.future_positions.new_zeros(rollout.future_positions.shape[:-1])
+    q = entity_steps(nb, p)  # [B, N, H, J, 2]
+    logits = step_distances(rollout, q).square_().mul_(-0.5 / cfg.repulsion.bandwidth**2)  # [B, N, H, K, J]
     valid = nb.valid[:, :, None, None, :]
-    w = torch.softmax(logits.masked_fill(~valid, -math.inf), dim=-1).nan_to_num(0.0)
-    m = w @ q_t - p_t  # [B, N, H, K, 2]
+    w = torch.softmax(logits.masked_fill_(~valid, -math.inf), dim=-1).nan_to_num_(0.0)
+    m = w @ q - p  # [B, N, H, K, 2]
     gain = -cfg.repulsion.gain * nb.valid.any(dim=-1)[:, :, None, None].to(p.dtype)
     return (torch.hypot(m[..., 0], m[..., 1]) * gain).transpose(2, 3)

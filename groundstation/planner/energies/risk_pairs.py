@@ -21,24 +21,24 @@ if TYPE_CHECKING:
     from groundstation.planner.context import Entities, PlanningContext
     from groundstation.planner.rollout import Rollout
 
-# pair_cost(positions [P, K, T, 2], mean [P, T, 2], cov [P, T, 2, 2] | None, r_ref [P]) -> cost [P, K, T]
+# pair_cost(positions [P, T, K, 2], mean [P, T, 2], cov [P, T, 2, 2] | None, r_ref [P]) -> cost [P, T, K]
 PairCost = Callable[[Tensor, Tensor, "Tensor | None", Tensor], Tensor]
 
 
 def rollout_extent(positions: Tensor) -> tuple[Tensor, Tensor]:
     """Centre [..., T, 2] (mean over rollouts) and radius [..., T] of the ball holding every rollout.
 
-    positions: [..., K, T, 2] rollout positions (m).
+    positions: [..., T, K, 2] rollout positions (m), time-major like the planner's rollouts.
     """
-    centre = positions.mean(dim=-3)
-    radius = planar_norm(positions - centre.unsqueeze(-3)).amax(dim=-2)
+    centre = positions.mean(dim=-2)
+    radius = planar_norm(positions - centre.unsqueeze(-2)).amax(dim=-1)
     return centre, radius
 
 
 def relevant_pairs(positions: Tensor, mean: Tensor, valid: Tensor, influence: Tensor) -> tuple[Tensor, Tensor]:
     """Indices of the (agent, entity) pairs that can contribute.
 
-    positions: [A, K, T, 2] rollouts of A agents (flattened batch); mean: [A, J, T, 2] entity means;
+    positions: [A, T, K, 2] rollouts of A agents (flattened batch); mean: [A, J, T, 2] entity means;
     valid: [A, J] bool; influence: [A, J, T] radius (m) around the mean outside which the cost is zero.
     Returns (agent index [P], entity index [P]).
     """
@@ -61,15 +61,15 @@ def pairwise_energy(
 ) -> Tensor:
     """Sum over entities of a pair potential, per rollout and step (paper eq:psi_obstacle).
 
-    positions: [..., K, T, 2] rollouts (m); mean: [..., J, T, 2]; cov: [..., J, T, 2, 2] or None;
+    positions: [..., T, K, 2] rollouts (m, time-major); mean: [..., J, T, 2]; cov: [..., J, T, 2, 2] or None;
     valid: [..., J] bool; r_ref: reference radius (m), a float or [..., J]; influence: [..., J, T] (m).
     cull=False evaluates every valid pair (the reference the culled result must equal).
-    Returns [..., K, T].
+    Returns [..., T, K].
     """
     lead = positions.shape[:-3]
-    k, t = positions.shape[-3], positions.shape[-2]
+    t, k = positions.shape[-3], positions.shape[-2]
     j = mean.shape[-3]
-    pos = positions.reshape(-1, k, t, 2)
+    pos = positions.reshape(-1, t, k, 2)
     mu = mean.reshape(-1, j, t, 2)
     ok = valid.reshape(-1, j)
     r = torch.as_tensor(r_ref, dtype=positions.dtype, device=positions.device).expand(*lead, j).reshape(-1, j)
@@ -77,12 +77,12 @@ def pairwise_energy(
         a_idx, e_idx = relevant_pairs(pos, mu, ok, influence.expand(*lead, j, t).reshape(-1, j, t))
     else:
         a_idx, e_idx = ok.nonzero(as_tuple=True)
-    out = torch.zeros(pos.shape[0], k, t, dtype=positions.dtype, device=positions.device)
+    out = torch.zeros(pos.shape[0], t, k, dtype=positions.dtype, device=positions.device)
     if a_idx.numel():
         sigma = cov.reshape(-1, j, t, 2, 2)[a_idx, e_idx] if cov is not None else None
         cost = pair_cost(pos[a_idx], mu[a_idx, e_idx], sigma, r[a_idx, e_idx])
         out.index_add_(0, a_idx, cost)
-    return out.reshape(*lead, k, t)
+    return out.reshape(*lead, t, k)
 
 
 def planar_norm(v: Tensor) -> Tensor:
@@ -127,8 +127,8 @@ def collision_energy(
     r_ref = agent_radius + entity radius + cfg.collision.margin. hold_current: every step sees the
     entity where it is now (step 0: no prediction); use_covariance False drops the covariances.
     """
-    p = rollout.future_positions  # [B, N, K, H, 2]
-    b, n, _, h, _ = p.shape
+    p = rollout.step_positions  # [B, N, H, K, 2], time-major
+    b, n, h = p.shape[:3]
     total = p.new_zeros(p.shape[:-1])
     for e in context.collision_entities:
         j = e.count
@@ -140,4 +140,4 @@ def collision_energy(
         valid = e.valid.expand(b, n, j)
         reach = influence(cov, r_ref.unsqueeze(-1)).expand(b, n, j, h)
         total = total + pairwise_energy(p, mean, cov, valid, r_ref, pair_cost, reach, cull=cull)
-    return total
+    return total.transpose(-1, -2)  # the energies' layout [B, N, K, H], a view of time-major memory

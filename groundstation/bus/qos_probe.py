@@ -1,0 +1,95 @@
+"""Measure what DROP and BLOCK deliver between two processes on loopback (the numbers in docs/bus.md).
+
+    python -m groundstation.bus.qos_probe            # prints one line per (congestion control, rate)
+
+A child process subscribes and counts; the parent publishes Plan payloads (H = 15, ~3 KiB), once
+flat out (what a lockstep sim produces) and once paced at the runtime's realtime rate (15 drones at
+10 Hz plans, i.e. 150 msg/s; run with --rate to change it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import zenoh
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import Plan
+from groundstation.bus.session import close_quietly, free_tcp_port, open_session
+
+_KEY = keys.plan("probe", "cf1")
+
+
+def _child(port: int) -> None:
+    """Subscriber: counts samples; prints the count when stdin closes."""
+    session = open_session(connect=[f"tcp/127.0.0.1:{port}"])
+    count = [0]
+    session.declare_subscriber(_KEY, lambda sample: count.__setitem__(0, count[0] + 1))
+    print("ready", flush=True)
+    for line in sys.stdin:
+        if line.strip() == "count":
+            print(count[0], flush=True)
+            count[0] = 0
+    close_quietly(session)
+
+
+def _plan(i: int, rng: np.random.Generator) -> bytes:
+    return Plan(drone="cf1", group="probe", cycle=i, tick=i, stamp_s=0.1 * i, dt_s=0.1,
+                trajectory=rng.normal(size=(16, 3)), covariance=rng.normal(size=(16, 3, 3)), planner_hz=10.0).encode()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--messages", type=int, default=5000)
+    parser.add_argument("--rate", type=float, default=150.0, help="paced publishing rate, msg/s")
+    parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child is not None:
+        _child(args.child)
+        return
+    port = free_tcp_port()
+    session = open_session(listen=[f"tcp/127.0.0.1:{port}"])
+    child = subprocess.Popen([sys.executable, "-m", "groundstation.bus.qos_probe", "--child", str(port)],
+                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout is not None and child.stdin is not None
+        assert child.stdout.readline().strip() == "ready"
+        rng = np.random.default_rng(0)
+        payloads = [_plan(i, rng) for i in range(args.messages)]
+        paced = payloads[: max(1, int(args.rate * 3))]  # 3 s of paced publishing
+        for name, cc in (("DROP", zenoh.CongestionControl.DROP), ("BLOCK", zenoh.CongestionControl.BLOCK)):
+            pub = session.declare_publisher(_KEY, congestion_control=cc, express=True)
+            matched = threading.Event()
+            listener = pub.declare_matching_listener(lambda status: status.matching and matched.set())
+            if not pub.matching_status:
+                matched.wait(5.0)
+            listener.undeclare()
+            for label, batch, period in (("flat out", payloads, 0.0), (f"{args.rate:g} msg/s", paced, 1.0 / args.rate)):
+                start = time.perf_counter()
+                for k, data in enumerate(batch):
+                    if period:
+                        while time.perf_counter() < start + k * period:
+                            time.sleep(period / 4)
+                    pub.put(data)
+                elapsed = time.perf_counter() - start
+                time.sleep(0.5)  # let the last samples arrive before asking for the count
+                child.stdin.write("count\n")
+                child.stdin.flush()
+                got = int(child.stdout.readline())
+                print(f"{name:5s} {label:>12s}: {got}/{len(batch)} delivered ({got / len(batch):.1%}), "
+                      f"{len(batch) / elapsed:,.0f} msg/s published, {len(batch[0])} B each")
+            pub.undeclare()
+    finally:
+        if child.stdin:
+            child.stdin.close()
+        child.wait(timeout=10)
+        close_quietly(session)
+
+
+if __name__ == "__main__":
+    main()

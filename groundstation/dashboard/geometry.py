@@ -1,0 +1,150 @@
+"""The numbers behind the dashboard's drawings: pattern placement and outline, uncertainty ellipses,
+neighbour links and unoccupied cells. numpy / torch in, numpy out; no rerun, no bus.
+
+Units: metres, seconds, m^2 for covariances. Positions are [..., 2] (x, y) or [..., 3] (x, y, z).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from functools import lru_cache
+from typing import Any
+
+import contourpy
+import numpy as np
+import torch
+
+from groundstation.bus.payloads import GroupPattern, ObstacleTrack
+from groundstation.patterns import Pattern, build_pattern
+from groundstation.planner.unoccupied import unoccupied_grid
+from groundstation.prediction import CvUkf, TrackerConfig, TrackState
+
+OUTLINE_CELLS = 160  # grid cells across a pattern's larger side when its outline is traced
+ELLIPSE_SEGMENTS = 32
+
+
+def centre_at(group: GroupPattern, t_s: float) -> np.ndarray:
+    """Where the pattern's origin sits at mission time t_s, [2] m.
+
+    A static pattern (empty path) sits at `centre`; a moving one is `speed * (t_s - start_s)` metres
+    along its path polyline (held at the start before start_s and at the end after it).
+    """
+    path = np.asarray(group.path, dtype=np.float64)
+    if len(path) == 0:
+        return np.asarray(group.centre, dtype=np.float64)
+    if len(path) == 1:
+        return path[0].copy()
+    travelled = max(0.0, group.speed * (t_s - group.start_s))
+    legs = np.diff(path, axis=0)
+    lengths = np.linalg.norm(legs, axis=1)
+    ends = np.cumsum(lengths)
+    if travelled >= ends[-1]:
+        return path[-1].copy()
+    leg = int(np.searchsorted(ends, travelled, side="right"))
+    into = travelled - (ends[leg] - lengths[leg])
+    return path[leg] + legs[leg] * (into / lengths[leg] if lengths[leg] > 0 else 0.0)
+
+
+def _desc_key(desc: Mapping[str, Any] | str) -> str:
+    return json.dumps(desc, sort_keys=True, separators=(",", ":"))
+
+
+@lru_cache(maxsize=32)
+def _base_pattern(key: str, agents: int, area_per_agent: float) -> Pattern:
+    return build_pattern(json.loads(key), agents=agents, area_per_agent=area_per_agent, where="mission/pattern.desc")
+
+
+def base_pattern(group: GroupPattern, area_per_agent: float = 0.6) -> Pattern:
+    """The group's pattern in its own frame: `desc` built with groundstation.patterns.build_pattern.
+
+    `desc` arrives sized for reference_agents; an unsized description is sized to
+    reference_agents x area_per_agent m^2 as a mission file would be. Cached per description.
+    """
+    return _base_pattern(_desc_key(group.desc), max(1, group.reference_agents), float(area_per_agent))
+
+
+def pattern_at(group: GroupPattern, t_s: float, area_per_agent: float = 0.6) -> Pattern:
+    """The region the group must form at mission time t_s: base pattern scaled by the elastic factor
+    s = sqrt(N / N_ref) about its origin, then placed at centre_at(group, t_s)."""
+    return base_pattern(group, area_per_agent).scaled(group.scale).translated(centre_at(group, t_s).tolist())
+
+
+@lru_cache(maxsize=32)
+def _outline(pattern: Pattern) -> tuple[np.ndarray, ...]:
+    xmin, ymin, xmax, ymax = pattern.bounds
+    step = max(max(xmax - xmin, ymax - ymin) / OUTLINE_CELLS, 1e-3)
+    xs = np.arange(xmin - 2 * step, xmax + 3 * step, step)
+    ys = np.arange(ymin - 2 * step, ymax + 3 * step, step)
+    gx, gy = np.meshgrid(xs, ys)
+    with torch.no_grad():
+        phi = pattern.sdf(torch.as_tensor(np.stack((gx, gy), axis=-1), dtype=torch.float64)).numpy()
+    lines = contourpy.contour_generator(x=xs, y=ys, z=phi).lines(0.0)
+    return tuple(np.asarray(line, dtype=np.float64) for line in lines if len(line) >= 2)
+
+
+def outline(pattern: Pattern) -> list[np.ndarray]:
+    """The boundary Phi = 0 of a pattern (paper eq:sdf_def) as polylines [K, 2] m, traced with contourpy
+    on a grid of OUTLINE_CELLS cells across the pattern's bounds. Cached per pattern."""
+    return [line.copy() for line in _outline(pattern)]
+
+
+def placed_outline(group: GroupPattern, t_s: float, area_per_agent: float = 0.6) -> list[np.ndarray]:
+    """outline() of pattern_at(group, t_s), traced once per base pattern and moved by the similarity
+    (scale, centre), so that a moving pattern costs no new contour per frame."""
+    centre = centre_at(group, t_s)
+    return [line * group.scale + centre for line in _outline(base_pattern(group, area_per_agent))]
+
+
+def ellipse(mean: np.ndarray, cov: np.ndarray, *, sigmas: float = 2.0, pad: float = 0.0,
+            segments: int = ELLIPSE_SEGMENTS) -> np.ndarray:
+    """Closed outline [segments + 1, 2] m of {x : (x - mean)^T cov^-1 (x - mean) = sigmas^2}, grown by
+    `pad` m along each principal axis (a body radius). mean [2] m, cov [2, 2] m^2."""
+    values, vectors = np.linalg.eigh(np.asarray(cov, dtype=np.float64))
+    half_axes = pad + sigmas * np.sqrt(np.clip(values, 0.0, None))
+    angle = np.linspace(0.0, 2 * math.pi, segments + 1)
+    unit = np.stack((np.cos(angle), np.sin(angle)), axis=-1)  # [S+1, 2]
+    return np.asarray(mean, dtype=np.float64) + (unit * half_axes) @ vectors.T
+
+
+def predict_tracks(tracks: tuple[ObstacleTrack, ...], steps: int, dt_s: float,
+                   config: TrackerConfig | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Each track predicted over the planner's horizon with the constant-velocity UKF the planners use
+    (groundstation.prediction.CvUkf, paper eq:ukf_obstacle): means [J, steps+1, 2] m and
+    covariances [J, steps+1, 2, 2] m^2, index 0 the track as received."""
+    if not tracks:
+        return np.zeros((0, steps + 1, 2)), np.zeros((0, steps + 1, 2, 2))
+    x = torch.as_tensor(np.stack([np.concatenate((t.position, t.velocity)) for t in tracks]), dtype=torch.float64)
+    p = torch.as_tensor(np.stack([t.covariance for t in tracks]), dtype=torch.float64)
+    ukf = CvUkf(config or TrackerConfig(dt=dt_s))
+    with torch.no_grad():
+        means, covs = ukf.predict_horizon(TrackState(x, p), steps, dt_s)
+    return means.numpy(), covs.numpy()
+
+
+def neighbour_pairs(positions: np.ndarray, sensing_radius: float, max_neighbours: int) -> list[tuple[int, int]]:
+    """Pairs (i, j), i < j, where j is one of i's max_neighbours nearest within sensing_radius m or the
+    other way round: who enters whose pairwise terms in the planner. positions [N, 2 or 3] m."""
+    pos = np.asarray(positions, dtype=np.float64)[:, :2]
+    n = len(pos)
+    if n < 2:
+        return []
+    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=-1)
+    np.fill_diagonal(d, np.inf)
+    pairs: set[tuple[int, int]] = set()
+    for i in range(n):
+        for j in np.argsort(d[i], kind="stable")[:max_neighbours]:
+            if d[i, j] <= sensing_radius:
+                pairs.add((min(i, int(j)), max(i, int(j))))
+    return sorted(pairs)
+
+
+def unoccupied_cells(pattern: Pattern, occupants: np.ndarray, r_occupy: float, spacing: float) -> np.ndarray:
+    """The planner's unoccupied cells (ComputeUnoccupiedRegions, paper eq:attraction): grid nodes at
+    `spacing` m inside the pattern and farther than r_occupy m from every occupant. occupants [M, 2] m
+    -> [K, 2] m. Computed with groundstation.planner.unoccupied, the planner's own code."""
+    occ = torch.as_tensor(np.asarray(occupants, dtype=np.float64).reshape(-1, 2)).unsqueeze(0)
+    with torch.no_grad():
+        grid = unoccupied_grid(pattern, occ, None, r_occupy, spacing, margin=0.0)
+        return grid.points[grid.unoccupied[0].reshape(-1)].numpy()

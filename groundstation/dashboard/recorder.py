@@ -1,0 +1,378 @@
+"""The dashboard's bus side: subscribe to everything, enqueue, and log to rerun on one thread.
+
+    recorder = Recorder(rec, mission=mission)          # rec: a rerun.RecordingStream with its sinks set
+    recorder.attach(session)                           # declares the subscribers (it never publishes)
+    recorder.start()
+    ...
+    recorder.stop()                                    # drains what is queued, logs the last frame
+
+zenoh callbacks only decode (groundstation.bus.subscriber drops malformed payloads) and put into a
+bounded FrameQueue; the logging thread drains it. Under load the queue drops the oldest frames
+(states, plans, setpoints, tracks, stats), never events, phases or patterns, and the drops show in
+the text log (log/dashboard) and in telemetry/dashboard/dropped_frames.
+
+Every entity is logged on the "sim_time" timeline at the stamp its payload carries (the mission
+clock: sim time in lockstep), so a recording of a lockstep run does not depend on machine load;
+rerun adds log_time (wall clock) by itself. The derived drawings and metrics (pattern outline of a
+moving pattern, unoccupied cells, neighbour links, obstacle predictions, coverage, uniformity,
+pattern score, min separation, agents alive) are refreshed once per frame of `refresh_s`
+mission time, when the first state of a later frame arrives, from the states of the frame before.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import rerun as rr
+import torch
+import zenoh
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import (DroneState, Event, ObstacleTracks, PatternUpdate, PhaseUpdate, Plan, RadioStats,
+                                        Setpoint, StatusReport)
+from groundstation.bus.subscriber import Subscription, subscribe
+from groundstation.dashboard import geometry, scene
+from groundstation.dashboard.blueprint import SIM_TIME, build_blueprint
+from groundstation.dashboard.frame_queue import FrameQueue
+from groundstation.dashboard.settings import DrawSettings
+from groundstation.dashboard.swarm_state import SwarmState
+from groundstation.metrics import formation_metrics, min_separation
+from groundstation.mission.schema import Mission
+
+log = logging.getLogger("groundstation.dashboard")
+
+# key -> (payload type, kind); kinds in MUST_KEEP are never dropped by the queue
+SUBSCRIPTIONS: tuple[tuple[str, type, str], ...] = (
+    (keys.ALL_STATES, DroneState, "state"),
+    (keys.ALL_PLANS, Plan, "plan"),
+    (keys.ALL_SETPOINTS, Setpoint, "setpoint"),
+    (keys.OBSTACLE_TRACKS, ObstacleTracks, "tracks"),
+    (keys.MISSION_PATTERN, PatternUpdate, "pattern"),
+    (keys.MISSION_PHASE, PhaseUpdate, "phase"),
+    (keys.EVENTS, Event, "event"),
+    (keys.RADIO_STATS, RadioStats, "radio"),
+    (keys.STATUS, StatusReport, "status"),
+)
+MUST_KEEP = frozenset({"pattern", "phase", "event"})
+UNIX_TIME_S = 1e9  # a stamp this large is Unix time (realtime mode): logged as a timestamp, not a duration
+DROP_REPORT_PERIOD_S = 1.0  # wall clock between two "dropped frames" notices
+MISSION_RETRY_S = 2.0  # wall clock between two queries of mission/file
+
+
+def set_sim_time(rec: rr.RecordingStream, t_s: float) -> None:
+    """Put the stream at mission time t_s on the sim_time timeline (seconds since the mission clock's zero
+    in lockstep; a Unix timestamp in realtime)."""
+    if t_s >= UNIX_TIME_S:
+        rec.set_time(SIM_TIME, timestamp=t_s)
+    else:
+        rec.set_time(SIM_TIME, duration=t_s)
+
+
+class Recorder:
+    """Bus payloads -> rerun entities (docs/dashboard.md lists them), on a logging thread of its own.
+
+    mission: known up front (--mission), or later from `fetch_mission` (e.g. a query of mission/file),
+    which is tried at start and again when the sequencer shows up (phase or pattern), never on
+    zenoh's thread. capacity: frames the queue holds before it drops the oldest.
+    """
+
+    def __init__(self, rec: rr.RecordingStream, *, mission: Mission | None = None, capacity: int = 4096,
+                 fetch_mission: Callable[[], Mission | None] | None = None) -> None:
+        self.rec = rec
+        self.queue = FrameQueue(capacity)
+        self.fetch_mission = fetch_mission
+        self.mission: Mission | None = None
+        self.settings = DrawSettings()
+        self.swarm = SwarmState()
+        self.logged: dict[str, int] = {}
+        self.errors: dict[str, int] = {}
+        self._subscriptions: list[Subscription] = []
+        self._thread: threading.Thread | None = None
+        self._stopping = threading.Event()
+        self._progress = threading.Condition()
+        self._styled: set[str] = set()
+        self._frame_due: float | None = None      # mission time at which the current frame ends
+        self._frame_stamp: float | None = None    # stamp of the newest state of the current frame
+        self._tracks_drawn: ObstacleTracks | None = None
+        self._reported_drops = 0
+        self._last_drop_report = -float("inf")
+        self._last_mission_try = -float("inf")
+        if mission is not None:
+            self._take_mission(mission, send_blueprint=False)
+
+    # --- zenoh side (any thread) ---------------------------------------------------------------------
+
+    def attach(self, session: zenoh.Session) -> None:
+        """Subscribe to every key the dashboard draws; it declares nothing else on the bus."""
+        for key, payload_type, kind in SUBSCRIPTIONS:
+            self._subscriptions.append(subscribe(session, key, payload_type, self._enqueuer(kind), logger=log))
+
+    def _enqueuer(self, kind: str) -> Callable[[str, Any], None]:
+        droppable = kind not in MUST_KEEP
+
+        def enqueue(key: str, payload: Any) -> None:
+            self.queue.put((kind, payload), droppable=droppable)
+
+        return enqueue
+
+    def enqueue(self, kind: str, payload: Any) -> None:
+        """What a subscription does with a decoded payload (also for feeding the recorder without a bus)."""
+        self.queue.put((kind, payload), droppable=kind not in MUST_KEEP)
+
+    def detach(self) -> None:
+        for sub in self._subscriptions:
+            sub.undeclare()
+        self._subscriptions.clear()
+
+    @property
+    def malformed(self) -> int:
+        """Payloads the subscriptions dropped because they did not decode."""
+        return sum(sum(s.dropped.values()) for s in self._subscriptions)
+
+    # --- lifecycle --------------------------------------------------------------------------------------
+
+    def start(self) -> None:
+        self.rec.log(scene.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        if self.mission is not None:
+            self._log_static_world()
+        else:
+            self._try_fetch_mission()
+        self._thread = threading.Thread(target=self._run, name="dashboard-logger", daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout: float = 10.0) -> None:
+        """Stop after logging everything queued so far; flush the stream."""
+        self._stopping.set()
+        self.queue.close()
+        if self._thread is not None:
+            self._thread.join(timeout)
+        self.rec.flush(timeout_sec=timeout)
+
+    def wait_for(self, predicate: Callable[[dict[str, int]], bool], timeout: float) -> bool:
+        """Block until predicate(logged counts per kind) holds after a batch was logged, or timeout s pass."""
+        with self._progress:
+            return self._progress.wait_for(lambda: predicate(dict(self.logged)), timeout)
+
+    def _run(self) -> None:
+        while True:
+            stopping = self._stopping.is_set()
+            items = self.queue.drain(timeout=0.25)
+            for kind, payload in items:
+                self._handle(kind, payload)
+            if stopping and not items:
+                break
+            self._report_drops(force=False)
+        if self._frame_stamp is not None:
+            self._refresh(self._frame_stamp)
+        self._report_drops(force=True)
+        with self._progress:
+            self._progress.notify_all()
+
+    def _handle(self, kind: str, payload: Any) -> None:
+        try:
+            getattr(self, f"_on_{kind}")(payload)
+        except Exception:  # a payload that decodes but cannot be drawn must not stop the dashboard
+            self.errors[kind] = self.errors.get(kind, 0) + 1
+            if self.errors[kind] == 1:
+                log.exception("cannot draw a %s payload (further failures are only counted)", kind)
+                self._text(scene.LOG_DASHBOARD, rr.TextLog(f"cannot draw a {kind} payload; see the dashboard's log",
+                                                           level=rr.TextLogLevel.ERROR))
+            return
+        with self._progress:
+            self.logged[kind] = self.logged.get(kind, 0) + 1
+            self._progress.notify_all()
+
+    # --- mission ------------------------------------------------------------------------------------
+
+    def _take_mission(self, mission: Mission, *, send_blueprint: bool) -> None:
+        self.mission = mission
+        self.settings = DrawSettings.from_mission(mission)
+        self.swarm.set_mission(mission)
+        if send_blueprint:
+            self.rec.send_blueprint(build_blueprint(self.settings))
+            self._log_static_world()
+
+    def _try_fetch_mission(self) -> None:
+        if self.mission is not None or self.fetch_mission is None:
+            return
+        now = time.monotonic()
+        if now - self._last_mission_try < MISSION_RETRY_S:
+            return
+        self._last_mission_try = now
+        mission = self.fetch_mission()
+        if mission is not None:
+            self._take_mission(mission, send_blueprint=True)
+
+    def _log_static_world(self) -> None:
+        assert self.mission is not None
+        s = self.settings
+        self.rec.log(scene.ARENA, scene.arena_outline(s.arena, s.floor, s.ceiling), static=True)
+        cylinders = scene.static_obstacles(self.mission)
+        if cylinders is not None:
+            self.rec.log(scene.STATIC_OBSTACLES, cylinders, static=True)
+
+    # --- payload handlers (logging thread) ----------------------------------------------------------
+
+    def _on_state(self, state: DroneState) -> None:
+        if self._frame_due is not None and state.stamp_s >= self._frame_due - 1e-9:
+            self._refresh(self._frame_stamp)
+        if self._frame_due is None or state.stamp_s >= self._frame_due - 1e-9:
+            self._frame_due = state.stamp_s + self.settings.refresh_s
+        self._frame_stamp = state.stamp_s if self._frame_stamp is None else max(self._frame_stamp, state.stamp_s)
+        record = self.swarm.apply_state(state)
+        self._draw_drone(record.name, state.stamp_s)
+
+    def _draw_drone(self, name: str, t_s: float) -> None:
+        record = self.swarm.drones[name]
+        if record.state is None:
+            return
+        set_sim_time(self.rec, t_s)
+        self.rec.log(scene.drone_path(name), scene.drone_point(name, record.state.position,
+                                                               record.status(self.swarm.floor),
+                                                               self.settings.agent_radius))
+
+    def _on_plan(self, plan: Plan) -> None:
+        record = self.swarm.apply_plan(plan)
+        set_sim_time(self.rec, plan.stamp_s)
+        self.rec.log(scene.plan_path(plan.drone), scene.plan_strip(plan, record.status(self.swarm.floor)))
+        self._scalar(scene.planner_rate_path(plan.drone), plan.planner_hz, name=plan.drone)
+
+    def _on_setpoint(self, setpoint: Setpoint) -> None:
+        record = self.swarm.apply_setpoint(setpoint)
+        set_sim_time(self.rec, setpoint.stamp_s)
+        self._scalar(scene.planner_latency_path(setpoint.drone), record.latency_ms, name=setpoint.drone)
+
+    def _on_tracks(self, tracks: ObstacleTracks) -> None:
+        self.swarm.apply_tracks(tracks)
+
+    def _on_pattern(self, pattern: PatternUpdate) -> None:
+        self.swarm.apply_pattern(pattern)
+        self._try_fetch_mission()
+        self._draw_patterns(pattern.stamp_s, outline_all=True)
+        set_sim_time(self.rec, pattern.stamp_s)
+        self._scalar(scene.AGENTS_ALIVE, sum(g.agents for g in pattern.groups.values()), name="agents alive")
+
+    def _on_phase(self, phase: PhaseUpdate) -> None:
+        self._try_fetch_mission()
+        self._text(scene.LOG_PHASE, scene.phase_text(phase), phase.started_s)
+
+    def _on_event(self, event: Event) -> None:
+        self.swarm.apply_event(event)
+        self._text(scene.LOG_EVENTS, scene.event_text(event), event.stamp_s)
+        if event.drone is not None and event.drone in self.swarm.drones:
+            self._draw_drone(event.drone, event.stamp_s)  # the new colour shows at the event's time
+
+    def _on_radio(self, stats: RadioStats) -> None:
+        set_sim_time(self.rec, stats.stamp_s)
+        self._scalar(scene.link_path("budget_used", stats.radio), stats.budget_used, name=stats.radio)
+        for link in stats.links:
+            self._scalar(scene.link_path("ack_rate", link.drone), link.ack_rate, name=link.drone)
+            self._scalar(scene.link_path("latency_ms", link.drone), link.latency_ms_mean, name=link.drone)
+
+    def _on_status(self, status: StatusReport) -> None:
+        per_worker: dict[str, list[tuple[float | None, float | None]]] = {}
+        for drone in status.drones:
+            if drone.worker is not None:
+                per_worker.setdefault(drone.worker, []).append((drone.planner_hz, drone.latency_ms))
+        set_sim_time(self.rec, status.stamp_s)
+        for worker, rows in per_worker.items():
+            for column, quantity in ((0, "rate_hz"), (1, "latency_ms")):
+                values = [row[column] for row in rows if row[column] is not None]
+                if values:
+                    self._scalar(scene.worker_path(worker, quantity), float(np.mean(values)), name=f"{worker} {quantity}")
+
+    # --- derived drawings, once per frame ------------------------------------------------------------
+
+    def _refresh(self, t_s: float | None) -> None:
+        if t_s is None:
+            return
+        set_sim_time(self.rec, t_s)
+        flying = self.swarm.flying()
+        positions = self.swarm.positions(flying)
+        self._draw_patterns(t_s, outline_all=False)
+        self._formation_metrics(t_s)
+        if len(flying) >= 2:
+            pairs = geometry.neighbour_pairs(positions, self.settings.sensing_radius, self.settings.max_neighbours)
+            self.rec.log(scene.LINKS, scene.links(positions, pairs))
+            separation = float(min_separation(torch.as_tensor(positions[:, :2])))
+            self._scalar(scene.MIN_SEPARATION, separation, name="min separation (m)")
+        else:
+            self.rec.log(scene.LINKS, rr.Clear(recursive=False))
+        self._scalar(scene.DRONES_FLYING, len(flying), name="drones flying")
+        if self.swarm.pattern is not None:
+            self._scalar(scene.AGENTS_ALIVE, sum(g.agents for g in self.swarm.pattern.groups.values()),
+                         name="agents alive")
+        tracks = self.swarm.tracks
+        if tracks is not None and tracks is not self._tracks_drawn:
+            s = self.settings
+            for path, archetype in scene.obstacle_tracks(tracks, s.horizon, s.dt_s, s.flight_height):
+                self.rec.log(path, archetype)
+            self._tracks_drawn = tracks
+        self._scalar(scene.DROPPED_FRAMES, self.queue.dropped, name="dropped frames")
+        self._scalar(scene.QUEUE_DEPTH, len(self.queue), name="queue depth")
+
+    def _draw_patterns(self, t_s: float, *, outline_all: bool) -> None:
+        """Outline (when new, or moving) and unoccupied cells of each group's pattern at mission time t_s."""
+        pattern = self.swarm.pattern
+        if pattern is None:
+            return
+        s = self.settings
+        set_sim_time(self.rec, t_s)
+        occupants = self.swarm.positions(self.swarm.flying())[:, :2]
+        for group, gp in pattern.groups.items():
+            path = scene.pattern_path(group)
+            if outline_all or len(gp.path) > 0:
+                self.rec.log(f"{path}/boundary",
+                             scene.pattern_outline(geometry.placed_outline(gp, t_s, s.area_per_agent), s.flight_height))
+            region = geometry.pattern_at(gp, t_s, s.area_per_agent)
+            cells = geometry.unoccupied_cells(region, occupants, s.r_occupy, s.grid_spacing)
+            self.rec.log(f"{path}/unoccupied", scene.unoccupied_points(cells, s.flight_height, s.grid_spacing))
+
+    def _formation_metrics(self, t_s: float) -> None:
+        pattern = self.swarm.pattern
+        if pattern is None:
+            return
+        for group, gp in pattern.groups.items():
+            members = self.swarm.flying(group)
+            if not members:
+                continue
+            region = geometry.pattern_at(gp, t_s, self.settings.area_per_agent)
+            try:
+                metrics = formation_metrics(torch.as_tensor(self.swarm.positions(members)[:, :2]), region)
+            except ValueError:  # a pattern with no lattice point inside has no metrics
+                continue
+            for metric in scene.FORMATION_METRICS:
+                value = float(metrics[metric])
+                if np.isfinite(value):
+                    self._scalar(scene.formation_path(group, metric), value, name=f"{metric} ({group})")
+
+    # --- small helpers ------------------------------------------------------------------------------------
+
+    def _scalar(self, path: str, value: float | int | None, *, name: str) -> None:
+        if value is None:
+            return
+        if path not in self._styled:
+            self.rec.log(path, rr.SeriesLines(names=name), static=True)
+            self._styled.add(path)
+        self.rec.log(path, rr.Scalars(float(value)))
+
+    def _text(self, path: str, text: rr.TextLog, t_s: float | None = None) -> None:
+        t = t_s if t_s is not None else self.swarm.now_s
+        if t is not None:
+            set_sim_time(self.rec, t)
+        self.rec.log(path, text)
+
+    def _report_drops(self, *, force: bool) -> None:
+        dropped = self.queue.dropped
+        now = time.monotonic()
+        if dropped == self._reported_drops or (not force and now - self._last_drop_report < DROP_REPORT_PERIOD_S):
+            return
+        new, self._reported_drops, self._last_drop_report = dropped - self._reported_drops, dropped, now
+        log.warning("dashboard dropped %d frames (total %d)", new, dropped)
+        self._text(scene.LOG_DASHBOARD, scene.dropped_text(new, dropped))
+        self._scalar(scene.DROPPED_FRAMES, dropped, name="dropped frames")

@@ -1,0 +1,168 @@
+"""Every payload survives encode -> decode; every malformed byte string is a PayloadError naming the field."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from groundstation.bus import payloads as P
+from groundstation.bus.payloads import PAYLOAD_TYPES, Payload, PayloadError
+
+rng = np.random.default_rng(0)
+
+
+def _examples() -> dict[type[Payload], Payload]:
+    state = P.DroneState(drone="cf1", stamp_s=12.5, frame_id=1500, position=rng.normal(size=3),
+                         velocity=rng.normal(size=3), covariance=np.eye(6) * 1e-4, lost=False)
+    link = P.LinkStats(drone="cf1", uri="radio://0/80/2M/E7E7E7E701", sent=100, acked=97, ack_rate=0.97,
+                       latency_ms_mean=2.1, latency_ms_max=5.0)
+    return {
+        P.DroneState: state,
+        P.Plan: P.Plan(drone="cf1", group="red", cycle=7, tick=70, stamp_s=7.0, dt_s=0.1,
+                       trajectory=rng.normal(size=(16, 3)), covariance=np.tile(np.eye(3) * 0.01, (16, 1, 1)),
+                       planner_hz=9.8),
+        P.Setpoint: P.Setpoint(drone="cf1", cycle=7, tick=None, stamp_s=7.01, frame_id=840, frame_stamp_s=7.0,
+                               position=[1, 2, 1], velocity=[0.1, 0, 0], acceleration=[0, 0, 0], yaw=0.0),
+        P.ObstacleTracks: P.ObstacleTracks(stamp_s=3.0, frame_id=360, tracks=[
+            P.ObstacleTrack(id="entry", position=[-2, 0.5], velocity=[0, 0.8], covariance=np.eye(4) * 0.01, radius=0.2)]),
+        P.WorkerAnnouncement: P.WorkerAnnouncement(worker="w1", host="lab-pc", pid=4242, capacity=4, device="cpu",
+                                                   started_s=1.0, drones=["cf1", "cf2"]),
+        P.AssignmentRequest: P.AssignmentRequest(action="dispatch", drones=["cf1"], groups={"cf1": "red"}, epoch=3,
+                                                 mission="crossing"),
+        P.AssignmentReply: P.AssignmentReply(worker="w1", ok=True, drones=["cf1"], epoch=3, message=""),
+        P.PatternUpdate: P.PatternUpdate(phase_index=1, phase_name="through-gate", stamp_s=20.0, groups={
+            "default": P.GroupPattern(desc={"name": "triangle", "size": 3.5, "rotation": -90}, centre=[-4.5, 0],
+                                      scale=1.0, agents=4, reference_agents=4, path=[[-4.5, 0], [4.5, 0]],
+                                      speed=0.3, start_s=20.0)}),
+        P.PhaseUpdate: P.PhaseUpdate(index=0, name="A", phases=4, started_s=3.0, trigger="converged"),
+        P.MissionFile: P.MissionFile(name="demo", path="mission_files/demo.yaml", text="name: demo\n", sha256="ab" * 32),
+        P.ClockTick: P.ClockTick(tick=10, t_s=1.0, dt_s=0.1),
+        P.TickAck: P.TickAck(tick=10, source="radio", drones=["cf1", "cf2"]),
+        P.SimTruth: P.SimTruth(tick=10, t_s=1.0, positions={"cf1": [0, 0, 1], "cf2": [1, 0, 1]}, crashed=["cf2"]),
+        P.RadioStats: P.RadioStats(radio="radio://0/80/2M", stamp_s=5.0, window_s=1.0, packets_per_s=310.0,
+                                   budget_used=0.31, links=[link]),
+        P.RadioCommand: P.RadioCommand(action="go_to", drones=["cf1"], stamp_s=2.0, position=[0, 0, 1], yaw=0.0,
+                                       duration_s=2.0),
+        P.Event: P.Event(kind="kill", stamp_s=7.5, source="sequencer", message="cf3 lands", drone="cf3",
+                         data={"mode": "land"}),
+        P.KillCommand: P.KillCommand(drones=["cf7"], mode="crash"),
+        P.DronesCommand: P.DronesCommand(),
+        P.CommandReply: P.CommandReply(ok=False, message="no such drone: cf99"),
+        P.StatusReport: P.StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93,
+                                       uniformity=0.8, pattern_score=1.0, drones=[
+                                           P.DroneStatus(name="cf1", state="flying", position=[0, 0, 1], alive=True,
+                                                         planner_hz=10.0, latency_ms=12.0, worker="w1")]),
+    }
+
+
+EXAMPLES = _examples()
+
+
+def test_every_payload_type_has_an_example():
+    assert set(EXAMPLES) == set(PAYLOAD_TYPES)
+
+
+@pytest.mark.parametrize("payload", EXAMPLES.values(), ids=lambda p: type(p).__name__)
+def test_round_trip(payload: Payload):
+    data = payload.encode()
+    back = type(payload).decode(data)
+    assert back == payload
+    assert back.encode() == data
+    obj = json.loads(data)
+    assert obj["v"] == type(payload).VERSION == back.v
+    assert data == json.dumps(obj, separators=(",", ":")).encode()  # compact JSON
+
+
+def test_arrays_are_read_only_float64_of_the_declared_shape():
+    plan = P.Plan.decode(EXAMPLES[P.Plan].encode())
+    assert plan.trajectory.dtype == np.float64 and plan.trajectory.shape == (16, 3)
+    assert plan.covariance.shape == (16, 3, 3)
+    with pytest.raises(ValueError):
+        plan.trajectory[0, 0] = 1.0
+    assert EXAMPLES[P.PatternUpdate].groups["default"].path.shape == (2, 2)
+    static = P.GroupPattern(desc={"name": "A"}, centre=[0, 0], scale=1.0, agents=3, reference_agents=3, path=[],
+                            speed=0.0, start_s=0.0)
+    assert static.path.shape == (0, 2)
+
+
+def _state_json(**changes) -> bytes:
+    obj = json.loads(EXAMPLES[P.DroneState].encode())
+    for key, value in changes.items():
+        if value is KeyError:
+            del obj[key]
+        else:
+            obj[key] = value
+    return json.dumps(obj).encode()
+
+
+@pytest.mark.parametrize("data, reason", [
+    (b"", "not JSON"),
+    (b"{\"v\": 1,", "not JSON"),
+    (b"\xff\xfe", "not JSON"),
+    (b"[1, 2]", "DroneState: expected a JSON object"),
+    (_state_json(v=KeyError), "missing schema version 'v'"),
+    (_state_json(v=2), "wrong schema version: expected v=1, found v=2"),
+    (_state_json(v=True), "wrong schema version"),
+    (_state_json(lost=KeyError), "DroneState: missing field 'lost'"),
+    (_state_json(extra=1), "DroneState: unknown field 'extra'"),
+    (_state_json(lost="no"), "DroneState.lost: expected true or false"),
+    (_state_json(frame_id=1.5), "DroneState.frame_id: expected an integer"),
+    (_state_json(stamp_s="soon"), "DroneState.stamp_s: expected a number"),
+    (_state_json(drone=7), "DroneState.drone: expected a string"),
+    (_state_json(position=[1, 2]), "DroneState.position: expected an array of shape (3,), found shape (2,)"),
+    (_state_json(position=["1", 2, 3]), "DroneState.position: expected an array of numbers"),
+    (_state_json(covariance=[[1, 2], [3]]), "DroneState.covariance: expected an array of shape (6, 6), found a ragged list"),
+    (b'{"v": 1, "drone": "cf1", "stamp_s": NaN}', "NaN is not a number"),
+])
+def test_malformed_payloads_are_payload_errors(data: bytes, reason: str):
+    with pytest.raises(PayloadError) as info:
+        P.DroneState.decode(data)
+    assert reason in info.value.reason
+
+
+def test_nested_errors_name_the_full_field_path():
+    obj = json.loads(EXAMPLES[P.RadioStats].encode())
+    obj["links"][0]["ack_rate"] = "high"
+    with pytest.raises(PayloadError, match=r"RadioStats\.links\[0\]\.ack_rate: expected a number"):
+        P.RadioStats.decode(json.dumps(obj))
+    obj = json.loads(EXAMPLES[P.PatternUpdate].encode())
+    obj["groups"]["default"]["path"] = [[0, 0, 0]]
+    with pytest.raises(PayloadError, match=r"PatternUpdate\.groups\.default\.path: expected an array of shape \(N, 2\)"):
+        P.PatternUpdate.decode(json.dumps(obj))
+
+
+def test_literal_fields_refuse_other_values():
+    obj = json.loads(EXAMPLES[P.KillCommand].encode())
+    obj["mode"] = "explode"
+    with pytest.raises(PayloadError, match=r"KillCommand\.mode: expected one of 'land', 'crash'"):
+        P.KillCommand.decode(json.dumps(obj))
+    with pytest.raises(PayloadError, match="Event.kind"):
+        P.Event(kind="party", stamp_s=0.0, source="x", message="")
+
+
+def test_construction_validates_like_decoding():
+    with pytest.raises(PayloadError, match="DroneState.position"):
+        P.DroneState(drone="cf1", stamp_s=0.0, frame_id=0, position=[0, 0], velocity=[0, 0, 0],
+                     covariance=np.eye(6), lost=False)
+    with pytest.raises(PayloadError, match="finite"):
+        P.Setpoint(drone="cf1", cycle=0, tick=None, stamp_s=0.0, frame_id=0, frame_stamp_s=0.0,
+                   position=[np.nan, 0, 0], velocity=[0, 0, 0], acceleration=[0, 0, 0], yaw=0.0)
+    with pytest.raises(PayloadError, match="Plan.covariance: expected 16 steps"):
+        P.Plan(drone="cf1", group="g", cycle=0, tick=None, stamp_s=0.0, dt_s=0.1, trajectory=np.zeros((16, 3)),
+               covariance=np.zeros((15, 3, 3)), planner_hz=10.0)
+
+
+def test_optional_fields_may_be_omitted_or_null():
+    cmd = P.RadioCommand.decode(b'{"v":1,"action":"land","drones":[],"stamp_s":1.0,"height":0.0}')
+    assert cmd.height == 0.0 and cmd.duration_s is None and cmd.position is None
+    status = json.loads(EXAMPLES[P.StatusReport].encode())
+    status["coverage"] = None
+    assert P.StatusReport.decode(json.dumps(status)).coverage is None
+
+
+def test_status_report_carries_the_gs_status_json_fields():
+    obj = json.loads(EXAMPLES[P.StatusReport].encode())
+    assert {"mission", "phase", "coverage", "drones"} <= set(obj)
+    assert {"name", "state", "position", "alive", "planner_hz", "latency_ms"} <= set(obj["drones"][0])

@@ -1,0 +1,78 @@
+"""The decoding subscriber, driven with hand-made samples: good ones reach the handler, bad ones are counted."""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+import zenoh
+
+from groundstation.bus.payloads import ClockTick, DroneState
+from groundstation.bus.subscriber import DecodingSubscriber
+
+
+@dataclass
+class _Bytes:
+    data: bytes
+
+    def to_bytes(self) -> bytes:
+        return self.data
+
+
+@dataclass
+class _Sample:  # the three attributes of zenoh.Sample the subscriber reads
+    key_expr: str
+    payload: _Bytes
+    kind: zenoh.SampleKind
+
+
+def _sample(key: str, data: bytes, kind=zenoh.SampleKind.PUT) -> _Sample:
+    return _Sample(key, _Bytes(data), kind)
+
+
+GOOD = ClockTick(tick=3, t_s=0.3, dt_s=0.1).encode()
+
+
+def test_good_payloads_reach_the_handler_and_bad_ones_are_counted_per_key(caplog):
+    got = []
+    sub = DecodingSubscriber(ClockTick, lambda key, tick: got.append((key, tick.tick)))
+    with caplog.at_level(logging.WARNING, logger="groundstation.bus"):
+        sub(_sample("sim/clock", GOOD))
+        for bad in (b"{", b'{"v": 9, "tick": 1, "t_s": 0, "dt_s": 0.1}', b'{"v": 1, "tick": "x", "t_s": 0, "dt_s": 0.1}'):
+            sub(_sample("sim/clock", bad))
+        sub(_sample("other/clock", b"not json"))
+        sub(_sample("sim/clock", GOOD, kind=zenoh.SampleKind.DELETE))
+    assert got == [("sim/clock", 3)]
+    assert sub.counts() == {"received": {"sim/clock": 1}, "dropped": {"sim/clock": 3, "other/clock": 1},
+                            "handler_errors": {}}
+    warnings = [r for r in caplog.records if "dropping malformed" in r.getMessage()]
+    assert len(warnings) == 2  # the first bad payload of each key, once
+    assert "not JSON" in warnings[0].getMessage() and "sim/clock" in warnings[0].getMessage()
+
+
+def test_an_exception_in_the_handler_never_escapes(caplog):
+    def handler(key, payload):
+        raise RuntimeError("boom")
+
+    sub = DecodingSubscriber(ClockTick, handler)
+    with caplog.at_level(logging.ERROR, logger="groundstation.bus"):
+        sub(_sample("sim/clock", GOOD))
+        sub(_sample("sim/clock", GOOD))
+    assert sub.handler_errors == {"sim/clock": 2} and sub.received == {"sim/clock": 2}
+    assert len([r for r in caplog.records if "failed" in r.getMessage()]) == 1
+
+
+def test_a_broken_sample_object_is_caught_too():
+    sub = DecodingSubscriber(DroneState, lambda key, state: None)
+    sub(object())  # no key_expr, no payload: must not raise into zenoh's thread
+    assert sub.handler_errors == {"?": 1}
+
+
+def test_wait_for_returns_once_the_predicate_holds():
+    sub = DecodingSubscriber(DroneState, lambda key, state: None)
+    assert not sub.wait_for(lambda c: c["received"], timeout=0.01)
+    state = DroneState(drone="cf1", stamp_s=0.0, frame_id=0, position=[0, 0, 0], velocity=[0, 0, 0],
+                       covariance=np.eye(6), lost=False)
+    sub(_sample("swarm/cf1/state", state.encode()))
+    assert sub.wait_for(lambda c: c["received"].get("swarm/cf1/state") == 1, timeout=0.01)

@@ -1,0 +1,117 @@
+"""The bus helpers on a real zenoh network: two sessions on loopback, one listening, one connecting.
+
+The sessions are shared by the tests of this module (opening a connecting session takes ~0.5 s); each
+test uses its own keys and undeclares what it declared.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import zenoh
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import CommandReply, DroneState, KillCommand
+from groundstation.bus.qos import qos
+from groundstation.bus.query import call, serve
+from groundstation.bus.session import close_quietly, free_tcp_port, open_session
+from groundstation.bus.subscriber import LivelinessWatcher, subscribe
+
+TIMEOUT = 5.0  # s; every wait below returns as soon as its condition holds
+
+
+@pytest.fixture(scope="module")
+def two_sessions() -> Iterator[tuple[zenoh.Session, zenoh.Session]]:
+    port = free_tcp_port()
+    a = open_session(listen=[f"tcp/127.0.0.1:{port}"])
+    b = open_session(connect=[f"tcp/127.0.0.1:{port}"])
+    try:
+        yield a, b
+    finally:
+        close_quietly(b)
+        close_quietly(a)
+
+
+def _wait_until_matched(publisher: zenoh.Publisher) -> None:
+    matched = threading.Event()
+    listener = publisher.declare_matching_listener(lambda status: status.matching and matched.set())
+    if not publisher.matching_status:
+        assert matched.wait(TIMEOUT), "the subscriber's declaration never reached the publisher"
+    listener.undeclare()
+
+
+def _wait_until_served(session: zenoh.Session, key: str) -> None:
+    querier = session.declare_querier(key)
+    served = threading.Event()
+    listener = querier.declare_matching_listener(lambda status: status.matching and served.set())
+    if not querier.matching_status:
+        assert served.wait(TIMEOUT), "the queryable's declaration never reached the querying session"
+    listener.undeclare()
+    querier.undeclare()
+
+
+def _state(i: int) -> DroneState:
+    return DroneState(drone="cf1", stamp_s=0.1 * i, frame_id=i, position=[i, 0, 1], velocity=[0, 0, 0],
+                      covariance=np.eye(6) * 1e-4, lost=False)
+
+
+def test_subscriber_receives_good_payloads_and_counts_bad_ones(two_sessions):
+    a, b = two_sessions
+    got: list[DroneState] = []
+    sub = subscribe(b, keys.ALL_STATES, DroneState, lambda key, state: got.append(state))
+    pub = a.declare_publisher(keys.state("cf1"), **qos(keys.state("cf1"), lockstep=True).kwargs())
+    _wait_until_matched(pub)
+    for i in range(5):
+        pub.put(_state(i).encode())
+        pub.put(b'{"v": 1, "drone": "cf1"}')        # missing fields
+        pub.put(_state(i).encode().replace(b'"v":1', b'"v":99'))  # wrong version
+    assert sub.wait_for(lambda c: c["received"].get("swarm/cf1/state") == 5
+                        and c["dropped"].get("swarm/cf1/state") == 10, TIMEOUT), sub.decoder.counts()
+    assert [s.frame_id for s in got] == [0, 1, 2, 3, 4]  # BLOCK keeps every one, in order
+    assert got[3] == _state(3)
+    sub.undeclare()
+
+
+def test_liveliness_token_appears_and_disappears(two_sessions):
+    a, b = two_sessions
+    seen: list[tuple[str, bool]] = []
+    watcher = LivelinessWatcher(b, keys.ALL_ALIVE, lambda key, up: seen.append((key, up)))
+    token = a.liveliness().declare_token(keys.alive("cf7"))
+    assert watcher.wait_for(lambda alive: keys.alive("cf7") in alive, TIMEOUT)
+    token.undeclare()
+    assert watcher.wait_for(lambda alive: keys.alive("cf7") not in alive, TIMEOUT)
+    assert seen == [("swarm/alive/cf7", True), ("swarm/alive/cf7", False)]
+    watcher.undeclare()
+
+
+def test_tokens_declared_before_the_watcher_are_reported(two_sessions):
+    a, b = two_sessions
+    token = a.liveliness().declare_token(keys.worker("w1"))
+    watcher = LivelinessWatcher(b, keys.ALL_WORKERS)
+    assert watcher.wait_for(lambda alive: alive == {"gs/workers/w1"}, TIMEOUT)
+    assert [str(r.ok.key_expr) for r in b.liveliness().get(keys.ALL_WORKERS, timeout=TIMEOUT) if r.ok] == ["gs/workers/w1"]
+    token.undeclare()
+    watcher.undeclare()
+
+
+def test_queryable_answers_good_requests_and_refuses_bad_ones(two_sessions):
+    a, b = two_sessions
+
+    def kill(key: str, request: KillCommand) -> CommandReply:
+        if "cf99" in request.drones:
+            raise LookupError("cf99")
+        return CommandReply(ok=True, message=f"{request.mode}: {', '.join(request.drones)}", drones=request.drones)
+
+    qbl = serve(a, keys.CMD_KILL, KillCommand, kill)
+    _wait_until_served(b, keys.CMD_KILL)
+    answers = call(b, keys.CMD_KILL, KillCommand(drones=("cf7",)), CommandReply, timeout=TIMEOUT)
+    assert [(x.reply.ok, x.reply.message, x.error) for x in answers] == [(True, "land: cf7", None)]
+    (bad,) = [x for x in b.get(keys.CMD_KILL, payload=b'{"v": 1, "drones": "cf7"}', timeout=TIMEOUT)]
+    assert bad.err is not None and "KillCommand.drones: expected a list" in bad.err.payload.to_string()
+    (failed,) = call(b, keys.CMD_KILL, KillCommand(drones=("cf99",)), CommandReply, timeout=TIMEOUT)
+    assert failed.reply is None and "internal error: LookupError" in failed.error
+    assert call(b, keys.CMD_LAND, None, CommandReply, timeout=0.5) == []  # nobody serves it
+    qbl.undeclare()
