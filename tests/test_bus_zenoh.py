@@ -6,6 +6,8 @@ test uses its own keys and undeclares what it declared.
 
 from __future__ import annotations
 
+import subprocess
+import sys
 import threading
 from collections.abc import Iterator
 
@@ -115,3 +117,13 @@ def test_queryable_answers_good_requests_and_refuses_bad_ones(two_sessions):
     assert failed.reply is None and "internal error: LookupError" in failed.error
     assert call(b, keys.CMD_LAND, None, CommandReply, timeout=0.5) == []  # nobody serves it
     qbl.undeclare()
+
+
+def test_qos_probe_measures_both_congestion_controls_between_two_processes():
+    """The command behind docs/bus.md's QoS numbers runs, and BLOCK delivers everything."""
+    result = subprocess.run([sys.executable, "-m", "groundstation.bus.qos_probe", "--messages", "300", "--rate", "300"],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    lines = result.stdout.splitlines()
+    assert [line.split()[0] for line in lines] == ["DROP", "DROP", "BLOCK", "BLOCK"]
+    assert all("300/300 delivered (100.0%)" in line for line in lines[2:])

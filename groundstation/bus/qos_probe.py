@@ -2,9 +2,9 @@
 
     python -m groundstation.bus.qos_probe            # prints one line per (congestion control, rate)
 
-A child process subscribes and counts; the parent publishes Plan payloads (H = 15, ~3 KiB), once
-flat out (what a lockstep sim produces) and once paced at the runtime's realtime rate (15 drones at
-10 Hz plans, i.e. 150 msg/s; run with --rate to change it).
+A child process subscribes and counts (it is killed at the end); the parent publishes Plan
+payloads (H = 15, ~4 KiB), once flat out (what a lockstep sim produces) and once paced at the
+runtime's realtime rate (15 drones' plans at 10 Hz: 150 msg/s; --rate changes it).
 """
 
 from __future__ import annotations
@@ -23,24 +23,39 @@ from groundstation.bus.payloads import Plan
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
 
 _KEY = keys.plan("probe", "cf1")
+_MARK = "probe/mark"  # sent with BLOCK after each batch: same session and priority, so it arrives after the batch
 
 
 def _child(port: int) -> None:
-    """Subscriber: counts samples; prints the count when stdin closes."""
+    """Subscriber: counts samples on _KEY; after each mark, once the count has settled, prints it."""
     session = open_session(connect=[f"tcp/127.0.0.1:{port}"])
     count = [0]
+    marked = threading.Semaphore(0)
     session.declare_subscriber(_KEY, lambda sample: count.__setitem__(0, count[0] + 1))
+    session.declare_subscriber(_MARK, lambda sample: marked.release())
     print("ready", flush=True)
-    for line in sys.stdin:
-        if line.strip() == "count":
-            print(count[0], flush=True)
-            count[0] = 0
-    close_quietly(session)
+    while True:
+        marked.acquire()
+        # zenoh may run the last samples' callbacks on another thread just after the mark's: let them land
+        settled = -1
+        while settled != count[0]:
+            settled = count[0]
+            time.sleep(0.05)
+        print(settled, flush=True)
+        count[0] -= settled
 
 
 def _plan(i: int, rng: np.random.Generator) -> bytes:
     return Plan(drone="cf1", group="probe", cycle=i, tick=i, stamp_s=0.1 * i, dt_s=0.1,
                 trajectory=rng.normal(size=(16, 3)), covariance=rng.normal(size=(16, 3, 3)), planner_hz=10.0).encode()
+
+
+def _wait_matched(publisher: zenoh.Publisher) -> None:
+    matched = threading.Event()
+    listener = publisher.declare_matching_listener(lambda status: status.matching and matched.set())
+    if not publisher.matching_status and not matched.wait(10.0):
+        raise RuntimeError("the probe's subscriber never matched")
+    listener.undeclare()
 
 
 def main() -> None:
@@ -55,20 +70,18 @@ def main() -> None:
     port = free_tcp_port()
     session = open_session(listen=[f"tcp/127.0.0.1:{port}"])
     child = subprocess.Popen([sys.executable, "-m", "groundstation.bus.qos_probe", "--child", str(port)],
-                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+                             stdout=subprocess.PIPE, text=True)
     try:
-        assert child.stdout is not None and child.stdin is not None
+        assert child.stdout is not None
         assert child.stdout.readline().strip() == "ready"
         rng = np.random.default_rng(0)
         payloads = [_plan(i, rng) for i in range(args.messages)]
         paced = payloads[: max(1, int(args.rate * 3))]  # 3 s of paced publishing
+        marker = session.declare_publisher(_MARK, congestion_control=zenoh.CongestionControl.BLOCK, express=True)
+        _wait_matched(marker)
         for name, cc in (("DROP", zenoh.CongestionControl.DROP), ("BLOCK", zenoh.CongestionControl.BLOCK)):
             pub = session.declare_publisher(_KEY, congestion_control=cc, express=True)
-            matched = threading.Event()
-            listener = pub.declare_matching_listener(lambda status: status.matching and matched.set())
-            if not pub.matching_status:
-                matched.wait(5.0)
-            listener.undeclare()
+            _wait_matched(pub)
             for label, batch, period in (("flat out", payloads, 0.0), (f"{args.rate:g} msg/s", paced, 1.0 / args.rate)):
                 start = time.perf_counter()
                 for k, data in enumerate(batch):
@@ -77,16 +90,13 @@ def main() -> None:
                             time.sleep(period / 4)
                     pub.put(data)
                 elapsed = time.perf_counter() - start
-                time.sleep(0.5)  # let the last samples arrive before asking for the count
-                child.stdin.write("count\n")
-                child.stdin.flush()
+                marker.put(b"")
                 got = int(child.stdout.readline())
                 print(f"{name:5s} {label:>12s}: {got}/{len(batch)} delivered ({got / len(batch):.1%}), "
                       f"{len(batch) / elapsed:,.0f} msg/s published, {len(batch[0])} B each")
             pub.undeclare()
     finally:
-        if child.stdin:
-            child.stdin.close()
+        child.kill()
         child.wait(timeout=10)
         close_quietly(session)
 

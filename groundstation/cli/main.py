@@ -10,6 +10,7 @@ import sys
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from groundstation.errors import InputError
 
@@ -21,11 +22,15 @@ app = typer.Typer(
     add_completion=False,
 )
 
+from groundstation.cli import dashboard_cmd  # noqa: E402
 from groundstation.cli import patterns_cmd  # noqa: E402
 from groundstation.cli import validate_cmd  # noqa: E402
+from groundstation.cli import bench_cmd  # noqa: E402
 
+app.add_typer(dashboard_cmd.app, name="dashboard")
 app.add_typer(patterns_cmd.app, name="patterns")
 app.command("validate")(validate_cmd.validate)
+app.add_typer(bench_cmd.app, name="bench")
 
 _err = Console(stderr=True)
 
@@ -35,7 +40,7 @@ def main() -> None:
     try:
         app()
     except InputError as exc:
-        _err.print(f"[bold red]error:[/] {exc}", highlight=False)
+        _err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
         sys.exit(2)
 
 

@@ -19,7 +19,8 @@ import torch
 from groundstation.bus.payloads import GroupPattern, ObstacleTrack
 from groundstation.patterns import Pattern, build_pattern
 from groundstation.planner.unoccupied import unoccupied_grid
-from groundstation.prediction import CvUkf, TrackerConfig, TrackState
+from groundstation.prediction import TrackerConfig
+from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
 
 OUTLINE_CELLS = 160  # grid cells across a pattern's larger side when its outline is traced
 ELLIPSE_SEGMENTS = 32
@@ -109,18 +110,28 @@ def ellipse(mean: np.ndarray, cov: np.ndarray, *, sigmas: float = 2.0, pad: floa
 
 
 def predict_tracks(tracks: tuple[ObstacleTrack, ...], steps: int, dt_s: float,
-                   config: TrackerConfig | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Each track predicted over the planner's horizon with the constant-velocity UKF the planners use
-    (groundstation.prediction.CvUkf, paper eq:ukf_obstacle): means [J, steps+1, 2] m and
-    covariances [J, steps+1, 2, 2] m^2, index 0 the track as received."""
+                   acceleration_std: float = TrackerConfig.acceleration_std) -> tuple[np.ndarray, np.ndarray]:
+    """Each track predicted over the planner's horizon with the constant-velocity model the planners use
+    (groundstation.prediction, paper eq:ukf_obstacle): means [J, steps+1, 2] m and covariances
+    [J, steps+1, 2, 2] m^2, index 0 the track as received.
+
+    The model is linear, so the UKF's prediction equals the Kalman one, x' = F x, P' = F P F^T + Q
+    (shared/API-NOTES.md: to 1e-15 with filterpy 2.0); computed that way, in numpy, it costs the
+    dashboard microseconds per frame instead of a Cholesky per sigma-point set.
+    """
     if not tracks:
         return np.zeros((0, steps + 1, 2)), np.zeros((0, steps + 1, 2, 2))
-    x = torch.as_tensor(np.stack([np.concatenate((t.position, t.velocity)) for t in tracks]), dtype=torch.float64)
-    p = torch.as_tensor(np.stack([t.covariance for t in tracks]), dtype=torch.float64)
-    ukf = CvUkf(config or TrackerConfig(dt=dt_s))
-    with torch.no_grad():
-        means, covs = ukf.predict_horizon(TrackState(x, p), steps, dt_s)
-    return means.numpy(), covs.numpy()
+    f = cv_transition(dt_s, dtype=torch.float64, device="cpu").numpy()
+    q = cv_process_noise(dt_s, acceleration_std, dtype=torch.float64, device="cpu").numpy()
+    x = np.stack([np.concatenate((t.position, t.velocity)) for t in tracks])  # [J, 4]
+    p = np.stack([t.covariance for t in tracks])  # [J, 4, 4]
+    means, covs = [x[:, :2]], [p[:, :2, :2]]
+    for _ in range(steps):
+        x = x @ f.T
+        p = f @ p @ f.T + q
+        means.append(x[:, :2])
+        covs.append(p[:, :2, :2])
+    return np.stack(means, axis=1), np.stack(covs, axis=1)
 
 
 def neighbour_pairs(positions: np.ndarray, sensing_radius: float, max_neighbours: int) -> list[tuple[int, int]]:

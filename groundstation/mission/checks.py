@@ -13,11 +13,11 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from drivers.uri import BROADCAST_ADDRESS
+from drivers.uri import BROADCAST_ADDRESS, RadioUri
 from groundstation.bus.keys import RESERVED_NAMES
 from groundstation.errors import InputError
 from groundstation.mission.declarative import SchemaError, format_path
-from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, Mission, Phase, Radio, RadioLink,
+from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, Mission, Phase, Radio, RadioLink, Robot,
                                           TimeoutTrigger, Vec4, WaypointTrigger)
 
 
@@ -81,7 +81,7 @@ def with_radios(m: Mission) -> Mission:
         return m
     links: dict[int, RadioLink] = {}
     for robot in m.drones:
-        uri = robot.radio_uri
+        uri = _uri(robot)
         links.setdefault(uri.dongle, RadioLink(id=uri.dongle, channel=uri.channel, datarate=uri.datarate))
     radio = dataclasses.replace(m.drivers.radio, radios=tuple(links[k] for k in sorted(links)))
     return dataclasses.replace(m, drivers=dataclasses.replace(m.drivers, radio=radio))
@@ -98,7 +98,7 @@ def check_robots(m: Mission) -> None:
         where = ("robots", robot.name)
         if robot.type not in types:
             raise SchemaError(where + ("type",), f"unknown robot type {robot.type!r}; known: {', '.join(types)}")
-        uri = robot.radio_uri
+        uri = _uri(robot)
         if uri.address == BROADCAST_ADDRESS:
             raise SchemaError(where + ("uri",), f"address {BROADCAST_ADDRESS:010X} is the broadcast address; "
                                                 "give each drone its own")
@@ -135,6 +135,14 @@ def check_robots(m: Mission) -> None:
         raise SchemaError(("area_per_agent",), f"{m.area_per_agent:g} m^2 per drone packs drones {hex_spacing:.2f} m apart "
                                                f"(hexagonal spacing), closer than their collision distance "
                                                f"{2 * r_max:.2f} m; give at least {least:.3f}")
+
+
+def _uri(robot: Robot) -> RadioUri:
+    """The robot's URI through the radio drivers' parser, which also checks the ranges (channel 0..125)."""
+    try:
+        return robot.radio_uri
+    except InputError as exc:
+        raise _from_input_error(exc, ("robots", robot.name, "uri")) from None
 
 
 def _radios(radio: Radio) -> tuple[RadioLink, ...]:

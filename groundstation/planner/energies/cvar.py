@@ -113,21 +113,30 @@ def cvar_cost(
     draws: [N_s, 2] fixed standard normals. Returns [P, T, K].
 
     Only (rollout, step) points within r_ref + the largest sample offset of the mean can have a
-    non-zero cost; the sample-level work is done for those points alone (the result is the same).
+    non-zero cost, so the sample-level work is done for those points alone. The sample cost is
+    non-increasing in the distance, so the ceil(N_s (1 - alpha)) largest costs are those of the
+    nearest samples: the tail is selected on distances and only its costs are computed.
     """
-    t, k = positions.shape[1:3]
+    p, t, k = positions.shape[:3]
     samples = entity_samples(mean, cov, draws)  # [P, T, N_s, 2]
     reach = r_ref[:, None] + planar_norm(samples - mean.unsqueeze(-2)).amax(dim=-1)  # [P, T]
-    d_mean = planar_norm(positions - mean.unsqueeze(2))  # [P, T, K]
-    out = torch.zeros_like(d_mean)
-    pi, ti, ki = (d_mean < reach.unsqueeze(2)).nonzero(as_tuple=True)
-    flat = out.view(-1)
-    for s in range(0, pi.numel(), _CHUNK):
-        p_, t_, k_ = pi[s : s + _CHUNK], ti[s : s + _CHUNK], ki[s : s + _CHUNK]
-        gap = planar_norm(positions[p_, t_, k_].unsqueeze(-2) - samples[p_, t_])  # [M, N_s]
-        costs = violation_cost(r_ref[p_].unsqueeze(-1) - gap, kappa_1, kappa_2)
-        flat[(p_ * t + t_) * k + k_] = kappa_cvar * cvar_of_costs(costs, alpha)
-    return out
+    near = planar_norm(positions - mean.unsqueeze(2)) < reach.unsqueeze(2)  # [P, T, K]
+    out = positions.new_zeros(p * t * k)
+    points = near.view(-1).nonzero().squeeze(-1)  # flat (pair, step, rollout) indices
+    if points.numel() == 0:
+        return out.view(p, t, k)
+    sx, sy = (samples[..., c].reshape(p * t, -1) for c in (0, 1))  # [P*T, N_s] each, contiguous
+    px, py = (positions[..., c].reshape(-1) for c in (0, 1))
+    r_pt = r_ref.repeat_interleave(t)  # [P*T]
+    tail = tail_count(draws.shape[0], alpha)
+    for s in range(0, points.numel(), _CHUNK):
+        idx = points[s : s + _CHUNK]
+        pt = idx // k
+        gap = torch.hypot(sx.index_select(0, pt) - px.index_select(0, idx).unsqueeze(-1), sy.index_select(0, pt) - py.index_select(0, idx).unsqueeze(-1))
+        nearest = gap.topk(tail, dim=-1, largest=False).values  # [M, tail]
+        costs = violation_cost(r_pt.index_select(0, pt).unsqueeze(-1) - nearest, kappa_1, kappa_2)
+        out.index_copy_(0, idx, kappa_cvar * costs.mean(dim=-1))
+    return out.view(p, t, k)
 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:

@@ -1,0 +1,76 @@
+"""Screenshots of the real viewer: rerun's web viewer, served on loopback, rendered by headless Chromium.
+
+    gs dashboard screenshot run.rrd --out docs/img/dashboard/run.png
+
+The viewer is ready when its page has started (the "Loading" text is gone) and two screenshots a
+`poll_s` apart are identical (everything streamed in has been drawn), or at `timeout_s`.
+"""
+
+from __future__ import annotations
+
+import io
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from groundstation.dashboard.browser import HeadlessChromium
+from groundstation.dashboard.viewer import free_ports, serve_web, web_viewer_url
+
+_STARTED_JS = "document.title.includes('Rerun') && !document.body.innerText.includes('Loading')"
+
+
+@dataclass
+class Screenshot:
+    """A saved screenshot: its path, how long the viewer took to settle (s), whether it settled before the
+    timeout, and the page's console errors and warnings (for diagnosing a blank page)."""
+
+    path: Path
+    waited_s: float
+    settled: bool
+    console: list[str] = field(default_factory=list)
+
+
+def screenshot_url(url: str, out: str | Path, *, width: int = 1400, height: int = 900, timeout_s: float = 90.0,
+                   poll_s: float = 1.5, min_wait_s: float = 3.0) -> Screenshot:
+    """Load `url` in headless Chromium and save a PNG of it to `out` once it has settled."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    start = time.monotonic()
+    with HeadlessChromium(width=width, height=height) as browser:
+        browser.open(url)
+        previous, png, settled = None, b"", False
+        while time.monotonic() - start < timeout_s:
+            time.sleep(poll_s)  # the viewer renders on its own; look again after a while
+            if not browser.evaluate(_STARTED_JS):
+                continue
+            png = browser.screenshot()
+            if png == previous and time.monotonic() - start >= min_wait_s:
+                settled = True
+                break
+            previous = png
+        if not png:
+            png = browser.screenshot()
+        out.write_bytes(png)
+        return Screenshot(out, time.monotonic() - start, settled, list(browser.console))
+
+
+def screenshot_recording(rrd: str | Path, out: str | Path, *, width: int = 1400, height: int = 900,
+                         timeout_s: float = 90.0) -> Screenshot:
+    """Serve `rrd` with rerun's web viewer on free loopback ports and save a screenshot of it to `out`."""
+    grpc_port, web_port = free_ports(2)
+    server = serve_web(grpc_port=grpc_port, web_port=web_port, recordings=[Path(rrd)])
+    try:
+        return screenshot_url(web_viewer_url(web_port, grpc_port), out, width=width, height=height, timeout_s=timeout_s)
+    finally:
+        server.stop()
+
+
+def colour_fraction(png: bytes | str | Path, rgb: tuple[int, int, int], tolerance: int = 40) -> float:
+    """Fraction of the image's pixels within `tolerance` (per channel) of `rgb`: how much of a colour is drawn."""
+    from PIL import Image
+
+    data = png if isinstance(png, bytes) else Path(png).read_bytes()
+    pixels = np.asarray(Image.open(io.BytesIO(data)).convert("RGB"), dtype=np.int16)
+    return float((np.abs(pixels - np.asarray(rgb, dtype=np.int16)).max(axis=-1) <= tolerance).mean())

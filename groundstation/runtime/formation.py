@@ -1,0 +1,137 @@
+"""The pattern each group forms, at any time, and how well the swarm forms it.
+
+The sequencer turns a mission phase into one `GroupPattern` per group (mission/pattern); every
+worker and the sequencer itself turn a `GroupPattern` back into the region of the plane at a
+mission time with `region_at`, so that planners and metrics use the same region:
+
+    base     = build_pattern(desc)                        desc already sized for reference_agents
+    region_t = base.scaled(s).translated(centre_at(t))   s = sqrt(N / N_ref) (elastic sizing)
+
+Metrics are EVALUATION.md's, taken with groundstation.metrics against the current (elastically
+scaled, moved) region over the drones that are in the swarm now.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+import torch
+
+from groundstation.bus.payloads import GroupPattern, PatternUpdate
+from groundstation.metrics import formation_metrics
+from groundstation.mission import Mission
+from groundstation.patterns import Pattern, build_pattern
+
+METRIC_SPACING = 0.05  # m, the coverage lattice of EVALUATION.md
+SIZING_KEYS = ("size", "area", "scale")
+
+
+def sized_description(desc: Mapping[str, Any] | str, agents: int, area_per_agent: float) -> dict[str, Any]:
+    """The description as a mapping that no longer depends on the number of agents.
+
+    A top-level description with neither size, area nor scale is sized to agents x area_per_agent m^2
+    (EVALUATION.md, Pattern sizing), exactly as mission validation built it; the others are kept as given.
+    """
+    mapping = {"name": desc} if isinstance(desc, str) else dict(desc)
+    if not any(key in mapping for key in SIZING_KEYS):
+        mapping["area"] = agents * area_per_agent
+    return mapping
+
+
+def group_pattern(mission: Mission, phase_index: int, group: str, agents: int, start_s: float) -> GroupPattern:
+    """What `group` forms in phase `phase_index` with `agents` of its drones in the swarm, from mission time start_s."""
+    phase = mission.phases[phase_index].for_group(group)
+    reference = len(mission.group_members(group))
+    path = np.asarray(phase.path if phase.path is not None else np.zeros((0, 2)), dtype=np.float64).reshape(-1, 2)
+    centre = path[0] if len(path) else np.asarray(phase.centre if phase.centre is not None else (0.0, 0.0))
+    return GroupPattern(
+        desc=sized_description(phase.pattern, reference, mission.area_per_agent),
+        centre=centre,
+        scale=math.sqrt(max(agents, 1) / reference),
+        agents=agents,
+        reference_agents=reference,
+        path=path,
+        speed=float(phase.speed or 0.0),
+        start_s=start_s,
+    )
+
+
+def pattern_update(mission: Mission, phase_index: int, agents: Mapping[str, int], start_s: float,
+                   stamp_s: float) -> PatternUpdate:
+    """mission/pattern for phase `phase_index`: every group's pattern, sized for agents[group] drones in the swarm."""
+    return PatternUpdate(
+        phase_index=phase_index,
+        phase_name=mission.phases[phase_index].name,
+        stamp_s=stamp_s,
+        groups={g: group_pattern(mission, phase_index, g, agents.get(g, 0), start_s) for g in mission.group_names},
+    )
+
+
+@lru_cache(maxsize=64)
+def _base(desc_json: str) -> Pattern:
+    return build_pattern(json.loads(desc_json), where="mission/pattern.desc")
+
+
+def base_pattern(group: GroupPattern) -> Pattern:
+    """The group's pattern in its own frame, built once per description (sizing a pattern is costly)."""
+    return _base(json.dumps(group.desc, sort_keys=True))
+
+
+def centre_at(group: GroupPattern, t_s: float) -> tuple[float, float]:
+    """Where the pattern's origin sits at mission time t_s, m.
+
+    Static (empty path): `centre`. Moving: speed x (t_s - start_s) metres along the path polyline,
+    held at the first point before start_s and at the last one after the end.
+    """
+    path = np.asarray(group.path)
+    if len(path) == 0:
+        return float(group.centre[0]), float(group.centre[1])
+    travelled = max(0.0, group.speed * (t_s - group.start_s))
+    for a, b in zip(path[:-1], path[1:]):
+        leg = float(np.linalg.norm(b - a))
+        if travelled <= leg and leg > 0:
+            x, y = a + (b - a) * (travelled / leg)
+            return float(x), float(y)
+        travelled -= leg
+    return float(path[-1][0]), float(path[-1][1])
+
+
+def path_end_s(group: GroupPattern) -> float | None:
+    """Mission time at which a moving pattern reaches the end of its path (None when it does not move)."""
+    path = np.asarray(group.path)
+    if len(path) < 2 or group.speed <= 0:
+        return None
+    return group.start_s + float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum()) / group.speed
+
+
+def region_at(group: GroupPattern, t_s: float) -> Pattern:
+    """The region the group must form at mission time t_s: the base scaled by s about its origin, then placed."""
+    return base_pattern(group).scaled(group.scale).translated(centre_at(group, t_s))
+
+
+@dataclass(frozen=True)
+class FormationFigures:
+    """How well `agents` drones form a region: the fractions of EVALUATION.md (uniformity None below 2 agents)."""
+
+    coverage: float
+    uniformity: float | None
+    pattern_score: float
+    agents: int
+
+
+def formation_figures(positions: Sequence[Sequence[float]] | np.ndarray, region: Pattern) -> FormationFigures:
+    """Coverage, uniformity and pattern score of positions [N, 2 or 3] m (z ignored) against `region`."""
+    points = np.asarray(positions, dtype=np.float64)
+    if points.size == 0:
+        return FormationFigures(coverage=0.0, uniformity=None, pattern_score=0.0, agents=0)
+    xy = torch.as_tensor(points.reshape(len(points), -1)[:, :2])
+    m = formation_metrics(xy, region, spacing=METRIC_SPACING)
+    uniformity = float(m["uniformity"])
+    return FormationFigures(coverage=float(m["coverage"]), uniformity=None if math.isnan(uniformity) else uniformity,
+                            pattern_score=float(m["pattern_score"]), agents=int(xy.shape[0]))

@@ -1,0 +1,126 @@
+"""Each energy term equals its equation on hand-made points."""
+
+import math
+
+import pytest
+import torch
+
+from groundstation.patterns import Box, Circle, build_pattern
+from groundstation.planner import Entities, PlannerConfig, PlanningContext, Rollout
+from groundstation.planner.energies import attraction, boundary, collision_distance, control_effort, repulsion
+from groundstation.planner.unoccupied import exact_centroid, unoccupied_grid
+
+
+def rollout_at(points: torch.Tensor, start=None, controls=None) -> Rollout:
+    """A one-agent, one-step rollout whose K samples sit at points [K, 2] (B = N = H = 1)."""
+    k = points.shape[0]
+    pos = points.reshape(1, 1, 1, k, 2)
+    start_pos = torch.zeros(1, 1, 2) if start is None else start.reshape(1, 1, 2)
+    ctrl = torch.zeros(1, 1, 1, k, 2) if controls is None else controls.reshape(1, 1, 1, k, 2)
+    state = torch.cat((pos, torch.zeros_like(pos)), dim=-1)
+    return Rollout(start=torch.cat((start_pos, torch.zeros_like(start_pos)), -1), start_position=start_pos,
+                   states=state, step_positions=pos, controls=ctrl, dt=0.1)
+
+
+def test_boundary_is_eq_psi_boundary():
+    cfg = PlannerConfig.from_mapping({"boundary": {"weight": 2.0, "kappa": 3.0, "linear": 0.5, "margin": 0.1}})
+    ctx = PlanningContext(pattern=Circle((0.0, 0.0), 1.0), occupants=torch.zeros(1, 0, 2))
+    points = torch.tensor([[0.0, 0.0], [0.85, 0.0], [1.5, 0.0], [0.0, -3.0]])  # Phi = -1, -0.15, 0.5, 2
+    e = boundary.energy(rollout_at(points), ctx, cfg).flatten()
+    phi_b = torch.tensor([0.0, 0.0, 0.6, 2.1])
+    torch.testing.assert_close(e, 2.0 * (3.0 * phi_b**2 + 0.5 * phi_b))
+
+
+def hand_mean_shift(p, points, h):
+    """eq:attraction / eq:ms_neighbor written as the sums they are."""
+    w = [math.exp(-((p[0] - g[0]) ** 2 + (p[1] - g[1]) ** 2) / (2 * h * h)) for g in points]
+    cx = sum(wi * g[0] for wi, g in zip(w, points)) / sum(w)
+    cy = sum(wi * g[1] for wi, g in zip(w, points)) / sum(w)
+    return cx - p[0], cy - p[1]
+
+
+def test_unoccupied_points_are_inside_and_away_from_every_agent():
+    square = Box((0.0, 0.0), (0.5, 0.5))
+    occupants = torch.tensor([[[-0.5, -0.5]]])
+    grid = unoccupied_grid(square, occupants, None, r_occupy=0.45, spacing=0.25, margin=0.5)
+    points = grid.points[grid.unoccupied[0].flatten()]
+    expected = [(x, y) for x in (-0.25, 0.0, 0.25) for y in (-0.25, 0.0, 0.25) if math.hypot(x + 0.5, y + 0.5) > 0.45]
+    assert sorted(map(tuple, points.tolist())) == sorted(expected)
+
+
+@pytest.mark.parametrize("method", ["exact", "field"])
+def test_attraction_is_eq_psi_attract(method):
+    square = Box((0.0, 0.0), (0.5, 0.5))
+    cfg = PlannerConfig.from_mapping({"attraction": {"gain": 1.5, "bandwidth": 0.3, "r_occupy": 0.45, "grid_spacing": 0.25, "method": method}})
+    ctx = PlanningContext(pattern=square, occupants=torch.tensor([[[-0.5, -0.5]]]))
+    unocc = [(x, y) for x in (-0.25, 0.0, 0.25) for y in (-0.25, 0.0, 0.25) if math.hypot(x + 0.5, y + 0.5) > 0.45]
+    # grid nodes, where the field is exact, and a point far outside (the field reads the nearest grid point there)
+    points = torch.tensor([[0.0, 0.0], [-0.25, 0.25], [0.25, -0.25]] + ([[2.0, 1.0]] if method == "exact" else []))
+    e = attraction.energy(rollout_at(points), ctx, cfg).flatten()
+    expected = torch.tensor([1.5 * math.hypot(*hand_mean_shift(p, unocc, 0.3)) for p in points.tolist()])
+    torch.testing.assert_close(e, expected, rtol=1e-4, atol=1e-5)
+
+
+def test_attraction_field_agrees_with_the_exact_sums():
+    """The per-cycle field (bilinear between nodes) against the exact sums at random rollout states."""
+    pattern = build_pattern({"name": "A", "centre": [0, 0]}, agents=30)
+    gen = torch.Generator().manual_seed(0)
+    occupants = (torch.rand(1, 30, 2, generator=gen) - 0.5) * 5
+    queries = (torch.rand(1, 4000, 2, generator=gen) - 0.5) * 9  # inside, around and beyond the pattern
+    cfg = PlannerConfig()
+    ctx = PlanningContext(pattern=pattern, occupants=occupants)
+    field, has_f = attraction.mean_shift(queries, ctx, cfg)
+    exact_cfg = cfg.with_(attraction=cfg.attraction.__class__(**{**cfg.attraction.__dict__, "method": "exact"}))
+    exact, has_e = attraction.mean_shift(queries, ctx, exact_cfg)
+    assert has_f.all() and has_e.all()
+    err = (field.norm(dim=-1) - exact.norm(dim=-1)).abs()
+    # stated tolerance (docs/planner.md): 1 cm on |a| anywhere, 2 mm on average, for h = 0.6 m on a 0.1 m grid
+    assert float(err.max()) < 0.01
+    assert float(err.mean()) < 0.002
+
+
+def test_exact_centroid_without_unoccupied_points_is_flagged():
+    grid = unoccupied_grid(Circle((0.0, 0.0), 0.3), torch.zeros(1, 1, 2), None, r_occupy=1.0, spacing=0.1, margin=0.2)
+    centroid, has = exact_centroid(grid, torch.tensor([[[0.5, 0.5]]]), 0.5)
+    assert not has.any()
+    cfg = PlannerConfig()
+    ctx = PlanningContext(pattern=Circle((0.0, 0.0), 0.3), occupants=torch.zeros(1, 1, 2))
+    assert torch.all(attraction.energy(rollout_at(torch.tensor([[0.5, 0.5]])), ctx, cfg) == 0)
+
+
+def neighbour_entities_at(points, valid, radius=0.2):
+    """Entities [1, 1, J, 2, 2] standing at points [J, 2] (steps 0 and 1)."""
+    mean = torch.tensor(points).reshape(1, 1, -1, 1, 2).expand(1, 1, len(points), 2, 2).clone()
+    return Entities(mean=mean, valid=torch.tensor(valid).reshape(1, 1, -1),
+                    radius=torch.full((1, 1, len(points)), radius))
+
+
+def test_repulsion_is_eq_psi_meanshift():
+    cfg = PlannerConfig.from_mapping({"repulsion": {"gain": 2.0, "bandwidth": 0.5}})
+    nb_points = [[1.0, 0.0], [0.0, 1.0], [5.0, 5.0]]
+    ctx = PlanningContext(pattern=Circle((0.0, 0.0), 3.0), occupants=torch.zeros(1, 0, 2),
+                          neighbours=neighbour_entities_at(nb_points, [True, True, False]))
+    points = torch.tensor([[0.0, 0.0], [0.5, 0.2], [-1.0, 0.3]])
+    e = repulsion.energy(rollout_at(points), ctx, cfg).flatten()
+    expected = torch.tensor([-2.0 * math.hypot(*hand_mean_shift(p, nb_points[:2], 0.5)) for p in points.tolist()])
+    torch.testing.assert_close(e, expected)
+
+
+def test_collision_distance_barrier_and_crash():
+    cfg = PlannerConfig.from_mapping({"agent_radius": 0.2, "collision": {"gain": 100.0, "margin": 0.3, "crash_penalty": 50.0}})
+    ctx = PlanningContext(pattern=Circle((0.0, 0.0), 3.0), occupants=torch.zeros(1, 0, 2),
+                          neighbours=neighbour_entities_at([[0.0, 0.0], [3.0, 0.0]], [True, False], radius=0.25),
+                          obstacles=Entities.shared(torch.tensor([[[[10.0, 0.0], [10.0, 0.0]]]]), radius=0.5))
+    # contact 0.45 m, d_safe 0.75 m from the neighbour; the obstacle is 0.7 + 0.3 = 1.0 m safe
+    points = torch.tensor([[1.0, 0.0], [0.6, 0.0], [0.3, 0.0], [2.9, 0.0], [9.5, 0.0]])
+    e = collision_distance.energy(rollout_at(points, start=torch.tensor([1.0, 0.0])), ctx, cfg).flatten()
+    expected = torch.tensor([0.0, 100 * 0.15**2, 100 * 0.45**2 + 50, 0.0, 100 * 0.5**2])  # the invalid entity is ignored
+    torch.testing.assert_close(e, expected)
+
+
+def test_control_effort_is_u_R_u():
+    cfg = PlannerConfig.from_mapping({"control_effort": {"weight": 0.5}, "dynamics": {"max_accel": 2.0}})
+    u = torch.tensor([[1.0, 1.0], [2.0, 0.0]])
+    ctx = PlanningContext(pattern=Circle((0.0, 0.0), 1.0), occupants=torch.zeros(1, 0, 2))
+    e = control_effort.energy(rollout_at(torch.zeros(2, 2), controls=u), ctx, cfg).flatten()
+    torch.testing.assert_close(e, torch.tensor([0.5 * 0.5, 0.5 * 1.0]))
