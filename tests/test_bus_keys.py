@@ -15,6 +15,7 @@ def test_builders_and_parsers_invert_each_other():
     assert keys.plan("red", "cf3") == "swarm/red/cf3/plan" and keys.owner_of_plan("swarm/red/cf3/plan") == ("red", "cf3")
     assert keys.alive("cf3") == "swarm/alive/cf3" and keys.drone_of_alive("swarm/alive/cf3") == "cf3"
     assert keys.worker_of(keys.worker("w-1")) == "w-1" and keys.worker_of(keys.assignment("w-1")) == "w-1"
+    assert keys.launch_kill("w-1") == "gs/launch/kill/w-1" and keys.worker_of(keys.launch_kill("w-1")) == "w-1"
     assert keys.air(80) == "sim/air/80" and keys.channel_of_air("sim/air/80") == 80
 
 

@@ -1,6 +1,7 @@
 """Each energy term equals its equation on hand-made points."""
 
 import math
+from dataclasses import replace
 
 import pytest
 import torch
@@ -70,13 +71,16 @@ def test_attraction_field_agrees_with_the_exact_sums():
     cfg = PlannerConfig()
     ctx = PlanningContext(pattern=pattern, occupants=occupants)
     field, has_f = attraction.mean_shift(queries, ctx, cfg)
-    exact_cfg = cfg.with_(attraction=cfg.attraction.__class__(**{**cfg.attraction.__dict__, "method": "exact"}))
+    exact_cfg = cfg.with_(attraction=replace(cfg.attraction, method="exact"))
     exact, has_e = attraction.mean_shift(queries, ctx, exact_cfg)
     assert has_f.all() and has_e.all()
-    err = (field.norm(dim=-1) - exact.norm(dim=-1)).abs()
-    # stated tolerance (docs/planner.md): 1 cm on |a| anywhere, 2 mm on average, for h = 0.6 m on a 0.1 m grid
-    assert float(err.max()) < 0.01
-    assert float(err.mean()) < 0.002
+    err = (field.norm(dim=-1) - exact.norm(dim=-1)).abs()[0]
+    inside = pattern.sdf(queries[0]) < 0
+    # stated tolerance (docs/planner.md), h = 0.6 m on a 0.1 m grid: 1 cm on |a| inside the pattern,
+    # 5 cm anywhere (outside, where the centroid swings between strokes and the boundary term dominates), 1 mm on average
+    assert float(err[inside].max()) < 0.01
+    assert float(err.max()) < 0.05
+    assert float(err.mean()) < 0.001
 
 
 def test_exact_centroid_without_unoccupied_points_is_flagged():
@@ -111,10 +115,11 @@ def test_collision_distance_barrier_and_crash():
     ctx = PlanningContext(pattern=Circle((0.0, 0.0), 3.0), occupants=torch.zeros(1, 0, 2),
                           neighbours=neighbour_entities_at([[0.0, 0.0], [3.0, 0.0]], [True, False], radius=0.25),
                           obstacles=Entities.shared(torch.tensor([[[[10.0, 0.0], [10.0, 0.0]]]]), radius=0.5))
-    # contact 0.45 m, d_safe 0.75 m from the neighbour; the obstacle is 0.7 + 0.3 = 1.0 m safe
-    points = torch.tensor([[1.0, 0.0], [0.6, 0.0], [0.3, 0.0], [2.9, 0.0], [9.5, 0.0]])
+    # neighbour: contact 0.45 m, d_safe 0.75 m; obstacle: contact 0.7 m, d_safe 1.0 m
+    points = torch.tensor([[1.0, 0.0], [0.6, 0.0], [0.3, 0.0], [2.9, 0.0], [9.2, 0.0], [9.5, 0.0]])
     e = collision_distance.energy(rollout_at(points, start=torch.tensor([1.0, 0.0])), ctx, cfg).flatten()
-    expected = torch.tensor([0.0, 100 * 0.15**2, 100 * 0.45**2 + 50, 0.0, 100 * 0.5**2])  # the invalid entity is ignored
+    # the invalid neighbour at (3, 0) is ignored
+    expected = torch.tensor([0.0, 100 * 0.15**2, 100 * 0.45**2 + 50, 0.0, 100 * 0.2**2, 100 * 0.5**2 + 50])
     torch.testing.assert_close(e, expected)
 
 

@@ -23,10 +23,12 @@ ALL_STATES = "swarm/*/state"
 ALL_PLANS = "swarm/*/*/plan"
 ALL_SETPOINTS = "swarm/*/setpoint"
 OBSTACLE_TRACKS = "obstacles/tracks"
+ALL_GROUP_OBSTACLE_TRACKS = "obstacles/*/tracks"   # per group: obstacles + the drones of other groups
 
 # Liveliness tokens (not pub/sub keys: declared with session.liveliness()).
 ALL_ALIVE = "swarm/alive/*"
 ALL_WORKERS = "gs/workers/*"
+ALL_PROCESSES = "gs/alive/*"         # one token per runtime process: sim, radio, tracker, sequencer, ...
 
 # Mission state, published by the sequencer.
 MISSION_PATTERN = "mission/pattern"
@@ -101,6 +103,22 @@ def assignment(worker_id: str) -> str:
     return f"gs/assign/{check_name(worker_id, 'worker')}"
 
 
+def group_obstacle_tracks(group: str) -> str:
+    """obstacles/<group>/tracks: what `group` must avoid: every obstacle and every drone of another group."""
+    return f"obstacles/{check_name(group, 'group')}/tracks"
+
+
+def process_alive(name: str) -> str:
+    """gs/alive/<process>: liveliness token of a runtime process ("sim", "radio", "tracker", "sequencer", ...)."""
+    return f"gs/alive/{check_name(name, 'process')}"
+
+
+def launch_kill(worker_id: str) -> str:
+    """gs/launch/kill/<worker>: queryable of `gs launch` (no request payload, reply CommandReply): SIGKILL that
+    worker's process, as a crash (gs kill --crash, events with mode crash). The launcher knows the kill is intended."""
+    return f"gs/launch/kill/{check_name(worker_id, 'worker')}"
+
+
 def air(channel: int) -> str:
     """sim/air/<channel>: CRTP packets on one radio channel between the mock radio and the sim (codec: drivers)."""
     if isinstance(channel, bool) or not isinstance(channel, int) or not 0 <= channel <= 125:
@@ -138,10 +156,22 @@ def drone_of_alive(key: str) -> str:
 
 
 def worker_of(key: str) -> str:
-    """'gs/workers/w1' or 'gs/assign/w1' -> 'w1'."""
+    """'gs/workers/w1', 'gs/assign/w1' or 'gs/launch/kill/w1' -> 'w1'."""
     if str(key).startswith("gs/assign/"):
         return _chunks(key, "gs/assign/*")[0]
+    if str(key).startswith("gs/launch/kill/"):
+        return _chunks(key, "gs/launch/kill/*")[0]
     return _chunks(key, ALL_WORKERS)[0]
+
+
+def group_of_obstacle_tracks(key: str) -> str:
+    """'obstacles/red/tracks' -> 'red'."""
+    return _chunks(key, ALL_GROUP_OBSTACLE_TRACKS)[0]
+
+
+def process_of(key: str) -> str:
+    """'gs/alive/radio' -> 'radio'."""
+    return _chunks(key, ALL_PROCESSES)[0]
 
 
 def channel_of_air(key: str) -> int:

@@ -43,8 +43,9 @@ class DroneState(Payload):
     """swarm/<drone>/state, by the tracker: the estimate of one drone from motion capture.
 
     position [3] m, velocity [3] m/s, covariance [6, 6] of (x, y, z, vx, vy, vz);
-    frame_id and stamp_s of the mocap frame it fused last; lost: no pose for the
-    tracker's loss timeout (the estimate is then the last one, predicted on).
+    frame_id and stamp_s of the mocap frame the estimate is for (predicted to it
+    when the drone was occluded in that frame); lost: no pose for the tracker's
+    loss timeout (the estimate is then the last one, predicted on).
     """
 
     drone: str
@@ -243,11 +244,18 @@ class ClockTick(Payload):
 
 @dataclass(**_PAYLOAD)
 class TickAck(Payload):
-    """radio/ack (radio manager: the drones whose setpoint for `tick` went on air) and sequencer/ack."""
+    """radio/ack (source "radio") and sequencer/ack (source "sequencer"): answers to lockstep tick `tick`.
+
+    Radio: drones whose setpoint for `tick` it has handled (on air, or held back by its flight
+    rules), published after that tick's sim/air packets; commands: how many radio/cmd tagged
+    with `tick` it has put on air. Sequencer: it is done with `tick`; commands: how many radio/cmd
+    it tagged with `tick` (the sim waits until the radio acknowledged as many).
+    """
 
     tick: int
     source: str
     drones: tuple[str, ...]
+    commands: int = 0
 
 
 @dataclass(**_PAYLOAD)
@@ -264,15 +272,25 @@ class SimTruth(Payload):
 
 @dataclass(**_PAYLOAD)
 class LinkStats(Record):
-    """One drone's link over the last window: packets sent and acknowledged, ack rate, latency."""
+    """One drone's link over the last window: packets sent and acknowledged, ack rate, latency.
+
+    acked, ack_rate and latency_ms_* (send to arrival) are None where the driver cannot observe
+    them (cflib) or nothing was sent. setpoints: setpoints forwarded; suppressed: setpoints held
+    back (during a high-level takeoff / go_to, after a land). frame_latency_ms_*: mocap frame the
+    setpoint was planned from -> its arrival at the drone (cflib: its send), mission-clock ms.
+    """
 
     drone: str
     uri: str
     sent: int
-    acked: int
-    ack_rate: float
-    latency_ms_mean: float
-    latency_ms_max: float
+    acked: int | None
+    ack_rate: float | None
+    latency_ms_mean: float | None
+    latency_ms_max: float | None
+    setpoints: int = 0
+    suppressed: int = 0
+    frame_latency_ms_p50: float | None = None
+    frame_latency_ms_p95: float | None = None
 
 
 @dataclass(**_PAYLOAD)
@@ -281,7 +299,11 @@ class RadioStats(Payload):
 
     packets_per_s and budget_used (fraction of the radio's packet budget) are
     for the radio; links per drone. Crazyswarm2 warns below 0.9 ack rate and
-    above 10 ms unicast latency (shared/CRAZYFLIE-NOTES.md).
+    above 10 ms unicast latency (shared/CRAZYFLIE-NOTES.md). frame_latency_ms_*:
+    mocap frame -> setpoint at the drone over this radio's links in the window;
+    run_frame_latency_ms_*: the same over every drone of the radio manager since
+    it started (the run summary's numbers). dropped_payloads: malformed payloads
+    the radio manager has dropped since it started (every key).
     """
 
     radio: str
@@ -290,6 +312,11 @@ class RadioStats(Payload):
     packets_per_s: float
     budget_used: float
     links: tuple[LinkStats, ...]
+    frame_latency_ms_p50: float | None = None
+    frame_latency_ms_p95: float | None = None
+    run_frame_latency_ms_p50: float | None = None
+    run_frame_latency_ms_p95: float | None = None
+    dropped_payloads: int = 0
 
 
 @dataclass(**_PAYLOAD)
@@ -298,6 +325,8 @@ class RadioCommand(Payload):
 
     takeoff / land: height m, duration_s; go_to: position [3] m, yaw rad,
     duration_s; stop: stop the high-level commander; emergency: cut the motors.
+    tick: in lockstep, the tick during which it was issued; the radio manager
+    acknowledges it on radio/ack (TickAck.commands) after its packets went on air.
     """
 
     action: Literal["takeoff", "land", "go_to", "stop", "emergency"]
@@ -307,6 +336,7 @@ class RadioCommand(Payload):
     duration_s: float | None = None
     position: array(3) | None = None
     yaw: float | None = None
+    tick: int | None = None
 
 
 # --- operator side -------------------------------------------------------------------------------

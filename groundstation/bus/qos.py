@@ -48,6 +48,7 @@ TABLE: dict[str, tuple[CongestionControl, CongestionControl, Priority, bool]] = 
     keys.MOCAP_FRAME: (DROP, BLOCK, Priority.DATA, True),
     keys.ALL_STATES: (DROP, BLOCK, Priority.DATA, True),
     keys.OBSTACLE_TRACKS: (DROP, BLOCK, Priority.DATA, True),
+    keys.ALL_GROUP_OBSTACLE_TRACKS: (DROP, BLOCK, Priority.DATA, True),
     keys.ALL_PLANS: (DROP, BLOCK, Priority.DATA, True),
     keys.ALL_SETPOINTS: (DROP, BLOCK, Priority.DATA, True),
     keys.ALL_AIR: (DROP, BLOCK, Priority.DATA, True),

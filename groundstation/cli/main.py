@@ -26,11 +26,29 @@ from groundstation.cli import dashboard_cmd  # noqa: E402
 from groundstation.cli import patterns_cmd  # noqa: E402
 from groundstation.cli import validate_cmd  # noqa: E402
 from groundstation.cli import bench_cmd  # noqa: E402
+from groundstation.cli import sim_cmd  # noqa: E402
+from groundstation.cli import radio_cmd  # noqa: E402
+from groundstation.cli import tracker_cmd  # noqa: E402
+from groundstation.cli import launch_cmd  # noqa: E402
+from groundstation.cli import worker_cmd  # noqa: E402
+from groundstation.cli import sequencer_cmd  # noqa: E402
+from groundstation.cli import operator_cmd  # noqa: E402
 
 app.add_typer(dashboard_cmd.app, name="dashboard")
 app.add_typer(patterns_cmd.app, name="patterns")
 app.command("validate")(validate_cmd.validate)
 app.add_typer(bench_cmd.app, name="bench")
+app.command("sim")(sim_cmd.sim)
+app.command("radio")(radio_cmd.radio)
+app.command("tracker")(tracker_cmd.tracker)
+app.command("launch")(launch_cmd.launch)
+app.command("worker")(worker_cmd.worker)
+app.command("sequencer")(sequencer_cmd.sequencer)
+app.command("status")(operator_cmd.status)
+app.command("kill")(operator_cmd.kill)
+app.command("land")(operator_cmd.land)
+app.command("emergency")(operator_cmd.emergency)
+app.command("advance")(operator_cmd.advance)
 
 _err = Console(stderr=True)
 

@@ -12,6 +12,7 @@ rerun's web viewer, which is WebGL: Chromium renders it on the CPU with SwiftSha
 from __future__ import annotations
 
 import base64
+import fcntl
 import json
 import os
 import select
@@ -43,6 +44,15 @@ def find_chromium() -> str | None:
     return None
 
 
+def _high_pipe() -> tuple[int, int]:
+    """os.pipe() with both ends at fd 10 or above, so that they never collide with fds 3 and 4 in the child."""
+    ends = []
+    for fd in os.pipe():
+        ends.append(fcntl.fcntl(fd, fcntl.F_DUPFD_CLOEXEC, 10))
+        os.close(fd)
+    return ends[0], ends[1]
+
+
 class BrowserError(RuntimeError):
     """Chromium could not be started or did not answer."""
 
@@ -57,13 +67,14 @@ class HeadlessChromium:
         self.width, self.height = width, height
         self.profile = tempfile.mkdtemp(prefix="gs-chromium-")
         self.console: list[str] = []
-        to_chrome_r, self._to_chrome = os.pipe()
-        self._from_chrome, from_chrome_w = os.pipe()
-        # the shell puts our pipe ends on fds 3 and 4, where --remote-debugging-pipe expects them
+        to_chrome_r, self._to_chrome = _high_pipe()
+        self._from_chrome, from_chrome_w = _high_pipe()
+        # bash puts our pipe ends on fds 3 and 4, where --remote-debugging-pipe expects them (dash's
+        # redirections take single-digit fds only, and the pipe ends are >= 10)
         script = f'exec "$0" "$@" 3<&{to_chrome_r} 4>&{from_chrome_w} {to_chrome_r}<&- {from_chrome_w}>&-'
         self._log = open(Path(self.profile) / "chromium.log", "wb")  # noqa: SIM115 (closed in close)
         self.process = subprocess.Popen(
-            ["sh", "-c", script, binary, *FLAGS, f"--user-data-dir={self.profile}",
+            ["bash", "-c", script, binary, *FLAGS, f"--user-data-dir={self.profile}",
              f"--window-size={width},{height}", "--remote-debugging-pipe", "about:blank"],
             pass_fds=(to_chrome_r, from_chrome_w), stdin=subprocess.DEVNULL, stdout=self._log, stderr=self._log,
             start_new_session=True)

@@ -211,7 +211,8 @@ class Recorder:
     def _log_static_world(self) -> None:
         assert self.mission is not None
         s = self.settings
-        self.rec.log(scene.ARENA, scene.arena_outline(s.arena, s.floor, s.ceiling), static=True)
+        for path, strips in scene.arena_outline(s.arena, s.floor, s.ceiling):
+            self.rec.log(path, strips, static=True)
         cylinders = scene.static_obstacles(self.mission)
         if cylinders is not None:
             self.rec.log(scene.STATIC_OBSTACLES, cylinders, static=True)

@@ -19,7 +19,8 @@ from groundstation.mission.schema import Mission
 # --- entity paths ---------------------------------------------------------------------------------
 
 WORLD = "world"
-ARENA = "world/arena"
+ARENA_FLOOR = "world/arena/floor"
+ARENA_WALLS = "world/arena/walls"    # ceiling and vertical edges: left out of the top-down view
 STATIC_OBSTACLES = "world/obstacles/static"
 LINKS = "world/links"
 LOG_PHASE = "log/phase"
@@ -27,7 +28,7 @@ LOG_EVENTS = "log/events"
 LOG_DASHBOARD = "log/dashboard"
 DROPPED_FRAMES = "telemetry/dashboard/dropped_frames"
 QUEUE_DEPTH = "telemetry/dashboard/queue_depth"
-MIN_SEPARATION = "telemetry/swarm/min_separation_m"
+MIN_SEPARATION = "telemetry/safety/min_separation_m"
 AGENTS_ALIVE = "telemetry/swarm/agents_alive"
 DRONES_FLYING = "telemetry/swarm/drones_flying"
 FORMATION_METRICS = ("coverage", "uniformity", "pattern_score")
@@ -89,7 +90,7 @@ PATTERN_COLOUR = (40, 110, 230)
 UNOCCUPIED_COLOUR = (120, 170, 255)
 OBSTACLE_COLOUR = (90, 90, 90)
 PREDICTION_COLOUR = (230, 120, 40)
-LINK_COLOUR = (150, 150, 150)
+LINK_COLOUR = (185, 185, 185)
 ARENA_COLOUR = (60, 60, 60)
 
 
@@ -99,13 +100,16 @@ def _dim(colour: tuple[int, int, int], towards: int = 255, amount: float = 0.45)
 
 # --- the world --------------------------------------------------------------------------------------
 
-def arena_outline(box: tuple[float, float, float, float], floor: float, ceiling: float) -> rr.LineStrips3D:
-    """The flight volume's edges: floor and ceiling rectangles and the four vertical edges."""
+def arena_outline(box: tuple[float, float, float, float], floor: float,
+                  ceiling: float) -> list[tuple[str, rr.LineStrips3D]]:
+    """The flight volume's edges: the floor rectangle (ARENA_FLOOR), and the ceiling rectangle with the
+    four vertical edges (ARENA_WALLS)."""
     x0, y0, x1, y1 = box
     corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]
-    strips = [[(x, y, floor) for x, y in corners], [(x, y, ceiling) for x, y in corners]]
-    strips += [[(x, y, floor), (x, y, ceiling)] for x, y in corners[:4]]
-    return rr.LineStrips3D(strips, colors=ARENA_COLOUR, radii=rr.Radius.ui_points(1.0))
+    walls = [[(x, y, ceiling) for x, y in corners]] + [[(x, y, floor), (x, y, ceiling)] for x, y in corners[:4]]
+    style = dict(colors=ARENA_COLOUR, radii=rr.Radius.ui_points(1.0))
+    return [(ARENA_FLOOR, rr.LineStrips3D([[(x, y, floor) for x, y in corners]], **style)),
+            (ARENA_WALLS, rr.LineStrips3D(walls, **style))]
 
 
 def static_obstacles(mission: Mission) -> rr.Cylinders3D | None:
@@ -131,20 +135,25 @@ def plan_strip(plan: Plan, status: str) -> rr.LineStrips3D:
     return rr.LineStrips3D([plan.trajectory], colors=[_dim(STATE_COLOURS[status])], radii=rr.Radius.ui_points(1.5))
 
 
+PREDICTION_RINGS = 4  # ellipses drawn per obstacle: now and evenly along the horizon up to its end
+
+
 def obstacle_tracks(tracks: ObstacleTracks, steps: int, dt_s: float, z: float) -> list[tuple[str, rr.AsComponents]]:
-    """Each tracked obstacle: its disc at height z, and the 2-sigma ellipses (grown by its radius) of its
-    UKF prediction over the horizon (geometry.predict_tracks), fading along the horizon."""
+    """Each tracked obstacle: its disc at height z; its predicted mean path over the horizon; and the
+    2-sigma ellipses, grown by its radius, of that prediction (geometry.predict_tracks) at
+    PREDICTION_RINGS steps from now to the horizon's end, fading with time."""
     means, covs = geometry.predict_tracks(tracks.tracks, steps, dt_s)
+    shown = np.unique(np.linspace(0, steps, PREDICTION_RINGS).round().astype(int))
     out: list[tuple[str, rr.AsComponents]] = []
     for j, track in enumerate(tracks.tracks):
         path = obstacle_path(track.id)
         out.append((path, rr.Points3D([(*track.position, z)], radii=[track.radius], colors=[OBSTACLE_COLOUR],
                                       labels=[track.id], show_labels=True)))
-        rings = [np.column_stack((geometry.ellipse(means[j, k], covs[j, k], pad=track.radius),
-                                  np.full(geometry.ELLIPSE_SEGMENTS + 1, z)))
-                 for k in range(steps + 1)]
-        fade = [_dim(PREDICTION_COLOUR, amount=0.7 * k / max(1, steps)) for k in range(steps + 1)]
-        out.append((f"{path}/prediction", rr.LineStrips3D(rings, colors=fade, radii=rr.Radius.ui_points(1.0))))
+        strips = [np.column_stack((means[j], np.full(steps + 1, z)))]
+        strips += [np.column_stack((geometry.ellipse(means[j, k], covs[j, k], pad=track.radius),
+                                    np.full(geometry.ELLIPSE_SEGMENTS + 1, z))) for k in shown]
+        fade = [PREDICTION_COLOUR] + [_dim(PREDICTION_COLOUR, amount=0.6 * k / max(1, steps)) for k in shown]
+        out.append((f"{path}/prediction", rr.LineStrips3D(strips, colors=fade, radii=rr.Radius.ui_points(1.25))))
     return out
 
 
@@ -162,7 +171,7 @@ def unoccupied_points(cells: np.ndarray, z: float, spacing: float) -> rr.Points3
 def links(positions: np.ndarray, pairs: Sequence[tuple[int, int]]) -> rr.LineStrips3D:
     """Neighbour links between drones [N, 3] for the index pairs given."""
     return rr.LineStrips3D([[positions[i], positions[j]] for i, j in pairs], colors=LINK_COLOUR,
-                           radii=rr.Radius.ui_points(0.75))
+                           radii=rr.Radius.ui_points(0.5))
 
 
 # --- text log ---------------------------------------------------------------------------------------

@@ -21,6 +21,7 @@ from torch import Tensor
 
 from groundstation.metrics import cover_radius, coverage, min_separation, pattern_score, uniformity
 from groundstation.patterns import Pattern, elastic_scale, inside_lattice, pattern_area
+from groundstation.patterns.moving import horizon_shift
 from groundstation.planner import (
     Entities,
     GrfMppi,
@@ -64,6 +65,7 @@ class SimResult:
     collisions: Tensor
     scale: Tensor
     controls: Tensor  # [T, B, N, nu] the planned control applied at each step (zero for dead agents)
+    states: Tensor  # [T+1, B, N, nx] the true states (the dynamics' own units), dead agents frozen
 
 
 class _SizedPatterns:
@@ -79,6 +81,20 @@ class _SizedPatterns:
             lattice = inside_lattice(pattern, METRIC_SPACING, device=self.device)
             self._cache[agents] = (pattern, lattice, cover_radius(pattern_area(pattern, METRIC_SPACING), agents))
         return self._cache[agents]
+
+
+class PatternSchedule(Protocol):
+    """A pattern that changes and travels during a run (a mission's phases, groundstation.experiments.mission_sim).
+
+    pattern(t): the pattern flown during step t, in its own frame, sized for the full swarm (it is
+    elastically scaled like a static one); centres: [T+1, 2] m, where that frame's origin is at each
+    step (Phi_t(p) = Phi(p - c_t), paper Dynamic Pattern Adaptation). The planner scores rollout step k
+    against the pattern at c_{t+k}; metrics after step t are taken against pattern(t) at c_{t+1}.
+    """
+
+    centres: Tensor
+
+    def pattern(self, step: int) -> Pattern: ...
 
 
 class World(Protocol):
@@ -139,10 +155,11 @@ def _collided(positions: Tensor, alive: Tensor, contact: float) -> Tensor:
 
 def simulate(
     cfg: PlannerConfig,
-    pattern: Pattern,
+    pattern: Pattern | PatternSchedule,
     initial_positions: Tensor,
     steps: int,
     *,
+    initial_velocities: Tensor | None = None,
     removal: Removal | None = None,
     process_noise_std: float = 0.1,
     seed: int = 0,
@@ -150,7 +167,8 @@ def simulate(
     world: World | None = None,
     neighbour_prediction: NeighbourPrediction | None = None,
 ) -> SimResult:
-    """Run B trials of N agents for `steps` steps of cfg.dt seconds from rest at initial_positions [B, N, 2].
+    """Run B trials of N agents for `steps` steps of cfg.dt seconds from rest at initial_positions [B, N, 2]
+    (or moving with initial_velocities [B, N, 2] m/s). A PatternSchedule instead of a Pattern moves and changes it.
 
     The planner's sampler is seeded with cfg.seed, the process noise and the removals with `seed`.
     process_noise_std: std of the true controls' perturbation on each channel (control units).
@@ -163,14 +181,18 @@ def simulate(
     dyn = planner.dynamics
     b, n = initial_positions.shape[:2]
     pos0 = initial_positions.to(device, dtype)
-    state = dyn.state_from(pos0, torch.zeros_like(pos0))
+    state = dyn.state_from(pos0, torch.zeros_like(pos0) if initial_velocities is None else initial_velocities.to(pos0))
     alive = torch.ones(b, n, dtype=torch.bool, device=device)
     gen = torch.Generator(device=device).manual_seed(seed)
     removal_gen = torch.Generator().manual_seed(seed + 1)
-    sized = _SizedPatterns(pattern, n, device)
+    schedule = None if isinstance(pattern, Pattern) else pattern
+    sizes: dict[Pattern, _SizedPatterns] = {}
+    centres = None if schedule is None else schedule.centres.to(device, dtype)
+    if centres is not None and centres.shape[0] < steps + 1:
+        raise ValueError(f"the schedule has {centres.shape[0]} centres, a run of {steps} steps needs {steps + 1}")
     shared: Tensor | None = None
     collisions = torch.zeros(b, dtype=torch.long, device=device)
-    positions, alives = [pos0], [alive]
+    positions, alives, states = [pos0], [alive], [state]
     records: dict[str, list[Tensor]] = {k: [] for k in ("coverage", "uniformity", "pattern_score", "min_separation", "scale", "controls")}
 
     with torch.inference_mode():
@@ -178,7 +200,15 @@ def simulate(
             if removal is not None and t == removal.step:
                 alive = _remove_random(alive, removal.counts, removal_gen)
             counts = alive.sum(dim=1).tolist()
-            region = pattern_batch([sized.get(c)[0] for c in counts]) if len(set(counts)) > 1 else sized.get(counts[0])[0]
+            base = pattern if schedule is None else schedule.pattern(t)
+            sized = sizes.setdefault(base, _SizedPatterns(base, n, device))
+            placed = [sized.get(c)[0] for c in sorted(set(counts))]
+            shift = None
+            if centres is not None:
+                placed = [p.translated(centres[t].tolist()) for p in placed]
+                shift = horizon_shift(centres, t, cfg.horizon).unsqueeze(0)
+            by_count = dict(zip(sorted(set(counts)), placed))
+            region = pattern_batch([by_count[c] for c in counts]) if len(by_count) > 1 else placed[0]
             pos = dyn.position(state)
             plan_cov = None
             if shared is None:
@@ -192,7 +222,8 @@ def simulate(
             )
             obstacles = None if world is None else world.observe()
             context = PlanningContext(
-                pattern=region, occupants=pos, occupant_valid=alive, neighbours=neighbours, obstacles=obstacles, alive=alive
+                pattern=region, occupants=pos, occupant_valid=alive, neighbours=neighbours, obstacles=obstacles, alive=alive,
+                pattern_shift=shift,
             )
             plan = planner.step(state, context)
             records["controls"].append(plan.control)
@@ -210,9 +241,10 @@ def simulate(
                 hit = hit | world.collided(pos, alive, cfg.agent_radius)
             collisions += hit.sum(dim=1)
             alive = alive & ~hit
-            _record_metrics(records, pos, alive, sized, n)
+            _record_metrics(records, pos if centres is None else pos - centres[t + 1], alive, sized, n)
             positions.append(pos)
             alives.append(alive)
+            states.append(state)
             if on_step is not None:
                 on_step(t)
 
@@ -227,6 +259,7 @@ def simulate(
         collisions=collisions.cpu(),
         scale=stacked["scale"].cpu(),
         controls=stacked["controls"].cpu(),
+        states=torch.stack(states).cpu(),
     )
 
 

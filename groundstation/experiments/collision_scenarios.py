@@ -31,10 +31,10 @@ class FieldGeometry:
 
     agents: int = 30
     agent_spacing: float = 1.6  # start block: a grid of this pitch centred on the origin
-    travel: float = 50.0  # start centre to goal centre along +x
+    travel: float = 54.0  # start centre to goal centre along +x (the flown paths come out near 50 m)
     goal_area_per_agent: float = 2.0  # goal disk area = agents x this (m^2)
     field_start: float = 9.0
-    field_end: float = 41.0
+    field_end: float = 45.0
     field_half_width: float = 7.0
     obstacle_radius: tuple[float, float] = (0.35, 0.5)
     speed: tuple[float, float] = (0.7, 1.0)  # peak speed A omega of the dynamic obstacles

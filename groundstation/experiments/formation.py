@@ -28,9 +28,9 @@ METHODS = ("attraction", "repulsion", "baseline")
 
 # the unary terms of each method; every method keeps the boundary, control effort and collision terms
 METHOD_ENERGIES: dict[str, tuple[str, ...]] = {
-    "attraction": ("boundary", "attraction", "control_effort"),
-    "repulsion": ("boundary", "repulsion", "control_effort"),
-    "baseline": ("boundary", "control_effort"),
+    "attraction": ("boundary", "attraction", "control_effort", "velocity"),
+    "repulsion": ("boundary", "repulsion", "control_effort", "velocity"),
+    "baseline": ("boundary", "control_effort", "velocity"),
 }
 
 # Gains used for every pattern and method (tuning: docs/results.md). The density terms are the
@@ -49,7 +49,8 @@ FORMATION_PLANNER: dict[str, Any] = {
     "attraction": {"gain": 2.0, "bandwidth": 0.6, "r_occupy": 0.6, "grid_spacing": 0.1, "method": "field"},
     "repulsion": {"gain": 2.0, "bandwidth": 0.6},
     "control_effort": {"weight": 0.05},
-    "collision": {"potential": "distance", "gain": 1000.0, "margin": 0.4, "crash_penalty": 1000.0},
+    "velocity": {"weight": 0.0, "scale": 1.0},
+    "collision": {"potential": "distance", "gain": 1000.0, "margin": 0.25, "crash_penalty": 1000.0},
 }
 
 # paper Table "Density Field Formation Control": (coverage, coverage std, uniformity, uniformity std, convergence steps)

@@ -17,8 +17,8 @@ from drivers.uri import BROADCAST_ADDRESS, RadioUri
 from groundstation.bus.keys import RESERVED_NAMES
 from groundstation.errors import InputError
 from groundstation.mission.declarative import SchemaError, format_path
-from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, Mission, Phase, Radio, RadioLink, Robot,
-                                          TimeoutTrigger, Vec4, WaypointTrigger)
+from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, VEHICLE_DYNAMICS, Mission, Phase, Radio, RadioLink,
+                                          Robot, TimeoutTrigger, Vec4, WaypointTrigger)
 
 
 def checked(mission: Mission) -> Mission:
@@ -33,6 +33,7 @@ def checked(mission: Mission) -> Mission:
     check_obstacles(mission)
     check_phases(mission)
     check_events(mission)
+    mission = with_vehicle_dynamics(mission)
     check_planner(mission)
     return mission
 
@@ -282,6 +283,32 @@ def check_events(m: Mission) -> None:
             if name in killed:
                 raise SchemaError(where, f"{name!r} is already killed by events[{killed[name]}]")
             killed[name] = i
+
+
+def with_vehicle_dynamics(m: Mission) -> Mission:
+    """The mission with planner.dynamics.model set from its drones' vehicle (robot_types.<t>.vehicle).
+
+    One planner section serves every drone, so the enabled drones fly one kind of vehicle; a
+    model written in the file must be that vehicle's (VEHICLE_DYNAMICS).
+    """
+    types = {**BUILTIN_ROBOT_TYPES, **m.robot_types}
+    vehicles = {r.name: types[r.type].vehicle for r in m.drones}
+    first = m.drones[0]
+    for robot in m.drones:
+        if vehicles[robot.name] != vehicles[first.name]:
+            raise SchemaError(("robots", robot.name, "type"),
+                              f"a {vehicles[robot.name]} among {vehicles[first.name]}s ({first.name}): one mission "
+                              "plans one kind of vehicle")
+    model = VEHICLE_DYNAMICS[vehicles[first.name]]
+    dynamics = m.planner.get("dynamics", {})
+    if not isinstance(dynamics, dict):
+        return m  # check_planner reports the bad section
+    written = dynamics.get("model")
+    if written is not None and written != model:
+        raise SchemaError(("planner", "dynamics", "model"),
+                          f"expected {model!r} (the drones are {vehicles[first.name]}s, robot type {first.type!r}), "
+                          f"found {written!r}")
+    return dataclasses.replace(m, planner={**m.planner, "dynamics": {"model": model, **dynamics}})
 
 
 def check_planner(m: Mission) -> None:

@@ -111,9 +111,16 @@ class Battery:
     voltage_critical: float = spec(3.7, gt=0, doc="land below this voltage, V")
 
 
+# the planner's motion model (planner.dynamics.model) of each kind of vehicle
+VEHICLE_DYNAMICS: dict[str, str] = {"quadrotor": "double_integrator", "fixed_wing": "unicycle"}
+
+
 @dataclass(frozen=True, kw_only=True)
 class RobotType:
     radius: float = spec(0.2, gt=0, doc="collision radius, m: two drones collide closer than the sum of their radii")
+    vehicle: Literal["quadrotor", "fixed_wing"] = spec(
+        "quadrotor", doc="what flies: quadrotor (planned as a double integrator) or fixed_wing (a unicycle that cannot "
+                         "hover); it picks planner.dynamics.model")
     battery: Battery = spec(default_factory=Battery, doc="battery thresholds (Crazyswarm2 robot_types style)")
 
 

@@ -14,6 +14,7 @@ from groundstation.planner.config import (
     ControlEffortGains,
     PlannerConfig,
     RepulsionGains,
+    VelocityGains,
 )
 from groundstation.planner.context import Entities, PatternBatch, PlanningContext, pattern_batch
 from groundstation.planner.core import GrfMppi, Plan
@@ -41,6 +42,7 @@ __all__ = [
     "RepulsionGains",
     "Rollout",
     "UNARY_TERMS",
+    "VelocityGains",
     "advance_plans",
     "build_dynamics",
     "hold_plans",

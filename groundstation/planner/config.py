@@ -86,6 +86,17 @@ class ControlEffortGains:
         check_settings(self)
 
 
+@dataclass(frozen=True)
+class VelocityGains:
+    """Hover preference w |v / v_scale|^2 per step (a unary smoothness potential)."""
+
+    weight: float = setting(0.0, "weight of the squared speed (dimensionless)", non_negative)
+    scale: float = setting(1.0, "v_scale: the speed that costs `weight` (m/s)", positive)
+
+    def __post_init__(self) -> None:
+        check_settings(self)
+
+
 def _plain(value: Any) -> Any:
     if is_dataclass(value) and not isinstance(value, type):
         return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
@@ -125,7 +136,7 @@ class PlannerConfig:
     )
     energies: tuple[str, ...] = setting(
         ("boundary", "attraction", "control_effort"),
-        "unary terms summed into H_i, by name (boundary, attraction, repulsion, control_effort)",
+        "unary terms summed into H_i, by name (boundary, attraction, repulsion, control_effort, velocity)",
         each_one_of(lambda: UNARY_TERMS),
     )
     sdf_grid_spacing: float = setting(
@@ -142,6 +153,7 @@ class PlannerConfig:
     attraction: AttractionGains = setting(AttractionGains(), "unoccupied-region attraction (eq:attraction, eq:psi_attract)")
     repulsion: RepulsionGains = setting(RepulsionGains(), "neighbour repulsion (eq:ms_neighbor, eq:psi_meanshift)")
     control_effort: ControlEffortGains = setting(ControlEffortGains(), "control effort (eq:stochasticOC_generic)")
+    velocity: VelocityGains = setting(VelocityGains(), "hover preference (speed cost)")
     collision: CollisionSettings | None = setting(
         DistanceCollision(),
         "pairwise collision potential and its gains (eq:psi_obstacle); `potential` names it, none (None) disables it",
@@ -194,4 +206,5 @@ __all__ = [
     "ControlEffortGains",
     "PlannerConfig",
     "RepulsionGains",
+    "VelocityGains",
 ]

@@ -127,6 +127,8 @@ class PlanningContext:
                 current samples); they feed the repulsion and the collision terms.
     obstacles:  Entities [B, N or 1, O, H+1, 2]: tracked obstacles, collision terms only.
     alive:      [B, N] bool agents to plan; the others get zero control, or None when all are planned.
+    pattern_shift: [B or 1, H, 2] m, how far a moving pattern travels from now to rollout steps 1..H
+                (paper, Dynamic Pattern Adaptation: step k is scored against Phi_{t+k}), or None when it stands still.
     """
 
     pattern: Region
@@ -135,6 +137,14 @@ class PlanningContext:
     neighbours: Entities | None = None
     obstacles: Entities | None = None
     alive: Tensor | None = None
+    pattern_shift: Tensor | None = None
+
+    def in_pattern_frame(self, step_positions: Tensor) -> Tensor:
+        """Rollout positions [B, N, H, K, 2] moved back by the pattern's shift at each step, so that the
+        pattern as it is now scores them as the pattern will be then: Phi_{t+k}(p) = Phi_t(p - shift_k)."""
+        if self.pattern_shift is None:
+            return step_positions
+        return step_positions - self.pattern_shift.to(step_positions)[:, None, :, None, :]
 
     @property
     def collision_entities(self) -> tuple[Entities, ...]:

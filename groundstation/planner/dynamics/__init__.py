@@ -9,10 +9,12 @@ from groundstation.errors import InputError
 from groundstation.planner import typed_mapping
 from groundstation.planner.dynamics.base import Dynamics
 from groundstation.planner.dynamics.double_integrator import DoubleIntegrator
+from groundstation.planner.dynamics.unicycle import Unicycle
 
 # a new model is a new module plus one line here
 DYNAMICS_MODELS: dict[str, type[Dynamics]] = {
     "double_integrator": DoubleIntegrator,
+    "unicycle": Unicycle,
 }
 
 
@@ -29,4 +31,4 @@ def build_dynamics(data: Any, where: str = "planner.dynamics") -> Dynamics:
     return typed_mapping.load(DYNAMICS_MODELS[name], params, where)
 
 
-__all__ = ["DYNAMICS_MODELS", "DoubleIntegrator", "Dynamics", "build_dynamics"]
+__all__ = ["DYNAMICS_MODELS", "DoubleIntegrator", "Dynamics", "Unicycle", "build_dynamics"]

@@ -20,7 +20,7 @@ from torch import Tensor
 from groundstation.errors import InputError
 from groundstation.planner import typed_mapping
 from groundstation.planner.context import PlanningContext
-from groundstation.planner.energies import attraction, boundary, collision_distance, control_effort, repulsion
+from groundstation.planner.energies import attraction, boundary, collision_distance, control_effort, repulsion, velocity
 from groundstation.planner.energies import chance_constraint, collision_baseline, cvar
 from groundstation.planner.rollout import Rollout
 
@@ -34,6 +34,7 @@ UNARY_TERMS: dict[str, Energy] = {
     "attraction": attraction.energy,
     "repulsion": repulsion.energy,
     "control_effort": control_effort.energy,
+    "velocity": velocity.energy,
 }
 
 

@@ -50,7 +50,7 @@ def mean_shift(positions: Tensor, context: PlanningContext, cfg: PlannerConfig) 
 
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
     """Rollout positions at steps 1..H -> attraction energy [B, N, K, H]; zero where nothing is unoccupied."""
-    p = rollout.step_positions  # [B, N, H, K, 2]
+    p = context.in_pattern_frame(rollout.step_positions)  # [B, N, H, K, 2]
     if cfg.attraction.method == "exact":
         a, has = mean_shift(p, context, cfg)
         return (cfg.attraction.gain * torch.hypot(a[..., 0], a[..., 1]) * has).transpose(2, 3)

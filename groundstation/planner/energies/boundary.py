@@ -21,5 +21,5 @@ if TYPE_CHECKING:
 def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
     """Rollout positions at steps 1..H -> boundary energy [B, N, K, H]."""
     g = cfg.boundary
-    phi_b = torch.relu(context.pattern.sdf(rollout.step_positions) + g.margin)  # [B, N, H, K]
+    phi_b = torch.relu(context.pattern.sdf(context.in_pattern_frame(rollout.step_positions)) + g.margin)  # [B, N, H, K]
     return (g.weight * (g.kappa * phi_b.square() + g.linear * phi_b)).transpose(2, 3)

@@ -80,7 +80,7 @@ def barrier_cost(positions: Tensor, mean: Tensor, cov: Tensor | None, r_ref: Ten
     return kappa * torch.clamp_min(d_safe - d, 0.0) ** 2
 
 
-def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
+def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig, *, cull: bool = True) -> Tensor:
     """psi^CC summed over neighbours and obstacles (eq:psi_obstacle) -> [B, N, K, H]."""
     g: ChanceConstraintCollision = cfg.collision  # type: ignore[assignment]
     return collision_energy(
@@ -89,4 +89,5 @@ def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Te
         cfg,
         partial(barrier_cost, alpha=g.alpha, kappa=g.kappa_cc),
         partial(chance_constraint_influence, alpha=g.alpha),
+        cull=cull,
     )

@@ -1,9 +1,10 @@
-"""Baseline collision potential: distance to where each entity is now (paper's Baseline MPPI).
+"""Baseline collision potential: distance only, no uncertainty (the paper's Baseline MPPI).
 
-No trajectory prediction and no uncertainty: every rollout step is compared with the entity's
-current position (step 0 of its entity path, for obstacles the latest measurement when the
-caller feeds raw measurements), with the barrier kappa (r_ref - d)^2 for d < r_ref: eq:psi_chance
-at zero covariance. Planner section: `collision: {potential: baseline, kappa: ..., margin: ...}`.
+The barrier kappa (r_ref - d)^2 for d < r_ref to each entity path as given, covariances ignored:
+eq:psi_chance at zero covariance. "No prediction" is a property of what the baseline is fed: an
+obstacle is given as its latest measured position held over the horizon (see
+experiments.collision_scenarios), a neighbour as the plan it shared (communicated intent).
+Planner section: `collision: {potential: baseline, kappa: ..., margin: ...}`.
 """
 
 from __future__ import annotations
@@ -40,9 +41,9 @@ def _reach(cov: Tensor | None, r_ref: Tensor) -> Tensor:
     return r_ref
 
 
-def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
-    """Distance barrier to every entity's current position, summed (eq:psi_obstacle) -> [B, N, K, H]."""
+def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig, *, cull: bool = True) -> Tensor:
+    """Distance barrier to every entity path, summed (eq:psi_obstacle) -> [B, N, K, H]."""
     g: BaselineCollision = cfg.collision  # type: ignore[assignment]
-    # alpha is irrelevant without covariance: d_safe = r_ref
+    # without covariance the chance-constraint margin vanishes (alpha is irrelevant): d_safe = r_ref
     cost = partial(barrier_cost, alpha=0.5, kappa=g.kappa)
-    return collision_energy(rollout, context, cfg, cost, _reach, hold_current=True, use_covariance=False)
+    return collision_energy(rollout, context, cfg, cost, _reach, use_covariance=False, cull=cull)

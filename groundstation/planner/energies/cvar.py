@@ -139,10 +139,10 @@ def cvar_cost(
     return out.view(p, t, k)
 
 
-def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Tensor:
+def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig, *, cull: bool = True) -> Tensor:
     """psi^CVaR summed over neighbours and obstacles (eq:psi_obstacle) -> [B, N, K, H]."""
     g: CvarCollision = cfg.collision  # type: ignore[assignment]
     p = rollout.step_positions
     draws = standard_normal_draws(g.samples, seed=cfg.seed, dtype=p.dtype, device=p.device)
     cost = partial(cvar_cost, draws=draws, alpha=g.alpha, kappa_1=g.kappa_1, kappa_2=g.kappa_2, kappa_cvar=g.kappa_cvar)
-    return collision_energy(rollout, context, cfg, cost, partial(cvar_influence, draws=draws))
+    return collision_energy(rollout, context, cfg, cost, partial(cvar_influence, draws=draws), cull=cull)

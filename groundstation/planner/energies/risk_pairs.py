@@ -118,23 +118,21 @@ def collision_energy(
     pair_cost: PairCost,
     influence: Influence,
     *,
-    hold_current: bool = False,
     use_covariance: bool = True,
     cull: bool = True,
 ) -> Tensor:
     """A pair potential summed over neighbours and obstacles (eq:psi_obstacle) -> [B, N, K, H] at steps 1..H.
 
-    r_ref = agent_radius + entity radius + cfg.collision.margin. hold_current: every step sees the
-    entity where it is now (step 0: no prediction); use_covariance False drops the covariances.
+    r_ref = agent_radius + entity radius + cfg.collision.margin; use_covariance False drops the covariances.
     """
     p = rollout.step_positions  # [B, N, H, K, 2], time-major
     b, n, h = p.shape[:3]
     total = p.new_zeros(p.shape[:-1])
     for e in context.collision_entities:
         j = e.count
-        mean = (e.mean[..., :1, :] if hold_current else e.mean[..., 1:, :]).to(p).expand(b, n, j, h, 2)
+        mean = e.mean[..., 1:, :].to(p).expand(b, n, j, h, 2)
         cov = None
-        if use_covariance and e.cov is not None and not hold_current:
+        if use_covariance and e.cov is not None:
             cov = e.cov[..., 1:, :, :].to(p).expand(b, n, j, h, 2, 2)
         r_ref = (cfg.agent_radius + cfg.collision.margin + e.radius.to(p)).expand(b, n, j)
         valid = e.valid.expand(b, n, j)

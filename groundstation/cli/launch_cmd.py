@@ -1,0 +1,48 @@
+"""`gs launch MISSION`: start and supervise every process of a mission on this machine (docs/cli.md)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Optional
+
+import typer
+
+from groundstation.processes.common import LockstepOpt, LogLevelOpt, check_log_level
+
+
+def launch(
+    mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file (validated first: exit 2 if bad)")],
+    summary: Annotated[Optional[str], typer.Option("--summary", metavar="PATH", help="write the run summary JSON here")] = None,
+    headless: Annotated[bool, typer.Option("--headless", help="no dashboard")] = False,
+    lockstep: LockstepOpt = None,
+    device: Annotated[str, typer.Option("--device", help="torch device of the planners: cpu, cuda, cuda:1, ...")] = "cpu",
+    workers_per_process: Annotated[int, typer.Option(
+        "--workers-per-process", min=1, help="drones each worker process plans, batched in one planner call")] = 1,
+    workers: Annotated[Optional[int], typer.Option(
+        "--workers", min=0, help="worker processes to start (default: enough for every drone); drones beyond them "
+                                 "wait for workers started elsewhere with `gs worker --connect`")] = None,
+    samples: Annotated[Optional[int], typer.Option("--samples", min=1, help="override the planner's K")] = None,
+    horizon: Annotated[Optional[int], typer.Option("--horizon", min=1, help="override the planner's H")] = None,
+    listen: Annotated[Optional[str], typer.Option(
+        "--listen", metavar="ENDPOINT", help="the hub's endpoint (default tcp/127.0.0.1:<a free port>)")] = None,
+    log_dir: Annotated[Optional[str], typer.Option(
+        "--log-dir", help="where each process writes its log (default results/logs/<mission>-<time>-<pid>)")] = None,
+    worker_wait_s: Annotated[float, typer.Option(
+        "--worker-wait-s", min=0, help="how long the sequencer waits for a worker for every drone")] = 60.0,
+    timeout: Annotated[Optional[float], typer.Option(
+        "--timeout", min=1, help="wall-clock limit: then every drone lands and the launch exits 1")] = None,
+    log_level: LogLevelOpt = "info",
+) -> None:
+    """Run a mission: sim, radio, tracker, planner workers, sequencer (and the dashboard unless --headless).
+
+    Exit 0 when the mission completed, 1 when it did not or a process died unexpectedly, 2 when the
+    mission (or an option) is invalid, 130 after Ctrl-C (every drone lands first).
+    """
+    from groundstation.processes import launch as process
+    from groundstation.processes.worker import check_device
+
+    check_log_level(log_level)
+    options = process.LaunchOptions(
+        mission=mission, summary=summary, headless=headless, lockstep=lockstep, device=check_device(device),
+        workers_per_process=workers_per_process, workers=workers, samples=samples, horizon=horizon, listen=listen,
+        log_dir=log_dir, worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level)
+    raise typer.Exit(process.run(options))

@@ -1,0 +1,139 @@
+"""Operator commands on a running mission: `gs status [--json]`, `gs kill`, `gs land`, `gs emergency`, `gs advance`.
+
+Each queries the sequencer over the bus (gs/cmd/*). Without --connect or --zenoh-config they join the
+hub of the `gs launch` running on this machine. Exit codes: 0 done; 1 nothing answered (no mission
+running) or the sequencer refused; 2 bad arguments. Never a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from typing import Annotated, Optional
+
+import typer
+from rich.console import Console
+from rich.markup import escape
+from rich.table import Table
+
+from groundstation.bus import keys
+from groundstation.bus.codec import Payload
+from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand, StatusReport
+from groundstation.bus.query import call
+from groundstation.bus.session import close_quietly
+from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
+
+_out = Console(highlight=False, soft_wrap=True)
+_err = Console(stderr=True, highlight=False, soft_wrap=True)
+
+TimeoutOpt = Annotated[float, typer.Option("--timeout", min=0.1, help="seconds to wait for the sequencer's answer")]
+DronesArg = Annotated[Optional[list[str]], typer.Argument(metavar="[DRONE]...", help="drones (none: every drone)")]
+
+
+def _bus(connect: list[str] | None, zenoh_config: str | None) -> BusOptions:
+    from groundstation.processes.launch import default_connect
+
+    endpoints = tuple(connect or ()) or (() if zenoh_config else default_connect()) or ("tcp/127.0.0.1:7447",)
+    return BusOptions.from_cli(endpoints, None, zenoh_config)
+
+
+def _ask(bus: BusOptions, key: str, request: Payload | None, reply_type: type, timeout: float):
+    """The sequencer's reply, or exit 1 with a message when nobody answers."""
+    session = bus.open()
+    deadline = time.monotonic() + timeout
+    try:
+        while True:  # a freshly joined session may not know the sequencer's queryables yet: ask until the deadline
+            answers = call(session, key, request, reply_type, timeout=max(0.1, deadline - time.monotonic()))
+            if answers or time.monotonic() >= deadline:
+                break
+            time.sleep(0.1)
+    finally:
+        close_quietly(session)
+    for answer in answers:
+        if answer.reply is not None:
+            return answer.reply
+    where = ", ".join(bus.connect) or bus.zenoh_config
+    if answers:
+        _err.print(f"[bold red]error:[/] {key}: {escape(answers[0].error or 'malformed reply')}")
+    else:
+        _err.print(f"[bold red]error:[/] no mission is running: nothing answered {key} on {escape(str(where))} "
+                   f"within {timeout:g} s (start one with `gs launch MISSION`, or give --connect)")
+    raise typer.Exit(1)
+
+
+def _reply(reply: CommandReply) -> None:
+    (_out if reply.ok else _err).print(escape(reply.message))
+    if not reply.ok:
+        raise typer.Exit(1)
+
+
+def status_json(report: StatusReport) -> dict:
+    """The `gs status --json` object: the fixed fields of shared/DESIGN.md, then the others."""
+    return {
+        "mission": report.mission,
+        "phase": report.phase,
+        "coverage": report.coverage,
+        "drones": [{"name": d.name, "state": d.state, "position": [float(v) for v in d.position], "alive": d.alive,
+                    "planner_hz": d.planner_hz, "latency_ms": d.latency_ms, "worker": d.worker} for d in report.drones],
+        "phase_index": report.phase_index,
+        "uniformity": report.uniformity,
+        "pattern_score": report.pattern_score,
+        "stamp_s": report.stamp_s,
+    }
+
+
+def _fraction(value: float | None) -> str:
+    return "-" if value is None else f"{value:.3f}"
+
+
+def status(
+    as_json: Annotated[bool, typer.Option("--json", help="print the status as JSON (docs/cli.md)")] = False,
+    connect: ConnectOpt = None,
+    zenoh_config: ZenohConfigOpt = None,
+    timeout: TimeoutOpt = 2.0,
+) -> None:
+    """Who is alive, the phase, coverage, planner rate and latency per drone."""
+    report: StatusReport = _ask(_bus(connect, zenoh_config), keys.CMD_STATUS, None, StatusReport, timeout)
+    if as_json:
+        print(json.dumps(status_json(report), indent=2))
+        return
+    _out.print(f"mission {report.mission}, phase {report.phase}: coverage {_fraction(report.coverage)}, "
+               f"uniformity {_fraction(report.uniformity)}, pattern score {_fraction(report.pattern_score)}")
+    table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "worker")
+    for d in report.drones:
+        table.add_row(d.name, d.state, " ".join(f"{v:+.2f}" for v in d.position), "yes" if d.alive else "no",
+                      "-" if d.planner_hz is None else f"{d.planner_hz:.1f}",
+                      "-" if d.latency_ms is None else f"{d.latency_ms:.1f}", d.worker or "-")
+    _out.print(table)
+
+
+def kill(
+    agent: Annotated[str, typer.Argument(metavar="AGENT", help="the drone to remove from the swarm")],
+    crash: Annotated[bool, typer.Option("--crash", help="SIGKILL its worker instead of landing it: liveliness "
+                                                        "drops, the Crazyflie watchdog lands it")] = False,
+    connect: ConnectOpt = None,
+    zenoh_config: ZenohConfigOpt = None,
+    timeout: TimeoutOpt = 5.0,
+) -> None:
+    """Remove a drone from the swarm: it lands (or, with --crash, its planner dies); the rest re-cover."""
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_KILL, KillCommand(drones=(agent,), mode="crash" if crash else "land"),
+                CommandReply, timeout))
+
+
+def land(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
+         timeout: TimeoutOpt = 5.0) -> None:
+    """Land these drones (none: every drone, which ends the mission)."""
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_LAND, DronesCommand(drones=tuple(drones or ())), CommandReply,
+                timeout))
+
+
+def emergency(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
+              timeout: TimeoutOpt = 5.0) -> None:
+    """Cut the motors of these drones (none: every drone) at once."""
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_EMERGENCY, DronesCommand(drones=tuple(drones or ())),
+                CommandReply, timeout))
+
+
+def advance(connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None, timeout: TimeoutOpt = 5.0) -> None:
+    """End the current phase if its trigger is `operator`."""
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_ADVANCE, None, CommandReply, timeout))

@@ -1,0 +1,32 @@
+"""`gs radio MISSION`: the radio manager (setpoints and commands -> CRTP -> mock radio or cflib)."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import typer
+
+from groundstation.processes.common import (BusOptions, ConnectOpt, ListenOpt, LockstepOpt, LogLevelOpt,
+                                            ZenohConfigOpt)
+
+
+def radio(
+    mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file")],
+    lockstep: LockstepOpt = None,
+    seed: Annotated[int, typer.Option(help="seed of the mock radio's loss and latency draws")] = 0,
+    pose_hz: Annotated[float, typer.Option("--pose-hz", help="external-pose broadcast rate, Hz of mocap time "
+                                           "(0: none)")] = 25.0,
+    stats_period: Annotated[float, typer.Option("--stats-period", help="radio/stats period, s")] = 0.5,
+    require_takeoff: Annotated[bool, typer.Option(
+        "--require-takeoff/--no-require-takeoff", help="hold setpoints back until a radio/cmd takeoff")] = True,
+    broadcast_repeats: Annotated[int, typer.Option("--broadcast-repeats", help="sends per broadcast command")] = 3,
+    connect: ConnectOpt = None,
+    listen: ListenOpt = None,
+    zenoh_config: ZenohConfigOpt = None,
+    log_level: LogLevelOpt = "info",
+) -> None:
+    """Forward setpoints, high-level commands and motion-capture poses to the drones; publish radio statistics."""
+    from groundstation.processes.radio import RadioOptions, run
+
+    raise typer.Exit(run(RadioOptions(mission, BusOptions.from_cli(connect, listen, zenoh_config), lockstep, seed,
+                                      pose_hz, stats_period, require_takeoff, broadcast_repeats, log_level)))

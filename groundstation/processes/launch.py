@@ -1,0 +1,351 @@
+"""`gs launch MISSION`: start every process of a mission on one machine and supervise them (docs/runtime.md).
+
+The launcher validates the mission (exit 2 before anything starts), picks a free 127.0.0.1 port for
+the hub, spawns sim, radio, tracker, the planner workers (one per drone, or --workers-per-process
+drones each), the sequencer and, unless --headless, the dashboard, each with --connect to the hub;
+then opens the hub session (listening on that port), serves gs/launch/kill/<worker> (SIGKILL of a
+worker process: a crash kill the sequencer asked for) and shows the mission's progress.
+
+It ends when the sequencer does (its exit code is the mission's: 0 completed). Ctrl-C (or SIGTERM)
+asks the sequencer to land every drone, waits for it, then stops the other processes (SIGTERM, then
+SIGKILL after a grace period); a second Ctrl-C stops them at once. A child that dies unexpectedly
+(the sim, radio, tracker or sequencer; a worker that exits with an error) makes the launch exit 1.
+A worker killed by a signal is a crash the mission's policy handles (land or redispatch).
+Children run in their own session (a terminal's Ctrl-C reaches only the launcher) and get SIGTERM
+if the launcher itself dies (Linux parent-death signal), so none is left behind.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import CommandReply, DronesCommand, Event, PhaseUpdate, StatusReport
+from groundstation.bus.query import call, serve
+from groundstation.bus.session import close_quietly, free_tcp_port, open_session
+from groundstation.bus.subscriber import subscribe
+from groundstation.errors import InputError
+from groundstation.mission import Mission, load_mission
+from groundstation.processes.common import setup_logging
+
+log = logging.getLogger("gs.launch")
+
+STOP_GRACE_S = 8.0  # SIGTERM -> SIGKILL
+LAND_WAIT_S = 60.0  # wall time Ctrl-C waits for the sequencer to land everyone
+POLL_S = 0.1
+CORE_PROCESSES = ("sim", "radio", "tracker", "sequencer")
+_PR_SET_PDEATHSIG = 1
+
+
+def hub_file() -> Path:
+    """Where a running `gs launch` leaves its hub endpoint, so that `gs status` etc. find it without --connect."""
+    return Path(tempfile.gettempdir()) / f"groundstation-{os.getuid()}" / "hub"
+
+
+def default_connect() -> tuple[str, ...]:
+    """The endpoint of the running launch (hub file), or () when there is none."""
+    try:
+        endpoint = hub_file().read_text(encoding="utf-8").strip()
+    except OSError:
+        return ()
+    return (endpoint,) if endpoint else ()
+
+
+@dataclass(frozen=True)
+class LaunchOptions:
+    mission: str
+    summary: str | None = None
+    headless: bool = False
+    lockstep: bool | None = None
+    device: str = "cpu"
+    workers_per_process: int = 1
+    workers: int | None = None  # worker processes to spawn; default: enough for every drone
+    samples: int | None = None
+    horizon: int | None = None
+    listen: str | None = None  # hub endpoint, default tcp/127.0.0.1:<free port>
+    log_dir: str | None = None
+    worker_wait_s: float = 60.0
+    timeout_s: float | None = None  # wall-clock limit of the whole mission (then land and stop)
+    log_level: str = "info"
+
+
+@dataclass
+class Child:
+    name: str
+    argv: list[str]
+    log_path: Path
+    process: subprocess.Popen | None = None
+    intended_kill: bool = False
+    reported: bool = False
+
+    @property
+    def is_worker(self) -> bool:
+        return self.name not in CORE_PROCESSES and self.name != "dashboard"
+
+
+def worker_slices(drones: tuple[str, ...], per_process: int, processes: int | None) -> list[tuple[str, ...]]:
+    """The drones each spawned worker process plans from the start: mission order, per_process each.
+
+    processes limits how many are spawned (the drones beyond them wait for workers that join later).
+    """
+    if per_process < 1:
+        raise InputError(f"expected at least 1, found {per_process}", where="--workers-per-process")
+    needed = math.ceil(len(drones) / per_process)
+    count = needed if processes is None else processes
+    if count < 0:
+        raise InputError(f"expected 0 or more, found {count}", where="--workers")
+    return [drones[i * per_process:(i + 1) * per_process] for i in range(count)]
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the launcher dies (Linux); a no-op elsewhere."""
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+    except OSError:
+        pass
+
+
+class Launcher:
+    def __init__(self, mission: Mission, options: LaunchOptions) -> None:
+        self.mission, self.options = mission, options
+        self.console = Console(stderr=True, highlight=False)
+        self.endpoint = options.listen or f"tcp/127.0.0.1:{free_tcp_port()}"
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        self.log_dir = Path(options.log_dir or Path("results") / "logs" / f"{mission.name}-{stamp}-{os.getpid()}")
+        self.children: list[Child] = []
+        self.lock = threading.Lock()
+        self.stop_requests = 0
+        self.failure: str | None = None
+
+    # -- children ---------------------------------------------------------------------------------
+    def _gs(self, *args: str) -> list[str]:
+        return [sys.executable, "-m", "groundstation.cli.main", *args]
+
+    def plan_children(self) -> None:
+        o, path = self.options, self.options.mission
+        bus = ["--connect", self.endpoint, "--log-level", o.log_level]
+        clock = [] if o.lockstep is None else ["--lockstep" if o.lockstep else "--realtime"]
+        specs = [("sim", self._gs("sim", path, *bus, *clock)),
+                 ("radio", self._gs("radio", path, *bus, *clock)),
+                 ("tracker", self._gs("tracker", path, *bus, *clock))]
+        slices = worker_slices(self.mission.drone_names, o.workers_per_process, o.workers)
+        for i, drones in enumerate(slices, start=1):
+            argv = self._gs("worker", "--mission", path, "--worker-id", f"w{i}", "--device", o.device,
+                            "--workers-per-process", str(o.workers_per_process), *bus, *clock)
+            for d in drones:
+                argv += ["--drone", d]
+            if o.samples is not None:
+                argv += ["--samples", str(o.samples)]
+            if o.horizon is not None:
+                argv += ["--horizon", str(o.horizon)]
+            specs.append((f"w{i}", argv))
+        seq = self._gs("sequencer", path, *bus, *clock, "--worker-wait-s", str(o.worker_wait_s))
+        if o.summary:
+            seq += ["--summary", o.summary]
+        specs.append(("sequencer", seq))
+        if not o.headless:
+            specs.append(("dashboard", self._gs("dashboard", "--mission", path, "--connect", self.endpoint)))
+        self.children = [Child(name, argv, self.log_dir / f"{name}.log") for name, argv in specs]
+
+    def spawn(self) -> None:
+        """Start every child. Called before the launcher opens its session or starts a thread (preexec_fn)."""
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        for child in self.children:
+            with open(child.log_path, "wb") as out:
+                child.process = subprocess.Popen(child.argv, stdin=subprocess.DEVNULL, stdout=out,
+                                                 stderr=subprocess.STDOUT, env=env, start_new_session=True,
+                                                 preexec_fn=_die_with_parent)
+
+    def child_named(self, name: str) -> Child | None:
+        return next((c for c in self.children if c.name == name), None)
+
+    def stop_children(self) -> None:
+        """SIGTERM every living child (the dashboard and sequencer first, the sim last), SIGKILL stragglers."""
+        living = [c for c in reversed(self.children) if c.process is not None and c.process.poll() is None]
+        for child in living:
+            child.process.send_signal(signal.SIGTERM)
+        deadline = time.monotonic() + STOP_GRACE_S
+        for child in living:
+            try:
+                child.process.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                log.warning("%s did not stop within %.0f s: SIGKILL", child.name, STOP_GRACE_S)
+                child.process.kill()
+                child.process.wait()
+
+    # -- bus side ---------------------------------------------------------------------------------
+    def _kill_worker(self, key: str, _request: None) -> CommandReply:
+        worker = keys.worker_of(key)
+        child = self.child_named(worker)
+        if child is None or not child.is_worker or child.process is None:
+            return CommandReply(ok=False, message=f"worker {worker} was not started by this launch")
+        if child.process.poll() is not None:
+            return CommandReply(ok=False, message=f"worker {worker} has already exited")
+        child.intended_kill = True
+        child.process.kill()
+        return CommandReply(ok=True, message=f"worker {worker} (pid {child.process.pid}) killed", drones=())
+
+    def _request_stop(self, signum: int, _frame: object) -> None:
+        self.stop_requests += 1
+        if self.stop_requests > 1:
+            self.console.print("[bold]second stop request: stopping every process now[/]")
+
+    # -- supervision ------------------------------------------------------------------------------
+    def _check_children(self) -> int | None:
+        """The sequencer's exit code once it exited; records unexpected deaths of the others."""
+        for child in self.children:
+            rc = child.process.poll() if child.process is not None else None
+            if rc is None or child.reported:
+                continue
+            child.reported = True
+            if child.name == "sequencer":
+                continue
+            if child.is_worker and (child.intended_kill or rc < 0):
+                why = "killed as asked" if child.intended_kill else f"killed by signal {-rc}"
+                self.console.print(f"worker {child.name} {why}: the mission's policy "
+                                   f"({self.mission.workers.on_death}) takes over its drones")
+                continue
+            if child.name == "dashboard":
+                self.console.print(f"[yellow]the dashboard exited ({rc}); see {child.log_path}[/]")
+                continue
+            self.failure = f"{child.name} exited unexpectedly with code {rc} (log: {child.log_path})"
+            self.console.print(f"[bold red]{self.failure}[/]")
+        seq = self.child_named("sequencer")
+        return None if seq.process.poll() is None else seq.process.returncode
+
+    def _land_everyone(self, session) -> None:
+        answers = call(session, keys.CMD_LAND, DronesCommand(drones=()), CommandReply, timeout=5.0)
+        message = next((a.reply.message for a in answers if a.reply is not None), "the sequencer did not answer")
+        self.console.print(f"landing: {message}")
+
+    def run(self) -> int:
+        self.plan_children()
+        self.spawn()
+        hub = hub_file()
+        session = None
+        previous = {sig: signal.signal(sig, self._request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            session = open_session(listen=[self.endpoint])
+            hub.parent.mkdir(parents=True, exist_ok=True)
+            hub.write_text(self.endpoint + "\n", encoding="utf-8")
+            self.console.print(f"{self.mission.name}: {len(self.mission.drone_names)} drones, "
+                               f"{len([c for c in self.children if c.is_worker])} worker processes; hub {self.endpoint}; "
+                               f"logs in {self.log_dir}")
+            qbl = serve(session, "gs/launch/kill/*", None, self._kill_worker, logger=log)
+            code = self._supervise(session)
+            qbl.undeclare()
+            return code
+        finally:
+            self.stop_children()
+            if session is not None:
+                close_quietly(session)
+            try:
+                if hub.read_text(encoding="utf-8").strip() == self.endpoint:
+                    hub.unlink()
+            except OSError:
+                pass
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    def _supervise(self, session) -> int:
+        progress = MissionProgress(self.mission, self.console)
+        subs = [subscribe(session, keys.MISSION_PHASE, PhaseUpdate, progress.on_phase, logger=log),
+                subscribe(session, keys.STATUS, StatusReport, progress.on_status, logger=log),
+                subscribe(session, keys.EVENTS, Event, progress.on_event, logger=log)]
+        started = time.monotonic()
+        landing_since: float | None = None
+        try:
+            with progress:
+                while True:
+                    code = self._check_children()
+                    if code is not None:
+                        break
+                    if self.stop_requests > 1 or (landing_since is not None
+                                                  and time.monotonic() - landing_since > LAND_WAIT_S):
+                        return 130 if self.stop_requests else 1
+                    if landing_since is None and (self.stop_requests or self.failure or (
+                            self.options.timeout_s and time.monotonic() - started > self.options.timeout_s)):
+                        if self.options.timeout_s and not self.stop_requests and not self.failure:
+                            self.failure = f"the mission ran over --timeout {self.options.timeout_s:g} s"
+                            self.console.print(f"[bold red]{self.failure}[/]")
+                        landing_since = time.monotonic()
+                        self._land_everyone(session)
+                    time.sleep(POLL_S)
+        finally:
+            for sub in subs:
+                sub.undeclare()
+        if self.stop_requests:
+            return 130
+        if self.failure:
+            return 1
+        self.console.print(f"mission {self.mission.name} {'completed' if code == 0 else 'did not complete'}"
+                           + (f"; summary in {self.options.summary}" if self.options.summary else ""))
+        return code
+
+
+class MissionProgress:
+    """Per-phase progress on the terminal: one bar per phase (coverage), events as lines."""
+
+    def __init__(self, mission: Mission, console: Console) -> None:
+        self.mission = mission
+        self.progress = Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.fields[info]}"),
+                                 console=console, transient=False)
+        self.tasks = [self.progress.add_task(f"phase {p.name}", total=1.0, info="pending", start=False)
+                      for p in mission.phases]
+        self.current: int | None = None
+
+    def __enter__(self) -> MissionProgress:
+        self.progress.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.progress.stop()
+
+    def on_phase(self, _key: str, phase: PhaseUpdate) -> None:
+        if 0 <= phase.index < len(self.tasks):
+            self.current = phase.index
+            self.progress.start_task(self.tasks[phase.index])
+            self.progress.update(self.tasks[phase.index], info=f"{phase.trigger}: started")
+
+    def on_status(self, _key: str, status: StatusReport) -> None:
+        if self.current is None or status.coverage is None or status.phase_index != self.current:
+            return
+        alive = sum(1 for d in status.drones if d.alive)
+        self.progress.update(self.tasks[self.current], completed=min(1.0, status.coverage),
+                             info=f"coverage {status.coverage:.2f}, {alive} drones planned")
+
+    def on_event(self, _key: str, event: Event) -> None:
+        if event.kind == "phase_ended" and isinstance(event.data.get("index"), int):
+            index = event.data["index"]
+            coverage = event.data.get("coverage")
+            self.progress.update(self.tasks[index], completed=1.0,
+                                 info=f"{event.data.get('ended_by')}, coverage "
+                                      f"{'-' if coverage is None else f'{coverage:.3f}'}")
+        elif event.kind in ("kill", "worker_lost", "redispatch", "drone_lost", "crash", "emergency",
+                            "mission_completed", "watchdog"):
+            self.progress.console.print(f"{event.kind}: {event.message}")
+
+
+def run(options: LaunchOptions) -> int:
+    """gs launch: validate (InputError -> exit 2 before anything starts), then spawn and supervise."""
+    mission = load_mission(options.mission)
+    worker_slices(mission.drone_names, options.workers_per_process, options.workers)  # refuse bad counts early
+    setup_logging(options.log_level)
+    return Launcher(mission, options).run()
+
+

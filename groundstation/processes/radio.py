@@ -1,0 +1,81 @@
+"""`gs radio MISSION`: the radio manager. Setpoints and commands from the bus -> CRTP packets -> radio driver.
+
+Subscribes swarm/*/setpoint (Setpoint), radio/cmd (RadioCommand), mocap/frame
+(poses to forward as external pose) and sim/clock (its clock). Publishes
+sim/air/<channel> (mock radio: the packets' deliveries, for the sim),
+radio/ack (lockstep: after the air packets they cover, from this session),
+radio/stats, gs/events (emergency, watchdog). The core is
+groundstation.radio.RadioManager; docs/runtime.md has the rules.
+"""
+
+from __future__ import annotations
+
+import queue
+from dataclasses import dataclass
+
+from drivers.mocap_frame import MocapFrame
+from groundstation.bus import keys
+from groundstation.bus.payloads import ClockTick, RadioCommand, Setpoint
+from groundstation.bus.subscriber import subscribe
+from groundstation.mission import load_mission
+from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
+from groundstation.radio import Outbox, RadioManager, RadioManagerConfig
+
+
+@dataclass(frozen=True)
+class RadioOptions:
+    mission: str
+    bus: BusOptions
+    lockstep: bool | None = None
+    seed: int = 0
+    pose_hz: float = 25.0
+    stats_period_s: float = 0.5
+    require_takeoff: bool = True
+    broadcast_repeats: int = 3
+    log_level: str = "info"
+
+
+def run(options: RadioOptions) -> int:
+    mission = load_mission(options.mission)
+    lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
+    config = RadioManagerConfig(lockstep=lockstep, require_takeoff=options.require_takeoff, pose_hz=options.pose_hz,
+                                stats_period_s=options.stats_period_s, broadcast_repeats=options.broadcast_repeats)
+    with ProcessRuntime("radio", options.bus, log_level=options.log_level) as rt:
+        manager = RadioManager(mission, config, seed=options.seed)
+        rt.on_exit(manager.close)
+        work: queue.SimpleQueue[tuple[str, str, object]] = queue.SimpleQueue()
+
+        def enqueue(kind: str):
+            return lambda key, payload: work.put((kind, key, payload))
+
+        subs = [subscribe(rt.session, keys.ALL_SETPOINTS, Setpoint, enqueue("setpoint")),
+                subscribe(rt.session, keys.RADIO_CMD, RadioCommand, enqueue("command")),
+                subscribe(rt.session, keys.MOCAP_FRAME, MocapFrame, enqueue("frame")),  # type: ignore[arg-type]
+                subscribe(rt.session, keys.SIM_CLOCK, ClockTick, enqueue("tick"))]
+        out = Publishers(rt.session, lockstep=lockstep)
+        rt.announce()
+        rt.log.info("%s radio for %d drones on %s (%s)", mission.drivers.radio.driver, len(manager.drones),
+                    ", ".join(manager.radios), "lockstep" if lockstep else "realtime")
+        handlers = {
+            "setpoint": lambda key, sp: manager.on_setpoint(keys.drone_of_setpoint(key), sp),
+            "command": lambda key, cmd: manager.on_command(cmd),
+            "frame": lambda key, frame: manager.on_frame(frame),
+            "tick": lambda key, tick: manager.on_tick(tick),
+        }
+        while not rt.stopping:
+            try:
+                kind, key, payload = work.get(timeout=0.05)
+            except queue.Empty:
+                pass
+            else:
+                _publish(out, handlers[kind](key, payload))
+            _publish(out, manager.poll(dropped_total(*subs)))
+        dropped = {k: n for sub in subs for k, n in sub.dropped.items()}
+        rt.log.info("%d malformed payloads dropped %s, %d refused by the radio manager", dropped_total(*subs),
+                    dropped, manager.bad)
+    return 0
+
+
+def _publish(out: Publishers, outbox: Outbox) -> None:
+    for key, data in outbox.messages:
+        out.put(key, data)

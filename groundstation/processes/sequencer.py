@@ -1,0 +1,625 @@
+"""`gs sequencer MISSION`: runs a mission over the bus (docs/runtime.md "The sequencer").
+
+Stages: waiting (for workers, the radio and the tracker; every drone dispatched to a live worker)
+-> takeoff (radio/cmd takeoff) -> phases in order (mission/pattern + mission/phase; coverage,
+uniformity and pattern score from the drones' states against the current, elastically scaled
+pattern; triggers; scheduled kills; liveliness: lost drones leave the swarm or are redispatched)
+-> landing (revoke every drone, radio/cmd land) -> done (summary JSON, mission_completed event).
+
+Clock: in lockstep the sequencer steps once per sim/clock tick, when the swarm's states of that tick
+have arrived, and answers it on sequencer/ack; it holds the answer while a phase starts or a drone
+is redispatched until the drones' swarm/alive tokens are up, so the sim does not advance while a
+drone has no planner. In realtime it steps on a wall-clock timer at the planner rate.
+
+Operator queries (gs/cmd/status, kill, land, emergency, advance) and mission/file are served here;
+a crash kill asks `gs launch` (gs/launch/kill/<worker>) to SIGKILL the drone's worker.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import queue
+import signal
+import socket
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import zenoh
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, CommandReply, DronesCommand,
+                                        DroneState, DroneStatus, Event, KillCommand, MissionFile, PatternUpdate,
+                                        PhaseUpdate, Plan, RadioCommand, RadioStats, SimTruth, StatusReport,
+                                        TickAck, WorkerAnnouncement)
+from groundstation.bus.qos import qos
+from groundstation.bus.query import call, serve
+from groundstation.bus.subscriber import LivelinessWatcher, subscribe
+from groundstation.mission import Mission, load_mission
+from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
+from groundstation.runtime.dispatch import Dispatch
+from groundstation.runtime.formation import FormationFigures, formation_figures, path_end_s, pattern_update, region_at
+from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
+from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
+
+REQUIRED_PROCESSES = ("radio", "tracker")  # gs/alive/<name> tokens the sequencer waits for before takeoff
+TAKEOFF_SETTLE_S = 0.5  # mission time after the takeoff trajectory before the first phase
+LAND_SPEED_M_S = 0.5  # landing duration = height / this (at least LAND_MIN_S)
+LAND_MIN_S = 2.0
+STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for the swarm's states of that tick
+TOKEN_WAIT_S = 10.0  # lockstep: wall time a tick answer waits for swarm/alive tokens after a start or redispatch
+CALL_TIMEOUT_S = 2.0
+COMMAND_TIMEOUT_S = 10.0  # an operator query waits this long for the main loop
+STATUS_PERIOD_S = 1.0
+
+
+@dataclass(frozen=True)
+class SequencerOptions:
+    """`gs sequencer` settings."""
+
+    mission: str
+    bus: BusOptions
+    summary: str | None = None
+    lockstep: bool | None = None
+    worker_wait_s: float = 60.0  # wall time to wait for workers before flying the drones that have one
+    log_level: str = "info"
+
+
+@dataclass
+class _Command:
+    """An operator query handed from zenoh's thread to the main loop, and its reply."""
+
+    kind: str
+    request: Any
+    reply: CommandReply | None = None
+    done: threading.Event = field(default_factory=threading.Event)
+
+
+@dataclass
+class _PendingTick:
+    tick: ClockTick
+    received: float  # wall time
+    stepped_at: float | None = None
+    not_before: float = 0.0  # wall time before which the answer is not sent (pacing while waiting)
+    commands: int = 0  # radio/cmd tagged with this tick
+
+
+class Sequencer:
+    def __init__(self, rt: ProcessRuntime, mission: Mission, options: SequencerOptions, text: str) -> None:
+        self.rt, self.mission, self.options, self.text = rt, mission, options, text
+        self.session: zenoh.Session = rt.session
+        self.log = logging.getLogger("gs.sequencer")
+        self.lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
+        self.lock = threading.Lock()
+        self.events: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
+        self.dispatch = Dispatch(mission.drone_names)
+        self.states: dict[str, DroneState] = {}
+        self.rates = RateAndLatency()
+        self.truth = TruthMonitor({r.name: mission.robot_type(r).radius for r in mission.drones})
+        self.stage = "waiting"
+        self.started_wall = time.time()
+        self.first_clock_s: float | None = None
+        self.now_s = 0.0
+        self.t0: float | None = None  # mission time 0: when the first phase started (clock s)
+        self.flying: list[str] = []
+        self.killed: dict[str, str] = {}
+        self.kills: list[dict[str, Any]] = []
+        self.worker_deaths: list[dict[str, Any]] = []
+        self.redispatches: list[dict[str, Any]] = []
+        self.done_events: set[int] = set()
+        self.phase_index: int | None = None
+        self.pattern: PatternUpdate | None = None
+        self.watch: PhaseWatch | None = None
+        self.figures: FormationFigures | None = None
+        self.records: list[PhaseRecord] = []
+        self.completed = False
+        self.advance_requested = False
+        self.await_tokens: set[str] = set()
+        self.pending: _PendingTick | None = None
+        self.takeoff_end = self.land_end = 0.0
+        self.wait_started = time.monotonic()
+        self.last_status = 0.0
+        self.status = self._status_report()
+
+    # -- bus wiring -------------------------------------------------------------------------------
+    def wire(self) -> None:
+        s = self.session
+        self.publishers = {key: s.declare_publisher(key, **qos(key, lockstep=self.lockstep).kwargs()) for key in (
+            keys.MISSION_PATTERN, keys.MISSION_PHASE, keys.RADIO_CMD, keys.EVENTS, keys.STATUS, keys.SEQUENCER_ACK)}
+        self.subs = [
+            subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log),
+            subscribe(s, keys.ALL_PLANS, Plan, lambda _k, p: self.rates.add_rate(p.drone, p.planner_hz), logger=self.log),
+            subscribe(s, keys.SIM_TRUTH, SimTruth, self._on_truth, logger=self.log),
+            subscribe(s, keys.RADIO_STATS, RadioStats, lambda _k, r: self.rates.add_radio(r), logger=self.log),
+        ]
+        if self.lockstep:
+            self.subs.append(subscribe(s, keys.SIM_CLOCK, ClockTick, lambda _k, t: self.events.put(("tick", t)),
+                                       logger=self.log))
+        self.alive = LivelinessWatcher(s, keys.ALL_ALIVE, logger=self.log)
+        self.processes = LivelinessWatcher(s, keys.ALL_PROCESSES, logger=self.log)
+        self.workers = LivelinessWatcher(s, keys.ALL_WORKERS, lambda key, up: self.events.put(
+            ("worker_up" if up else "worker_down", keys.worker_of(key))), logger=self.log)
+        self.queryables = [
+            serve(s, keys.CMD_STATUS, None, lambda _k, _r: self.status, logger=self.log),
+            serve(s, keys.MISSION_FILE, None, lambda _k, _r: self._mission_file(), logger=self.log),
+            serve(s, keys.CMD_KILL, KillCommand, lambda _k, r: self._ask("kill", r), logger=self.log),
+            serve(s, keys.CMD_LAND, DronesCommand, lambda _k, r: self._ask("land", r), logger=self.log),
+            serve(s, keys.CMD_EMERGENCY, DronesCommand, lambda _k, r: self._ask("emergency", r), logger=self.log),
+            serve(s, keys.CMD_ADVANCE, None, lambda _k, _r: self._ask("advance", None), logger=self.log),
+        ]
+        self.rt.announce()
+        self.rt.on_exit(lambda: [q.undeclare() for q in self.queryables])
+
+    def _on_state(self, _key: str, state: DroneState) -> None:
+        with self.lock:
+            self.states[state.drone] = state
+
+    def _on_truth(self, _key: str, truth: SimTruth) -> None:
+        with self.lock:
+            self.truth.add(truth)
+
+    def _mission_file(self) -> MissionFile:
+        return MissionFile(name=self.mission.name, path=self.options.mission, text=self.text,
+                           sha256=hashlib.sha256(self.text.encode()).hexdigest())
+
+    def _ask(self, kind: str, request: Any) -> CommandReply:
+        """Hand an operator query to the main loop and wait for its reply."""
+        command = _Command(kind, request)
+        self.events.put(("command", command))
+        if not command.done.wait(COMMAND_TIMEOUT_S) or command.reply is None:
+            return CommandReply(ok=False, message=f"the sequencer did not handle {kind} within {COMMAND_TIMEOUT_S:g} s")
+        return command.reply
+
+    # -- publishing -------------------------------------------------------------------------------
+    def _put(self, key: str, payload: Any) -> None:
+        self.publishers[key].put(payload.encode())
+
+    def _event(self, kind: str, message: str, drone: str | None = None, **data: Any) -> None:
+        self.log.info("%s%s: %s", kind, f" {drone}" if drone else "", message)
+        self._put(keys.EVENTS, Event(kind=kind, stamp_s=self.now_s, source="sequencer", message=message, drone=drone,
+                                     data=data))
+
+    def _radio(self, action: str, drones: list[str], **fields: Any) -> None:
+        """radio/cmd; in lockstep tagged with the open tick, whose answer then counts it (TickAck.commands)."""
+        tick = self.pending.tick.tick if self.lockstep and self.pending is not None else None
+        if tick is not None:
+            self.pending.commands += 1
+        self._put(keys.RADIO_CMD, RadioCommand(action=action, drones=tuple(drones), stamp_s=self.now_s, tick=tick,
+                                               **fields))
+
+    def _mission_time(self) -> float:
+        return 0.0 if self.t0 is None else self.now_s - self.t0
+
+    # -- workers ----------------------------------------------------------------------------------
+    def _assign(self, worker: str, action: str, drones: list[str]) -> AssignmentReply | None:
+        request = AssignmentRequest(action=action, drones=tuple(drones),
+                                    groups={d: self.mission.robots[d].group for d in drones},
+                                    epoch=self.dispatch.next_epoch(), mission=self.mission.name)
+        for answer in call(self.session, keys.assignment(worker), request, AssignmentReply, timeout=CALL_TIMEOUT_S):
+            if answer.reply is not None:
+                if not answer.reply.ok:
+                    self.log.warning("%s of %s refused by %s: %s", action, drones, worker, answer.reply.message)
+                return answer.reply
+            self.log.warning("%s of %s on %s failed: %s", action, drones, worker, answer.error)
+        return None
+
+    def _worker_up(self, worker: str) -> None:
+        answers = call(self.session, keys.worker(worker), None, WorkerAnnouncement, timeout=CALL_TIMEOUT_S)
+        announcement = next((a.reply for a in answers if a.reply is not None), None)
+        if announcement is None:
+            self.log.warning("worker %s holds its token but did not announce itself", worker)
+            return
+        refused = self.dispatch.join(announcement)
+        if refused:
+            self._assign(worker, "revoke", refused)
+        self._event("worker_joined", f"worker {worker} ({announcement.device}, capacity {announcement.capacity}) "
+                                     f"on {announcement.host} pid {announcement.pid}",
+                    worker=worker, drones=list(self.dispatch.workers[worker].drones))
+        if self.stage == "waiting":
+            self._place(self.dispatch.unplaced())
+
+    def _place(self, drones: list[str]) -> list[str]:
+        """Dispatch `drones` to live workers; returns those now placed."""
+        placed = []
+        for worker, batch in self.dispatch.plan(drones):
+            reply = self._assign(worker, "dispatch", list(batch))
+            if reply is not None and reply.ok:
+                self.dispatch.assign(worker, batch)
+                placed.extend(batch)
+        if placed and self.pattern is not None:
+            self._put(keys.MISSION_PATTERN, self.pattern)  # a worker that joined late has not seen it yet
+        return placed
+
+    def _worker_down(self, worker: str) -> None:
+        orphans = self.dispatch.lose(worker)
+        self.worker_deaths.append({"worker": worker, "at_s": self._mission_time(), "drones": orphans})
+        self._event("worker_lost", f"worker {worker} is gone (planned {', '.join(orphans) or 'nothing'})",
+                    worker=worker, drones=orphans)
+        for drone in orphans:
+            if drone not in self.flying:
+                continue
+            if self.mission.workers.on_death == "redispatch":
+                placed = self._place([drone])
+                if placed:
+                    to = self.dispatch.owner[drone]
+                    self.redispatches.append({"drone": drone, "from": worker, "to": to, "at_s": self._mission_time()})
+                    self._event("redispatch", f"{drone}: planned by {to} now (was {worker})", drone, worker=to)
+                    self.await_tokens.add(drone)
+                    continue
+                self.log.warning("no live worker can take %s over: it lands", drone)
+            self._leave_swarm(drone, reason="its worker died")
+
+    def _leave_swarm(self, drone: str, reason: str, *, land: bool = True) -> None:
+        """The drone leaves the swarm for good: revoked, landed (unless a crash), the pattern rescales."""
+        worker = self.dispatch.retire(drone)
+        if worker is not None and worker in self.dispatch.workers:
+            self._assign(worker, "revoke", [drone])
+        if drone in self.flying:
+            self.flying.remove(drone)
+        if land:
+            self._radio("land", [drone], height=self.mission.arena.floor, duration_s=self._land_duration())
+        self._event("drone_lost", f"{drone} left the swarm ({reason})", drone)
+        self._rescale()
+
+    def _rescale(self) -> None:
+        """Publish the current phase's pattern sized for the drones in the swarm now (s = sqrt(N / N_ref))."""
+        if self.stage != "phase" or self.phase_index is None or self.pattern is None:
+            return
+        start = next(iter(self.pattern.groups.values())).start_s
+        self.pattern = pattern_update(self.mission, self.phase_index, self._agents(), start, self.now_s)
+        self._put(keys.MISSION_PATTERN, self.pattern)
+
+    def _agents(self) -> dict[str, int]:
+        return {g: sum(1 for d in self.flying if self.mission.robots[d].group == g) for g in self.mission.group_names}
+
+    def _land_duration(self) -> float:
+        return max(LAND_MIN_S, self.mission.takeoff.height / LAND_SPEED_M_S)
+
+    # -- kills and operator commands --------------------------------------------------------------
+    def _kill(self, drone: str, mode: str, source: str) -> tuple[bool, str]:
+        if drone not in self.flying:
+            return False, f"{drone} is not flying in the swarm"
+        worker = self.dispatch.owner.get(drone)
+        if mode == "crash":
+            ok, message = self._crash_worker(worker)
+            if not ok:
+                return False, message
+            self.dispatch.retire(drone)
+            self.flying.remove(drone)
+            self._rescale()
+        else:
+            self._leave_swarm(drone, reason=f"killed by {source}")
+            message = f"{drone} lands"
+        self.killed[drone] = mode
+        self.kills.append({"drone": drone, "at_s": self._mission_time(), "mode": mode, "source": source,
+                           "worker": worker})
+        self._event("kill", f"{drone} killed ({mode}, {source})", drone, mode=mode)
+        return True, message
+
+    def _crash_worker(self, worker: str | None) -> tuple[bool, str]:
+        """SIGKILL the worker process: through gs launch (it knows the kill is intended), else by pid on this host."""
+        if worker is None:
+            return False, "no worker plans it"
+        for answer in call(self.session, keys.launch_kill(worker), None, CommandReply, timeout=CALL_TIMEOUT_S):
+            if answer.reply is not None:
+                return answer.reply.ok, answer.reply.message
+        record = self.dispatch.workers.get(worker)
+        if record is not None and record.host == socket.gethostname() and record.pid > 0:
+            try:
+                os.kill(record.pid, signal.SIGKILL)
+            except OSError as exc:
+                return False, f"cannot SIGKILL worker {worker} (pid {record.pid}): {exc.strerror}"
+            return True, f"worker {worker} (pid {record.pid}) killed"
+        return False, f"worker {worker} runs elsewhere and no gs launch can kill it"
+
+    def _command(self, command: _Command) -> CommandReply:
+        kind, request = command.kind, command.request
+        if kind == "advance":
+            if self.stage != "phase":
+                return CommandReply(ok=False, message=f"no phase is running (stage {self.stage})")
+            self.advance_requested = True
+            return CommandReply(ok=True, message=f"phase {self.mission.phases[self.phase_index].name} will end")
+        names = list(request.drones)
+        unknown = [d for d in names if d not in self.mission.drone_names]
+        if unknown:
+            return CommandReply(ok=False, message=f"not drones of mission {self.mission.name}: {', '.join(unknown)}")
+        if kind == "kill":
+            results = [(d, *self._kill(d, request.mode, "operator")) for d in names]
+            return CommandReply(ok=all(ok for _, ok, _ in results), message="; ".join(m for _, _, m in results),
+                                drones=tuple(d for d, ok, _ in results if ok))
+        everyone = not names or set(names) >= set(self.flying)
+        if kind == "emergency":
+            self._radio("emergency", names)
+            self._event("emergency", f"emergency stop of {', '.join(names) or 'every drone'}")
+            if everyone:
+                self._land_all(completed=False, radio=False)
+            else:
+                for d in names:
+                    if d in self.flying:
+                        self._leave_swarm(d, reason="emergency stop", land=False)
+            return CommandReply(ok=True, message="motors cut", drones=tuple(names or self.mission.drone_names))
+        if everyone:
+            self._land_all(completed=False)
+            return CommandReply(ok=True, message="every drone lands; the mission ends", drones=tuple(self.flying))
+        landing = [d for d in names if d in self.flying]
+        for d in landing:
+            self._leave_swarm(d, reason="operator land")
+        return CommandReply(ok=bool(landing), message=f"landing {', '.join(landing) or 'nothing (not flying)'}",
+                            drones=tuple(landing))
+
+    # -- the mission ------------------------------------------------------------------------------
+    def _ready_to_fly(self) -> bool:
+        unplaced = self.dispatch.unplaced()
+        placed = [d for d in self.mission.drone_names if d in self.dispatch.owner]
+        waited = time.monotonic() - self.wait_started
+        processes = {keys.process_of(k) for k in self.processes.alive}
+        if not set(REQUIRED_PROCESSES) <= processes or not placed:
+            return False
+        if unplaced and waited < self.options.worker_wait_s:
+            return False
+        with self.lock:
+            return all(d in self.states for d in placed)
+
+    def step(self, now_s: float) -> None:
+        """Advance the mission to clock time now_s (sim time in lockstep, Unix time in realtime)."""
+        self.now_s = now_s
+        if self.first_clock_s is None:
+            self.first_clock_s = now_s
+        if self.stage == "waiting" and self._ready_to_fly():
+            self._take_off()
+        elif self.stage == "takeoff" and now_s >= self.takeoff_end:
+            self._start_phase(0)
+        elif self.stage == "phase":
+            self._run_events()
+            self._measure()
+            end = self.watch.update(now_s, None if self.figures is None else self.figures.coverage,
+                                    operator=self.advance_requested)
+            self.advance_requested = False
+            if end is not None:
+                self._end_phase(end)
+        elif self.stage == "landing" and now_s >= self.land_end:
+            self._finish()
+        self.status = self._status_report()
+
+    def _take_off(self) -> None:
+        self.flying = [d for d in self.mission.drone_names if d in self.dispatch.owner]
+        left = [d for d in self.mission.drone_names if d not in self.flying]
+        if left:
+            self.log.warning("no worker for %s after %.0f s: they stay on the ground", ", ".join(left),
+                             self.options.worker_wait_s)
+            for d in left:
+                self.dispatch.retire(d)
+        t = self.mission.takeoff
+        self._radio("takeoff", self.flying, height=t.height, duration_s=t.duration_s)
+        self.log.info("takeoff of %s to %.2f m", ", ".join(self.flying), t.height)
+        self.takeoff_end = self.now_s + t.duration_s + TAKEOFF_SETTLE_S
+        self.stage = "takeoff"
+
+    def _start_phase(self, index: int) -> None:
+        if self.t0 is None:
+            self.t0 = self.now_s
+        phase = self.mission.phases[index]
+        self.stage, self.phase_index = "phase", index
+        self.pattern = pattern_update(self.mission, index, self._agents(), self.now_s, self.now_s)
+        ends = [e for e in (path_end_s(g) for g in self.pattern.groups.values()) if e is not None]
+        self.watch = PhaseWatch(phase, started_s=self.now_s, path_end_s=max(ends) if ends else None)
+        self.figures = None
+        self._put(keys.MISSION_PATTERN, self.pattern)
+        self._put(keys.MISSION_PHASE, PhaseUpdate(index=index, name=phase.name, phases=len(self.mission.phases),
+                                                  started_s=self.now_s, trigger=phase.trigger.type))
+        self._event("phase_started", f"phase {phase.name} ({phase.trigger.type})", index=index)
+        self.await_tokens |= set(self.flying)
+
+    def _run_events(self) -> None:
+        for i, event in enumerate(self.mission.events):
+            if i not in self.done_events and self._mission_time() >= event.at_s - 1e-9:
+                self.done_events.add(i)
+                for drone in event.kill:
+                    ok, message = self._kill(drone, event.mode, "event")
+                    if not ok:
+                        self.log.warning("event %d: %s", i, message)
+
+    def _measure(self) -> None:
+        """The phase's figures now: per group against its region; the phase takes the worst group."""
+        with self.lock:
+            states = dict(self.states)
+        per_group = []
+        for group, pattern in self.pattern.groups.items():
+            members = [d for d in self.flying if self.mission.robots[d].group == group and d in states]
+            if members:
+                per_group.append(formation_figures([states[d].position for d in members],
+                                                   region_at(pattern, self.now_s)))
+        if not per_group:
+            self.figures = None
+            return
+        unif = [f.uniformity for f in per_group if f.uniformity is not None]
+        self.figures = FormationFigures(coverage=min(f.coverage for f in per_group),
+                                        uniformity=min(unif) if unif else None,
+                                        pattern_score=min(f.pattern_score for f in per_group),
+                                        agents=sum(f.agents for f in per_group))
+
+    def _end_phase(self, end: PhaseEnd) -> None:
+        phase = self.mission.phases[self.phase_index]
+        f = self.figures
+        self.records.append(PhaseRecord(
+            name=phase.name, pattern=pattern_label(phase.pattern), start_s=self.watch.started_s - self.t0,
+            end_s=self.now_s - self.t0, converged=end.converged, coverage=None if f is None else f.coverage,
+            uniformity=None if f is None else f.uniformity, pattern_score=None if f is None else f.pattern_score,
+            agents_alive=len(self.flying), ended_by=end.reason))
+        self._event("phase_ended", f"phase {phase.name} ended ({end.reason}), coverage "
+                                   f"{'-' if f is None else f'{f.coverage:.3f}'}", index=self.phase_index,
+                    coverage=None if f is None else f.coverage, converged=end.converged, ended_by=end.reason)
+        if self.phase_index + 1 < len(self.mission.phases):
+            self._start_phase(self.phase_index + 1)
+        else:
+            self._land_all(completed=all(r.ended_by != "cap" for r in self.records))
+
+    def _land_all(self, *, completed: bool, radio: bool = True) -> None:
+        if self.stage in ("landing", "done"):
+            return
+        if self.stage == "phase" and len(self.records) < (self.phase_index or 0) + 1:
+            phase = self.mission.phases[self.phase_index]
+            f = self.figures
+            self.records.append(PhaseRecord(
+                name=phase.name, pattern=pattern_label(phase.pattern), start_s=self.watch.started_s - self.t0,
+                end_s=self.now_s - self.t0, converged=False, coverage=None if f is None else f.coverage,
+                uniformity=None if f is None else f.uniformity, pattern_score=None if f is None else f.pattern_score,
+                agents_alive=len(self.flying), ended_by="aborted"))
+        self.completed = completed
+        for worker, record in list(self.dispatch.workers.items()):
+            if record.drones:
+                self._assign(worker, "revoke", list(record.drones))
+                for d in list(record.drones):
+                    self.dispatch.release(d)
+        if radio:
+            self._radio("land", [], height=self.mission.arena.floor, duration_s=self._land_duration())
+        self.log.info("landing every drone (%s)", "mission completed" if completed else "mission aborted")
+        self.stage = "landing"
+        self.land_end = self.now_s + self._land_duration() + 1.0
+        self.await_tokens.clear()
+
+    def _finish(self) -> None:
+        self.stage = "done"
+        summary = self.summary()
+        if self.options.summary:
+            path = Path(self.options.summary)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+            self.log.info("summary written to %s", path)
+        self._event("mission_completed", f"mission {self.mission.name} "
+                                         f"{'completed' if self.completed else 'ended without completing'}",
+                    completed=self.completed, summary=self.options.summary)
+
+    def summary(self) -> dict[str, Any]:
+        with self.lock:
+            truth = self.truth
+            sim_time = 0.0 if self.first_clock_s is None else self.now_s - self.first_clock_s
+            return run_summary(mission=self.mission.name, completed=self.completed, phases=self.records,
+                               drones=len(self.mission.drone_names), truth=truth, kills=self.kills,
+                               wall_time_s=time.time() - self.started_wall, sim_time_s=sim_time,
+                               clock="lockstep" if self.lockstep else "realtime", rates=self.rates,
+                               worker_deaths=self.worker_deaths, redispatches=self.redispatches)
+
+    # -- status -----------------------------------------------------------------------------------
+    def _drone_state(self, drone: str) -> str:
+        if drone in self.truth.collided:
+            return "crashed"
+        if drone in self.killed:
+            return "killed"
+        if drone in self.flying:
+            return {"takeoff": "taking_off", "landing": "landing", "done": "landed"}.get(self.stage, "flying")
+        if drone in self.dispatch.retired:
+            return "landed" if self.t0 is not None else "grounded"
+        return "grounded"
+
+    def _status_report(self) -> StatusReport:
+        with self.lock:
+            states = dict(self.states)
+        alive = {keys.drone_of_alive(k) for k in self.alive.alive} if hasattr(self, "alive") else set()
+        drones = []
+        for d in self.mission.drone_names:
+            st = states.get(d)
+            position = st.position if st is not None else self.mission.robots[d].initial_position
+            drones.append(DroneStatus(
+                name=d, state=self._drone_state(d) if st is None or not st.lost else "tracking_lost",
+                position=position, alive=d in alive, planner_hz=self.rates.planner_hz.get(d) if d in alive else None,
+                latency_ms=self.rates.latency_ms(d) if d in alive else None, worker=self.dispatch.owner.get(d)))
+        phase = self.mission.phases[self.phase_index].name if self.phase_index is not None else None
+        f = self.figures
+        # outside a phase, "phase" names the stage (waiting, takeoff, landing, done)
+        return StatusReport(mission=self.mission.name, phase=phase if self.stage == "phase" else self.stage,
+                            phase_index=self.phase_index, stamp_s=self.now_s,
+                            coverage=None if f is None else f.coverage,
+                            uniformity=None if f is None else f.uniformity,
+                            pattern_score=None if f is None else f.pattern_score, drones=tuple(drones))
+
+    # -- the main loop ----------------------------------------------------------------------------
+    def _tokens_up(self) -> bool:
+        alive = {keys.drone_of_alive(k) for k in self.alive.alive}
+        return all(d in alive for d in self.await_tokens if d in self.flying)
+
+    def _states_of(self, tick: ClockTick) -> bool:
+        with self.lock:
+            return all(self.states[d].stamp_s >= tick.t_s - 1e-9 for d in self.flying if d in self.states)
+
+    def _service_tick(self) -> None:
+        pending = self.pending
+        if pending is None:
+            return
+        wall = time.monotonic()
+        if pending.stepped_at is None:
+            if not self._states_of(pending.tick) and wall - pending.received < STATE_WAIT_S:
+                return
+            self.step(pending.tick.t_s)
+            pending.stepped_at = wall
+            if self.stage == "waiting":  # nothing flies yet: go no faster than real time
+                pending.not_before = pending.received + pending.tick.dt_s
+        if wall < pending.not_before:
+            return
+        if self.await_tokens and not self._tokens_up():
+            if wall - pending.stepped_at < TOKEN_WAIT_S:
+                return
+            self.log.warning("tick %d: no swarm/alive token for %s after %.0f s; going on", pending.tick.tick,
+                             ", ".join(sorted(self.await_tokens)), TOKEN_WAIT_S)
+        self.await_tokens.clear()
+        self._put(keys.SEQUENCER_ACK, TickAck(tick=pending.tick.tick, source="sequencer", drones=(),
+                                              commands=pending.commands))
+        self.pending = None
+
+    def _handle(self, kind: str, item: Any) -> None:
+        if kind == "worker_up":
+            self._worker_up(item)
+        elif kind == "worker_down":
+            self._worker_down(item)
+        elif kind == "command":
+            item.reply = self._command(item)
+            self.status = self._status_report()
+            item.done.set()
+
+    def run(self) -> int:
+        period = self.mission.clock.dt_s
+        next_step = time.monotonic()
+        # lockstep: everything that may issue a radio command waits for an open tick, so that the command
+        # is tagged with it and the sim steps its physics only once the command is on air
+        backlog: deque[tuple[str, Any]] = deque()
+        while not self.rt.stopping and self.stage != "done":
+            try:
+                kind, item = self.events.get(timeout=0.005 if self.pending is not None else 0.02)
+            except queue.Empty:
+                kind, item = "", None
+            if kind == "tick":
+                self.pending = _PendingTick(item, time.monotonic())  # replaces one the sim timed out on
+            elif kind:
+                backlog.append((kind, item))
+            if not self.lockstep or self.pending is not None:
+                while backlog:
+                    self._handle(*backlog.popleft())
+            if self.lockstep:
+                self._service_tick()
+            elif time.monotonic() >= next_step:
+                self.step(time.time())
+                next_step += period
+            if time.monotonic() - self.last_status >= STATUS_PERIOD_S:
+                self.last_status = time.monotonic()
+                self._put(keys.STATUS, self.status)
+        if self.stage != "done":  # stopped by a signal: land what flies, say so
+            self.log.info("stopping: every drone lands")
+            self._land_all(completed=False)
+            self._finish()
+        return 0 if self.completed else 1
+
+
+def run(options: SequencerOptions) -> int:
+    """The sequencer process; exit code 0 when the mission completed, 1 when it did not."""
+    mission = load_mission(options.mission)
+    text = Path(options.mission).read_text(encoding="utf-8")
+    with ProcessRuntime("sequencer", options.bus, log_level=options.log_level) as rt:
+        sequencer = Sequencer(rt, mission, options, text)
+        sequencer.wire()
+        return sequencer.run()

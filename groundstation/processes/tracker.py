@@ -1,0 +1,82 @@
+"""`gs tracker MISSION`: motion-capture frames -> drone states, obstacle tracks and tracking-loss events.
+
+Subscribes mocap/frame (and sim/clock in lockstep); the pure core is
+groundstation.tracking.Tracker. Publishes swarm/<id>/state (DroneState),
+obstacles/tracks and obstacles/<group>/tracks (ObstacleTracks), gs/events
+(tracking_lost / tracking_regained). Publication: every frame in realtime (or
+decimated with --state-hz), and in lockstep once per tick at the frame of t_k
+(more often with --state-hz). docs/runtime.md has the details.
+"""
+
+from __future__ import annotations
+
+import queue
+from dataclasses import dataclass
+
+from drivers.mocap_frame import MocapFrame
+from groundstation.bus import keys
+from groundstation.bus.payloads import ClockTick
+from groundstation.bus.subscriber import subscribe
+from groundstation.errors import InputError
+from groundstation.mission import Mission, load_mission
+from groundstation.prediction import TrackerConfig
+from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
+from groundstation.tracking import EstimatorConfig, RoomCatalog, Tracker, TrackerOutput, TrackingConfig
+
+
+@dataclass(frozen=True)
+class TrackerOptions:
+    """state_hz: None = the mode's default (realtime: every frame; lockstep: at ticks only)."""
+
+    mission: str
+    bus: BusOptions
+    lockstep: bool | None = None
+    state_hz: float | None = None
+    log_level: str = "info"
+
+
+def tracking_config(mission: Mission, lockstep: bool, state_hz: float | None) -> TrackingConfig:
+    """The tracker's settings for a mission: filters tuned to its mocap noise and planner step."""
+    if state_hz == 0 and not lockstep:
+        raise InputError("0 publishes only at lockstep ticks; in realtime give a rate in Hz", where="--state-hz")
+    noise = mission.drivers.mocap.noise_std_m
+    return TrackingConfig(
+        estimator=EstimatorConfig(measurement_std=max(noise, 1e-4)),  # a perfect mocap still needs R > 0
+        obstacle=TrackerConfig(dt=mission.clock.dt_s, measurement_std=max(noise, 1e-3)),
+        state_hz=(0.0 if lockstep else None) if state_hz is None else state_hz,
+    )
+
+
+def run(options: TrackerOptions) -> int:
+    mission = load_mission(options.mission)
+    lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
+    tracker = Tracker(RoomCatalog.from_mission(mission), tracking_config(mission, lockstep, options.state_hz))
+    with ProcessRuntime("tracker", options.bus, log_level=options.log_level) as rt:
+        work: queue.SimpleQueue[tuple[str, object]] = queue.SimpleQueue()
+        frames = subscribe(rt.session, keys.MOCAP_FRAME, MocapFrame,  # type: ignore[arg-type]
+                           lambda key, frame: work.put(("frame", frame)))
+        ticks = subscribe(rt.session, keys.SIM_CLOCK, ClockTick, lambda key, tick: work.put(("tick", tick))) \
+            if lockstep else None
+        out = Publishers(rt.session, lockstep=lockstep)
+        rt.announce()
+        rt.log.info("tracking %d drones and %d mission obstacles (%s)", len(tracker.drones),
+                    len(tracker.catalog.obstacles), "lockstep" if lockstep else "realtime")
+        while not rt.stopping:
+            try:
+                kind, item = work.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            result = tracker.on_frame(item) if kind == "frame" else tracker.on_tick(item.t_s)  # type: ignore[union-attr]
+            _publish(out, result)
+        rt.log.info("%d frames fused; %d malformed payloads dropped %s", tracker.frames, dropped_total(frames, ticks),
+                    {**frames.dropped, **(ticks.dropped if ticks else {})})
+    return 0
+
+
+def _publish(out: Publishers, result: TrackerOutput) -> None:
+    for event in result.events:
+        out.publish(keys.EVENTS, event)
+    for state in result.states:
+        out.publish(keys.state(state.drone), state)
+    for key, tracks in result.tracks.items():
+        out.publish(key, tracks)

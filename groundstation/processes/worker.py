@@ -1,0 +1,334 @@
+"""`gs worker`: a planner worker process (docs/runtime.md "Planner workers").
+
+Holds gs/workers/<worker> (liveliness + a queryable answering its WorkerAnnouncement) and takes
+assignments on gs/assign/<worker> (dispatch / revoke / query). Drones given with --drone are its own
+from the start; without --drone it announces itself and waits to be dispatched. A drone it plans is
+active while a phase runs (mission/pattern names its group): then the worker holds swarm/alive/<id>
+and streams setpoints for it, planned with GRF-MPPI (groundstation.runtime.worker_core) at the
+mission's rate: on a timer in realtime, once per sim/clock tick in lockstep (when the drone's state
+for that tick has arrived). Every cycle publishes, per drone, the plan (swarm/<group>/<id>/plan)
+and then the setpoint (swarm/<id>/setpoint): neighbours read the plan before the radio sends the
+setpoint, and in lockstep the sim waits for that setpoint.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import queue
+import socket
+import threading
+import time
+from collections import deque
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import torch
+import zenoh
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, MissionFile,
+                                        ObstacleTracks, PatternUpdate, Plan, WorkerAnnouncement)
+from groundstation.bus.qos import qos
+from groundstation.bus.query import call, serve
+from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscribe
+from groundstation.errors import InputError
+from groundstation.mission import Mission, load_mission, load_mission_text
+from groundstation.planner import PlannerConfig
+from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
+from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, payloads,
+                                               planning_problem)
+
+RATE_WINDOW = 20  # planning cycles over which planner_hz is measured
+STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for its states before planning with what is there
+MISSION_FETCH_S = 30.0  # wall time a worker without --mission waits for the sequencer's mission/file
+
+
+@dataclass(frozen=True)
+class WorkerOptions:
+    """`gs worker` settings: mission (None: fetched from the sequencer), drones to plan from the start,
+    capacity (how many drones it plans at most), its id, the torch device, clock override."""
+
+    mission: str | None
+    drones: tuple[str, ...]
+    capacity: int
+    worker_id: str | None
+    device: str
+    bus: BusOptions
+    lockstep: bool | None = None
+    samples: int | None = None  # overrides of the mission's planner.samples / planner.horizon
+    horizon: int | None = None
+    log_level: str = "info"
+
+
+def check_device(device: str) -> str:
+    """A torch device this machine has ("cpu", "cuda", "cuda:1", ...); InputError naming --device otherwise."""
+    try:
+        parsed = torch.device(device)
+    except (RuntimeError, TypeError):
+        raise InputError(f"expected a torch device such as cpu or cuda:0, found {device!r}", where="--device") from None
+    if parsed.type == "cuda" and not torch.cuda.is_available():
+        raise InputError(f"{device} asked for, but torch sees no CUDA device here", where="--device")
+    return device
+
+
+def default_worker_id(drones: Sequence[str]) -> str:
+    """w-<first drone> for a worker given drones, else w-<host>-<pid> (unique on a machine)."""
+    if drones:
+        return f"w-{drones[0]}"
+    host = "".join(c if c.isalnum() else "-" for c in socket.gethostname())[:24] or "host"
+    return f"w-{host}-{os.getpid()}"
+
+
+class Worker:
+    """The worker's bus state and its planning loop. Callbacks run on zenoh's threads; planning on the main one."""
+
+    def __init__(self, rt: ProcessRuntime, mission: Mission, options: WorkerOptions, worker_id: str) -> None:
+        self.rt, self.mission, self.options, self.name = rt, mission, options, worker_id
+        self.log = logging.getLogger(f"gs.worker.{worker_id}")
+        self.session: zenoh.Session = rt.session
+        self.lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
+        self.info = SwarmInfo.of(mission)
+        overrides = {k: v for k, v in (("samples", options.samples), ("horizon", options.horizon)) if v is not None}
+        cfg = PlannerConfig.from_mapping(mission.planner, where="planner").with_(device=options.device, **overrides)
+        self.cfg = cfg
+        self.device = torch.device(options.device)
+        self.predictor = Predictor(cfg, self.device, cfg.torch_dtype)
+        self.planner = HostedPlanner(cfg, self.device)
+        self.lock = threading.Lock()
+        self.hosted: list[str] = [d for d in mission.drone_names if d in options.drones]
+        self.epoch = 0
+        self.states: dict[str, DroneState] = {}
+        self.plans: dict[str, Plan] = {}
+        self.tracks: dict[str, ObstacleTracks] = {}  # group -> obstacles/<group>/tracks
+        self.pattern: PatternUpdate | None = None
+        self.ticks: queue.SimpleQueue[ClockTick] = queue.SimpleQueue()
+        self.state_arrived = threading.Condition(self.lock)
+        self.tokens: dict[str, zenoh.LivelinessToken] = {}
+        self.publishers: dict[str, zenoh.Publisher] = {}
+        self.plan_subs: dict[str, Subscription] = {}
+        self.cycle = 0
+        self.cycle_times: deque[float] = deque(maxlen=RATE_WINDOW)
+        self.started_s = time.time()
+
+    # -- bus wiring -------------------------------------------------------------------------------
+    def wire(self) -> None:
+        s = self.session
+        self.subs = [
+            subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log),
+            subscribe(s, keys.ALL_GROUP_OBSTACLE_TRACKS, ObstacleTracks, self._on_tracks, logger=self.log),
+            subscribe(s, keys.MISSION_PATTERN, PatternUpdate, self._on_pattern, logger=self.log),
+        ]
+        if self.lockstep:
+            self.subs.append(subscribe(s, keys.SIM_CLOCK, ClockTick, lambda _k, tick: self.ticks.put(tick),
+                                       logger=self.log))
+        self.swarm = LivelinessWatcher(s, keys.ALL_ALIVE, logger=self.log)
+        with self.lock:
+            self._follow_groups()
+        self.queryables = [
+            serve(s, keys.assignment(self.name), AssignmentRequest, self._on_assignment, logger=self.log),
+            serve(s, keys.worker(self.name), None, lambda _k, _r: self._announcement(), logger=self.log),
+        ]
+        self.worker_token = s.liveliness().declare_token(keys.worker(self.name))
+        self.rt.on_exit(self._unwire)
+        self.log.info("worker %s ready (%s, capacity %d, %s, drones: %s)", self.name, self.options.device,
+                      self.options.capacity, "lockstep" if self.lockstep else "realtime",
+                      ", ".join(self.hosted) or "none yet")
+
+    def _unwire(self) -> None:
+        with self.lock:
+            self.hosted.clear()
+            self._sync_tokens()
+        self.worker_token.undeclare()
+        for q in self.queryables:
+            q.undeclare()
+
+    def _on_state(self, _key: str, state: DroneState) -> None:
+        with self.state_arrived:
+            self.states[state.drone] = state
+            self.state_arrived.notify_all()
+
+    def _on_tracks(self, key: str, tracks: ObstacleTracks) -> None:
+        with self.lock:
+            self.tracks[keys.group_of_obstacle_tracks(key)] = tracks
+
+    def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
+        with self.lock:
+            self.pattern = update
+        self.log.info("pattern of phase %s (%s)", update.phase_name,
+                      ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
+
+    def _on_plan(self, _key: str, plan: Plan) -> None:
+        with self.lock:
+            if plan.drone not in self.hosted:
+                self.plans[plan.drone] = plan
+
+    def _announcement(self) -> WorkerAnnouncement:
+        with self.lock:
+            drones = tuple(self.hosted)
+        return WorkerAnnouncement(worker=self.name, host=socket.gethostname(), pid=os.getpid(),
+                                  capacity=self.options.capacity, device=str(self.device), started_s=self.started_s,
+                                  drones=drones)
+
+    def _on_assignment(self, _key: str, request: AssignmentRequest) -> AssignmentReply:
+        with self.lock:
+            reply = self._assign(request)
+            self._follow_groups()
+            self._sync_tokens()
+        self.log.info("%s %s (epoch %d): %s", request.action, ", ".join(request.drones) or "-", request.epoch,
+                      reply.message)
+        return reply
+
+    def _assign(self, request: AssignmentRequest) -> AssignmentReply:
+        def answer(ok: bool, message: str) -> AssignmentReply:
+            return AssignmentReply(worker=self.name, ok=ok, drones=tuple(self.hosted), epoch=self.epoch, message=message)
+
+        if request.action == "query":
+            return answer(True, "no change")
+        if request.mission != self.mission.name:
+            return answer(False, f"this worker runs mission {self.mission.name!r}, not {request.mission!r}")
+        if request.epoch < self.epoch:
+            return answer(False, f"stale request: epoch {request.epoch} < {self.epoch}")
+        unknown = [d for d in request.drones if d not in self.info.group_of]
+        if unknown:
+            return answer(False, f"not drones of mission {self.mission.name}: {', '.join(unknown)}")
+        if request.action == "revoke":
+            self.epoch = request.epoch
+            self.hosted = [d for d in self.hosted if d not in request.drones]
+            for d in request.drones:
+                self.plans.pop(d, None)
+            return answer(True, "revoked")
+        wanted = [d for d in request.drones if d not in self.hosted]
+        if len(self.hosted) + len(wanted) > self.options.capacity:
+            return answer(False, f"over capacity: plans {len(self.hosted)} of {self.options.capacity}, "
+                                 f"asked for {len(wanted)} more")
+        self.epoch = request.epoch
+        order = self.mission.drone_names
+        self.hosted = sorted(self.hosted + wanted, key=order.index)
+        return answer(True, "dispatched")
+
+    def _follow_groups(self) -> None:
+        """Subscribe to the plans of every sharing group a hosted drone belongs to (only those). Holds the lock."""
+        groups = {self.info.group_of[d] for d in self.hosted if self.info.share_plans[self.info.group_of[d]]}
+        for group in groups - set(self.plan_subs):
+            self.plan_subs[group] = subscribe(self.session, keys.group_plans(group), Plan, self._on_plan,
+                                              logger=self.log)
+        for group in set(self.plan_subs) - groups:
+            self.plan_subs.pop(group).undeclare()
+
+    # -- which drones stream ----------------------------------------------------------------------
+    def _active(self) -> list[str]:
+        """Hosted drones whose group has a pattern now (a phase runs) and whose state is known. Holds the lock."""
+        if self.pattern is None:
+            return []
+        return [d for d in self.hosted if self.info.group_of[d] in self.pattern.groups and d in self.states]
+
+    def _sync_tokens(self) -> None:
+        """swarm/alive/<id> held exactly for the hosted drones that stream setpoints. Holds the lock."""
+        active = set(self._active())
+        for drone in set(self.tokens) - active:
+            self.tokens.pop(drone).undeclare()
+        for drone in active - set(self.tokens):
+            self.tokens[drone] = self.session.liveliness().declare_token(keys.alive(drone))
+
+    def _publisher(self, key: str) -> zenoh.Publisher:
+        if key not in self.publishers:
+            self.publishers[key] = self.session.declare_publisher(key, **qos(key, lockstep=self.lockstep).kwargs())
+        return self.publishers[key]
+
+    # -- planning ---------------------------------------------------------------------------------
+    def plan_cycle(self, tick: ClockTick | None) -> None:
+        """Plan every active drone once and publish plan, then setpoint, for each."""
+        with self.lock:
+            self._sync_tokens()
+            drones = self._active()
+            if not drones or self.pattern is None:
+                return
+            now_s = max([tick.t_s if tick is not None else time.time()]
+                        + ([self.states[d].stamp_s for d in drones] if tick is not None else []))
+            view = BusView(states=dict(self.states), plans=dict(self.plans), tracks=dict(self.tracks),
+                           swarm=frozenset(keys.drone_of_alive(k) for k in self.swarm.alive) | set(drones),
+                           pattern=self.pattern)
+        problem = planning_problem(drones, view, self.info, now_s, self.predictor)
+        plan = self.planner.plan(problem)
+        self.cycle_times.append(time.perf_counter())
+        hz = (len(self.cycle_times) - 1) / (self.cycle_times[-1] - self.cycle_times[0]) if len(self.cycle_times) > 1 else 0.0
+        out = payloads(problem, plan, self.info, self.predictor, cycle=self.cycle, tick=None if tick is None else tick.tick,
+                       now_s=now_s, planner_hz=hz)
+        self.cycle += 1
+        with self.lock:
+            for shared, setpoint in out:
+                if setpoint.drone not in self.hosted:
+                    continue  # revoked while planning: it gets no more setpoints from here
+                self.plans[shared.drone] = shared
+                self._publisher(keys.plan(shared.group, shared.drone)).put(shared.encode())
+                self._publisher(keys.setpoint(setpoint.drone)).put(setpoint.encode())
+
+    def _states_ready(self, tick: ClockTick) -> bool:
+        """Every active drone has a state of this tick (stamped at or after t_k). Holds the lock."""
+        return all(self.states[d].stamp_s >= tick.t_s - 1e-9 for d in self._active())
+
+    def run_lockstep(self) -> None:
+        while not self.rt.stopping:
+            try:
+                tick = self.ticks.get(timeout=0.1)
+            except queue.Empty:
+                continue
+            while True:  # a worker that fell behind answers the newest tick only
+                try:
+                    tick = self.ticks.get_nowait()
+                except queue.Empty:
+                    break
+            with self.state_arrived:
+                self._sync_tokens()
+                if not self.state_arrived.wait_for(lambda: self._states_ready(tick) or self.rt.stopping, STATE_WAIT_S):
+                    self.log.warning("tick %d: no state of tick for %s after %.1f s; planning with the last ones",
+                                     tick.tick, ", ".join(d for d in self._active()
+                                                          if self.states[d].stamp_s < tick.t_s), STATE_WAIT_S)
+            self.plan_cycle(tick)
+
+    def run_realtime(self) -> None:
+        period = self.mission.clock.dt_s
+        next_t = time.monotonic()
+        while not self.rt.stopping:
+            self.plan_cycle(None)
+            next_t += period
+            delay = next_t - time.monotonic()
+            if delay < -period:
+                next_t = time.monotonic()  # fell behind by more than a cycle: do not try to catch up
+            self.rt.wait(max(0.0, delay))
+
+
+def fetch_mission(session: zenoh.Session, rt: ProcessRuntime) -> Mission:
+    """The mission the sequencer serves on mission/file (waits for a sequencer up to MISSION_FETCH_S)."""
+    deadline = time.monotonic() + MISSION_FETCH_S
+    while not rt.stopping and time.monotonic() < deadline:
+        for answer in call(session, keys.MISSION_FILE, None, MissionFile, timeout=1.0):
+            if answer.reply is not None:
+                return load_mission_text(answer.reply.text, source=answer.reply.path)
+        rt.wait(0.5)
+    raise InputError("no sequencer answered mission/file: give --mission or start the mission first",
+                     where="--mission")
+
+
+def run(options: WorkerOptions) -> int:
+    """The worker process: returns its exit code (0 after a clean stop)."""
+    mission = load_mission(options.mission) if options.mission is not None else None
+    if mission is not None:
+        unknown = [d for d in options.drones if d not in mission.drone_names]
+        if unknown:
+            raise InputError(f"not an enabled drone of mission {mission.name}: {', '.join(unknown)}", where="--drone")
+    if options.capacity < len(options.drones):
+        raise InputError(f"capacity {options.capacity} is less than the {len(options.drones)} drones given",
+                         where="--workers-per-process")
+    worker_id = keys.check_name(options.worker_id or default_worker_id(options.drones), "worker")
+    torch.set_num_threads(1)  # many workers share the machine's cores; one thread each is the fastest overall
+    lease = mission.workers.lease_ms if mission is not None else None
+    bus = BusOptions(options.bus.connect, options.bus.listen, options.bus.zenoh_config, lease)
+    with ProcessRuntime(worker_id, bus, log_level=options.log_level) as rt:
+        if mission is None:
+            mission = fetch_mission(rt.session, rt)
+        worker = Worker(rt, mission, options, worker_id)
+        worker.wire()
+        (worker.run_lockstep if worker.lockstep else worker.run_realtime)()
+    return 0

@@ -1,0 +1,75 @@
+"""When streamed setpoints may reach a drone, as a Crazyswarm operator would have it.
+
+A Crazyflie's low-level setpoints override its high-level commander, so a
+planner streaming during a takeoff would cut the takeoff short, and one still
+streaming after a land would lift the drone again. The gate, per drone:
+
+- grounded (start, and after land / stop / emergency): setpoints are held back
+  until a takeoff command (unless `require_takeoff` is off: then they start
+  the motors, as on the firmware);
+- high-level until t_end (takeoff, go_to): held back until the manoeuvre's
+  duration has passed, then the drone streams;
+- streaming: forwarded. No setpoint for `watchdog_s` (the firmware's 0.5 s
+  commander watchdog) raises one warning until setpoints resume.
+
+Held-back setpoints are still acknowledged in lockstep (the tick was answered).
+Times are the radio manager's clock (sim seconds in lockstep).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+_EPS_S = 1e-9
+
+
+@dataclass
+class FlightGate:
+    """One drone's gate. `allows(t)` -> (forward?, why not)."""
+
+    require_takeoff: bool = True
+    watchdog_s: float = 0.5
+    grounded: bool = True
+    high_level_until: float | None = None
+    last_setpoint_t: float | None = None
+    watchdog_warned: bool = False
+
+    def __post_init__(self) -> None:
+        self.grounded = self.require_takeoff
+
+    def takeoff(self, t: float, duration_s: float) -> None:
+        self.grounded = False
+        self.high_level_until = t + duration_s
+        self.last_setpoint_t = None
+
+    def go_to(self, t: float, duration_s: float) -> None:
+        self.high_level_until = t + duration_s
+        self.last_setpoint_t = None
+
+    def ground(self) -> None:
+        """land, stop, emergency: no setpoints until the next takeoff."""
+        self.grounded = self.require_takeoff
+        self.high_level_until = None
+        self.last_setpoint_t = None
+
+    def allows(self, t: float) -> tuple[bool, str]:
+        if self.grounded:
+            return False, "not taken off (or landed)"
+        if self.high_level_until is not None:
+            if t < self.high_level_until - _EPS_S:
+                return False, "a high-level takeoff / go_to is under way"
+            self.high_level_until = None
+        return True, ""
+
+    def forwarded(self, t: float) -> None:
+        self.last_setpoint_t = t
+        self.watchdog_warned = False
+
+    def watchdog_due(self, t: float) -> bool:
+        """True once when the drone was streaming and no setpoint came for watchdog_s."""
+        if self.last_setpoint_t is None or self.watchdog_warned:
+            return False
+        if t - self.last_setpoint_t >= self.watchdog_s - _EPS_S:
+            self.watchdog_warned = True
+            return True
+        return False

@@ -1,0 +1,494 @@
+"""The radio manager's core: bus payloads in, CRTP packets on a RadioDriver out, and what to publish back.
+
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=True), seed=0)
+    outbox = manager.on_setpoint("cf1", setpoint)     # -> sim/air/<channel> packets, then radio/ack
+    outbox = manager.on_command(command)              # radio/cmd: takeoff, land, go_to, stop, emergency
+    outbox = manager.on_frame(frame)                  # external poses (packed, broadcast) at pose_hz
+    outbox = manager.on_tick(tick)                    # lockstep clock
+    outbox = manager.poll(dropped_payloads=n)         # radio/stats once per stats_period_s of its clock
+
+Driver (mission drivers.radio.driver): mock -> MockRadioDriver over a RadioMedium
+whose deliveries to the sim's drones come back from `take_relayed()` and go out
+as AirPacket bytes on sim/air/<channel>; cflib -> CflibRadioDriver on the
+robots' radio:// URIs, or on udp://127.0.0.1:<udp_base_port + i> when
+drivers.sim is true (the sim's CRTP-over-UDP endpoints).
+
+Clock: in lockstep, traffic answering tick k is sent at t_k (sim time; the
+mock's arrival times are t_k + air time + latency, delivered during tick k's
+physics), and so are the external poses (those of the frame at t_k, when
+pose_hz makes them due); in realtime, the sim time estimated from the latest
+mocap frame / clock tick plus the wall time since, poses as frames come.
+
+Packets: a Setpoint becomes a FullStateSetpoint (position, velocity,
+acceleration, yaw as a quaternion) on the drone's own link, if its FlightGate
+allows. Commands for every drone (drones = []) are broadcast on each radio's
+FFE7E7E7E7 link, `broadcast_repeats` times (no acknowledgement on broadcast,
+as Crazyswarm repeats them); for named drones, one unicast each. Every
+high-level command is preceded by notify-setpoints-stop so that it takes over
+from streaming at once. emergency sends both emergency-stop forms (supervisor
+and the older localization one).
+
+Latency: for each setpoint, its mocap frame's stamp -> arrival at the drone
+(mock) or send (cflib), mission-clock ms, per link and per radio over each
+window and over the run (RadioStats.frame_latency_ms_*, run_frame_latency_ms_*).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from drivers.crtp import (CrtpPacket, EmergencyStop, FullStateSetpoint, GoTo, HighLevelStop, Land, NotifySetpointsStop,
+                          PackedPose, Takeoff, pack_poses)
+from drivers.link import Link, LinkError, RadioDriver
+from drivers.mocap_frame import MocapFrame
+from drivers.mock_radio import AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
+from drivers.uri import BROADCAST_ADDRESS, RadioUri
+from groundstation.bus import keys
+from groundstation.bus.payloads import ClockTick, Event, LinkStats, Payload, RadioCommand, RadioStats, Setpoint, TickAck
+from groundstation.errors import InputError
+from groundstation.mission import Mission, RadioLink
+from groundstation.radio.flight_gate import FlightGate
+from groundstation.radio.latency import LatencySamples
+
+log = logging.getLogger("gs.radio")
+
+UDP_HOST = "127.0.0.1"
+GO_TO_SPEED = 0.5  # m/s: the duration of a go_to that names none
+
+
+@dataclass(frozen=True)
+class RadioManagerConfig:
+    """lockstep: acknowledge ticks; require_takeoff: see FlightGate; pose_hz: external-pose rate (0: none);
+    stats_period_s: radio/stats period on the manager's clock; broadcast_repeats: sends per broadcast command."""
+
+    lockstep: bool
+    require_takeoff: bool = True
+    pose_hz: float = 25.0
+    stats_period_s: float = 0.5
+    broadcast_repeats: int = 3
+    watchdog_s: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.pose_hz) and self.pose_hz >= 0):
+            raise InputError(f"expected a rate >= 0 Hz, found {self.pose_hz!r}", where="--pose-hz")
+        if not (math.isfinite(self.stats_period_s) and self.stats_period_s > 0):
+            raise InputError(f"expected a positive number of seconds, found {self.stats_period_s!r}", where="--stats-period")
+        if self.broadcast_repeats < 1:
+            raise InputError(f"expected at least 1, found {self.broadcast_repeats!r}", where="--broadcast-repeats")
+
+
+@dataclass
+class Outbox:
+    """What to publish, in order: (key, bytes). Air packets come before the ack that covers them."""
+
+    messages: list[tuple[str, bytes]] = field(default_factory=list)
+
+    def air(self, packet: AirPacket) -> None:
+        self.messages.append((keys.air(packet.channel), packet.encode()))
+
+    def put(self, key: str, payload: Payload) -> None:
+        self.messages.append((key, payload.encode()))
+
+    def extend(self, other: Outbox) -> None:
+        self.messages.extend(other.messages)
+
+    def __bool__(self) -> bool:
+        return bool(self.messages)
+
+
+@dataclass
+class _Window:
+    """One link's counters since the last radio/stats."""
+
+    sent: int = 0
+    delivered: int = 0
+    setpoints: int = 0
+    suppressed: int = 0
+    latency: LatencySamples = field(default_factory=LatencySamples)
+    frame_latency: LatencySamples = field(default_factory=LatencySamples)
+
+
+@dataclass
+class _Drone:
+    name: str
+    uri: str  # the link's URI (radio:// or udp://)
+    radio: RadioUri  # the mission's radio URI (its address's last byte is the packed-pose id)
+    link: Link
+    radio_key: str
+    gate: FlightGate
+    window: _Window = field(default_factory=_Window)
+
+
+@dataclass
+class _Radio:
+    """One dongle on one channel and data rate (or every UDP endpoint): its broadcast link, drones and budget."""
+
+    key: str
+    broadcast: Link | None
+    drones: list[str]
+    budget_pps: float | None
+    packets: int = 0
+
+
+def link_uri(mission: Mission, name: str) -> str:
+    """The URI the radio manager opens for drone `name`: its radio URI, or the sim's udp:// endpoint (cflib + sim)."""
+    robot = mission.robots[name]
+    if mission.drivers.radio.driver == "cflib" and mission.drivers.sim:
+        return f"udp://{UDP_HOST}:{mission.udp_port(name)}"
+    return robot.uri
+
+
+def radio_links(mission: Mission) -> dict[int, RadioLink]:
+    """Each dongle's settings: mission drivers.radio.radios, or the defaults for every dongle the URIs use."""
+    given = mission.drivers.radio.radios
+    if given is not None:
+        return {r.id: r for r in given}
+    return {d: RadioLink(id=d) for d in sorted({r.radio_uri.dongle for r in mission.drones})}
+
+
+def _yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
+
+
+class RadioClock:
+    """The manager's notion of now, on the mission clock (see the module docstring)."""
+
+    def __init__(self, lockstep: bool, tick_dt_s: float, wall: Callable[[], float] = time.monotonic) -> None:
+        self.lockstep = lockstep
+        self.tick_dt_s = tick_dt_s
+        self._wall = wall
+        self._tick_times: dict[int, float] = {}
+        self._latest_tick_t: float | None = None
+        self._ref: tuple[float, float] | None = None  # (mission time, wall time) of the latest reference
+        self._last = 0.0
+
+    def on_tick(self, tick: ClockTick) -> None:
+        self.tick_dt_s = tick.dt_s
+        self._tick_times[tick.tick] = tick.t_s
+        self._tick_times.pop(tick.tick - 100, None)
+        self._latest_tick_t = tick.t_s if self._latest_tick_t is None else max(self._latest_tick_t, tick.t_s)
+        self._reference(tick.t_s)
+
+    def on_frame(self, t: float) -> None:
+        self._reference(t)
+
+    def _reference(self, t: float) -> None:
+        if self._ref is None or t >= self.now():
+            self._ref = (t, self._wall())
+
+    def tick_time(self, tick: int) -> float:
+        """t_k of tick k: as the sim published it, else k dt."""
+        return self._tick_times.get(tick, tick * self.tick_dt_s)
+
+    def now(self) -> float:
+        if self.lockstep:
+            return self._latest_tick_t or 0.0
+        if self._ref is None:
+            return 0.0  # nothing heard from the sim yet: deliver at its next step
+        t, wall = self._ref
+        self._last = max(self._last, t + (self._wall() - wall))
+        return self._last
+
+    def for_message(self, tick: int | None) -> float:
+        """Send time of traffic answering `tick` (lockstep), else now."""
+        return self.tick_time(tick) if (self.lockstep and tick is not None) else self.now()
+
+
+class RadioManager:
+    """Links to every drone of the mission and the rules above. One thread calls it (the process's main loop)."""
+
+    def __init__(self, mission: Mission, config: RadioManagerConfig, *, seed: int = 0,
+                 driver: RadioDriver | None = None, wall: Callable[[], float] = time.monotonic) -> None:
+        self.mission = mission
+        self.config = config
+        self.clock = RadioClock(config.lockstep, mission.clock.dt_s, wall)
+        self._send_time = 0.0
+        self.medium: RadioMedium | None = None
+        dongles = radio_links(mission)
+        if driver is not None:
+            self.driver = driver
+        elif mission.drivers.radio.driver == "mock":
+            self.medium = RadioMedium(lambda: self._send_time, MockRadioConfig(seed=seed))
+            for d, link in dongles.items():
+                self.medium.set_dongle(d, packets_per_s=link.packets_per_s, conditions=LinkConditions(
+                    loss=link.loss, latency_s=link.latency_ms / 1000.0, jitter_s=link.jitter_ms / 1000.0))
+            for robot in mission.drones:
+                self.medium.register_remote(robot.uri)
+            self.driver = MockRadioDriver(self.medium)
+        else:
+            from drivers.cflib_radio import CflibRadioDriver  # optional extra: imported only when flown with cflib
+
+            self.driver = CflibRadioDriver()
+        self.drones: dict[str, _Drone] = {}
+        self.radios: dict[str, _Radio] = {}
+        try:
+            self._open_links(mission, dongles)
+        except LinkError as exc:
+            self.driver.close()
+            raise InputError(str(exc), where="drivers.radio") from exc
+        self.bad = 0  # payloads refused here (wrong drone, unencodable, incomplete command)
+        self.run_frame_latency = LatencySamples()
+        self._poses: dict[str, tuple[tuple[float, float, float], tuple[float, float, float, float]]] = {}
+        self._next_pose_t: float | None = None
+        self._latest_frame: MocapFrame | None = None
+        self._last_stats_t: float | None = None
+        self._warned: set[str] = set()
+
+    def _open_links(self, mission: Mission, dongles: dict[int, RadioLink]) -> None:
+        for robot in mission.drones:
+            uri = link_uri(mission, robot.name)
+            radio = robot.radio_uri
+            udp = uri.startswith("udp://")
+            key = f"udp://{UDP_HOST}" if udp else f"radio://{radio.dongle}/{radio.channel}/{radio.datarate}"
+            if key not in self.radios:
+                broadcast = None if udp else self.driver.connect(f"{key}/{BROADCAST_ADDRESS:010X}")
+                budget = None if udp else dongles[radio.dongle].packets_per_s
+                self.radios[key] = _Radio(key, broadcast, [], budget)
+            self.radios[key].drones.append(robot.name)
+            gate = FlightGate(require_takeoff=self.config.require_takeoff, watchdog_s=self.config.watchdog_s)
+            self.drones[robot.name] = _Drone(robot.name, uri, radio, self.driver.connect(uri), key, gate)
+
+    def close(self) -> None:
+        self.driver.close()
+
+    # -- sending ------------------------------------------------------------------------------------
+    def _send(self, link: Link, packet: CrtpPacket, t: float, radio: _Radio, out: Outbox) -> list[AirPacket]:
+        self._send_time = t
+        if link.send(packet):
+            radio.packets += 1
+        relayed = self.medium.take_relayed() if self.medium is not None else []
+        for air in relayed:
+            out.air(air)
+        return relayed
+
+    def _unicast(self, drone: _Drone, packet: CrtpPacket, t: float, out: Outbox) -> list[AirPacket]:
+        drone.window.sent += 1
+        relayed = self._send(drone.link, packet, t, self.radios[drone.radio_key], out)
+        drone.window.delivered += len(relayed)
+        for air in relayed:
+            drone.window.latency.add(1000.0 * (air.arrival - t))
+        return relayed
+
+    def _broadcast(self, packet: CrtpPacket, t: float, out: Outbox, repeats: int) -> None:
+        for radio in self.radios.values():
+            if radio.broadcast is not None:
+                for _ in range(repeats):
+                    self._send(radio.broadcast, packet, t, radio, out)
+            else:  # UDP has no broadcast address: one datagram per drone
+                for name in radio.drones:
+                    self._unicast(self.drones[name], packet, t, out)
+
+    def _warn_once(self, what: str, message: str, *args: object) -> None:
+        if what not in self._warned:
+            self._warned.add(what)
+            log.warning(message + " (further ones are only counted)", *args)
+
+    # -- inputs -------------------------------------------------------------------------------------
+    def on_tick(self, tick: ClockTick) -> Outbox:
+        """Lockstep: the poses of the frame at t_k go on air at t_k with the tick's setpoints (never late)."""
+        self.clock.on_tick(tick)
+        out = self._watchdogs(tick.t_s)
+        frame = self._latest_frame
+        if self.config.lockstep and self.config.pose_hz > 0 and frame is not None and self._pose_due(tick.t_s):
+            self._send_poses(frame, tick.t_s, out)
+        return out
+
+    def on_setpoint(self, key_drone: str, sp: Setpoint) -> Outbox:
+        """A Setpoint from swarm/<key_drone>/setpoint: forward it (gate permitting), then ack its tick in lockstep."""
+        out = Outbox()
+        drone = self.drones.get(key_drone)
+        if drone is None or sp.drone != key_drone:
+            self.bad += 1
+            self._warn_once(f"setpoint-{key_drone}", "dropping a setpoint on swarm/%s/setpoint for drone %r: "
+                            "not a drone of this mission or not the key's drone", key_drone, sp.drone)
+            return out
+        t = self.clock.for_message(sp.tick)
+        allowed, why = drone.gate.allows(t)
+        if not allowed:
+            drone.window.suppressed += 1
+            log.debug("%s: setpoint held back: %s", drone.name, why)
+        else:
+            try:
+                packet = FullStateSetpoint(tuple(sp.position), tuple(sp.velocity), tuple(sp.acceleration),
+                                           _yaw_quaternion(sp.yaw), 0.0, 0.0, 0.0).encode()
+            except ValueError as exc:  # |value| beyond what an int16 mm field holds
+                packet = None
+                self.bad += 1
+                self._warn_once(f"encode-{drone.name}", "%s: setpoint cannot be encoded: %s", drone.name, exc)
+            if packet is not None:
+                relayed = self._unicast(drone, packet, t, out)
+                drone.window.setpoints += 1
+                drone.gate.forwarded(t)
+                arrivals = [air.arrival for air in relayed] if self.medium is not None else [t]
+                for arrival in arrivals:
+                    ms = 1000.0 * (arrival - sp.frame_stamp_s)
+                    drone.window.frame_latency.add(ms)
+                    self.run_frame_latency.add(ms)
+        if self.config.lockstep and sp.tick is not None:
+            out.put(keys.RADIO_ACK, TickAck(tick=sp.tick, source="radio", drones=(drone.name,)))
+        return out
+
+    def on_command(self, cmd: RadioCommand) -> Outbox:
+        """radio/cmd: the high-level command on air (broadcast for every drone), then its lockstep ack."""
+        out = Outbox()
+        t = self.clock.for_message(cmd.tick)
+        unknown = [d for d in cmd.drones if d not in self.drones]
+        if unknown:
+            self.bad += 1
+            log.error("radio/cmd %s names drones this mission does not fly: %s", cmd.action, ", ".join(unknown))
+        targets = [self.drones[d] for d in cmd.drones if d in self.drones] if cmd.drones else list(self.drones.values())
+        try:
+            packets, duration = self._command_packets(cmd, targets)
+        except InputError as exc:
+            self.bad += 1
+            log.error("radio/cmd refused: %s", exc)
+            packets, duration = [], 0.0
+        for packet in packets:
+            if cmd.drones:
+                for drone in targets:
+                    self._unicast(drone, packet, t, out)
+            else:
+                self._broadcast(packet, t, out, self.config.broadcast_repeats)
+        if packets:
+            for drone in targets:
+                if cmd.action == "takeoff":
+                    drone.gate.takeoff(t, duration)
+                elif cmd.action == "go_to":
+                    drone.gate.go_to(t, duration)
+                else:
+                    drone.gate.ground()
+            log.info("%s %s at t=%.3f s", cmd.action, ", ".join(d.name for d in targets) if cmd.drones else "(all)", t)
+            if cmd.action == "emergency":
+                out.put(keys.EVENTS, Event(kind="emergency", stamp_s=t, source="radio",
+                                           message=f"emergency stop sent to {', '.join(d.name for d in targets)}",
+                                           data={"drones": [d.name for d in targets]}))
+        if self.config.lockstep and cmd.tick is not None:
+            out.put(keys.RADIO_ACK, TickAck(tick=cmd.tick, source="radio", drones=(), commands=1))
+        return out
+
+    def _command_packets(self, cmd: RadioCommand, targets: list[_Drone]) -> tuple[list[CrtpPacket], float]:
+        """The packets of a command and the duration of its manoeuvre (s)."""
+        m = self.mission
+        release = NotifySetpointsStop(0).encode()  # a high-level command must take over from streaming at once
+        if cmd.action == "takeoff":
+            height = m.takeoff.height if cmd.height is None else cmd.height
+            duration = m.takeoff.duration_s if cmd.duration_s is None else cmd.duration_s
+            return [Takeoff(height, duration).encode()], duration
+        if cmd.action == "land":
+            height = m.arena.floor if cmd.height is None else cmd.height
+            duration = m.takeoff.duration_s if cmd.duration_s is None else cmd.duration_s
+            return [release, Land(height, duration).encode()], duration
+        if cmd.action == "go_to":
+            if not cmd.drones or cmd.position is None:
+                raise InputError("go_to needs named drones and a position (one goal for every drone would collide)",
+                                 where="radio/cmd")
+            x, y, z = (float(v) for v in cmd.position)
+            duration = cmd.duration_s if cmd.duration_s is not None else self._go_to_duration(targets, (x, y, z))
+            return [release, GoTo(x, y, z, cmd.yaw or 0.0, duration).encode()], duration
+        if cmd.action == "stop":
+            return [release, HighLevelStop().encode()], 0.0
+        return [EmergencyStop("supervisor").encode(), EmergencyStop("localization").encode()], 0.0
+
+    def _go_to_duration(self, targets: list[_Drone], goal: tuple[float, float, float]) -> float:
+        far = max((math.dist(self._poses[d.name][0], goal) for d in targets if d.name in self._poses), default=None)
+        return self.mission.takeoff.duration_s if far is None else max(far / GO_TO_SPEED, 1.0)
+
+    def on_frame(self, frame: MocapFrame) -> Outbox:
+        """Keep the latest poses; forward them as packed external poses at pose_hz of mocap time."""
+        out = Outbox()
+        self.clock.on_frame(frame.timestamp)
+        for body in frame.bodies:
+            if body.name in self.drones and not body.occluded:
+                self._poses[body.name] = (body.position, body.quaternion)  # type: ignore[assignment]
+        self._latest_frame = frame
+        if not self.config.lockstep and self.config.pose_hz > 0 and self._pose_due(frame.timestamp):
+            self._send_poses(frame, frame.timestamp, out)
+        out.extend(self._watchdogs(frame.timestamp))
+        return out
+
+    def _pose_due(self, t: float) -> bool:
+        if self._next_pose_t is not None and t < self._next_pose_t - 1e-9:
+            return False
+        period = 1.0 / self.config.pose_hz
+        following = (t if self._next_pose_t is None else self._next_pose_t) + period
+        self._next_pose_t = following if following > t + 1e-9 else t + period  # after a gap: restart from now
+        return True
+
+    def _send_poses(self, frame: MocapFrame, t: float, out: Outbox) -> None:
+        for radio in self.radios.values():
+            poses = []
+            for name in radio.drones:
+                body = frame.body(name)
+                if body is None or body.occluded:
+                    continue
+                pose = PackedPose(self.drones[name].radio.drone_id, body.position, body.quaternion)  # type: ignore[arg-type]
+                try:
+                    pose_packets = pack_poses([pose])[0].encode()  # check the pose fits int16 mm before batching it
+                except ValueError as exc:
+                    self._warn_once(f"pose-{name}", "%s: pose not forwarded: %s", name, exc)
+                    continue
+                if radio.broadcast is None:
+                    self._unicast(self.drones[name], pose_packets, t, out)
+                else:
+                    poses.append(pose)
+            for packed in pack_poses(poses):
+                self._send(radio.broadcast, packed.encode(), t, radio, out)  # type: ignore[arg-type]
+
+    def _watchdogs(self, t: float) -> Outbox:
+        out = Outbox()
+        for drone in self.drones.values():
+            if drone.gate.watchdog_due(t):
+                out.put(keys.EVENTS, Event(
+                    kind="watchdog", stamp_s=t, source="radio", drone=drone.name,
+                    message=f"{drone.name}: no setpoint for {self.config.watchdog_s:.2f} s: its commander watchdog "
+                            "holds it, then lands it", data={"last_setpoint_s": drone.gate.last_setpoint_t}))
+        return out
+
+    # -- statistics ---------------------------------------------------------------------------------
+    def poll(self, dropped_payloads: int = 0) -> Outbox:
+        """radio/stats for every radio when stats_period_s of the clock has passed since the last ones."""
+        out = Outbox()
+        t = self.clock.now()
+        if self._last_stats_t is None:
+            self._last_stats_t = t
+            return out
+        window = t - self._last_stats_t
+        if window < self.config.stats_period_s - 1e-9:
+            return out
+        for stats in self.stats(t, window, dropped_payloads + self.bad):
+            out.put(keys.RADIO_STATS, stats)
+        self._last_stats_t = t
+        return out
+
+    def stats(self, t: float, window_s: float, dropped_payloads: int) -> list[RadioStats]:
+        """One RadioStats per radio over the last window; resets the window counters."""
+        run_p50, run_p95 = self.run_frame_latency.percentiles()
+        result = []
+        for radio in self.radios.values():
+            links, frame_latency = [], LatencySamples()
+            for name in radio.drones:
+                drone = self.drones[name]
+                w = drone.window
+                observed = self.medium is not None
+                acked = w.delivered if observed else None
+                mean, worst = w.latency.mean_max()
+                p50, p95 = w.frame_latency.percentiles()
+                links.append(LinkStats(drone=name, uri=drone.uri, sent=w.sent, acked=acked,
+                                       ack_rate=(acked / w.sent) if observed and w.sent else None,
+                                       latency_ms_mean=mean, latency_ms_max=worst, setpoints=w.setpoints,
+                                       suppressed=w.suppressed, frame_latency_ms_p50=p50, frame_latency_ms_p95=p95))
+                frame_latency.extend(w.frame_latency)
+                drone.window = _Window()
+            pps = radio.packets / window_s if window_s > 0 else 0.0
+            p50, p95 = frame_latency.percentiles()
+            result.append(RadioStats(radio=radio.key, stamp_s=t, window_s=window_s, packets_per_s=pps,
+                                     budget_used=pps / radio.budget_pps if radio.budget_pps else 0.0, links=links,
+                                     frame_latency_ms_p50=p50, frame_latency_ms_p95=p95,
+                                     run_frame_latency_ms_p50=run_p50, run_frame_latency_ms_p95=run_p95,
+                                     dropped_payloads=dropped_payloads))
+            radio.packets = 0
+        return result

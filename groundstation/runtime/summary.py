@@ -1,0 +1,161 @@
+"""The run summary (`gs launch --summary PATH`): what the sequencer saw, as the JSON of docs/cli.md.
+
+Fixed field names (shared/DESIGN.md): mission, completed, phases[name, pattern, start_s, end_s,
+converged, coverage, uniformity, pattern_score, agents_alive], survival, collisions,
+min_separation_m, kills, wall_time_s, sim_time_s. Added: each phase's ended_by, planner_hz and
+latency_ms figures per drone, the clock mode, worker deaths and redispatches.
+
+Survival, collisions and the minimum separation come from sim/truth (true positions), never from
+what the planners saw: a collision is two drone centres closer than the sum of their radii
+(EVALUATION.md), or a crash the sim reports (an obstacle hit).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import deque
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from groundstation.bus.payloads import RadioStats, SimTruth
+
+SAMPLES_KEPT = 20000  # planner-rate samples kept per drone
+
+
+def pattern_label(desc: Any) -> str:
+    """A short name of a phase's pattern for people: the shape name, else the description as JSON."""
+    if isinstance(desc, str):
+        return desc
+    if isinstance(desc, Mapping) and isinstance(desc.get("name"), str):
+        return str(desc["name"])
+    return json.dumps(desc, sort_keys=True, separators=(",", ":"))
+
+
+@dataclass(frozen=True)
+class PhaseRecord:
+    """One phase as it ran: mission times s, figures at its end (fractions), drones in the swarm at its end."""
+
+    name: str
+    pattern: str
+    start_s: float
+    end_s: float
+    converged: bool
+    coverage: float | None
+    uniformity: float | None
+    pattern_score: float | None
+    agents_alive: int
+    ended_by: str
+
+
+class TruthMonitor:
+    """Collisions and the minimum separation over a run, from sim/truth.
+
+    radii: drone -> body radius m. Separation is the 3-D centre distance between two drones that have
+    not crashed (a drone landed on the floor is far below one flying over it).
+    """
+
+    def __init__(self, radii: Mapping[str, float]) -> None:
+        self.radii = dict(radii)
+        self.collided: set[str] = set()
+        self.min_separation_m = math.inf
+        self.closest_pair: tuple[str, str] | None = None
+        self.first_t_s: float | None = None
+        self.last_t_s: float | None = None
+
+    def add(self, truth: SimTruth) -> None:
+        if self.first_t_s is None:
+            self.first_t_s = truth.t_s
+        self.last_t_s = truth.t_s
+        self.collided.update(d for d in truth.crashed if d in self.radii)
+        names = [d for d in truth.positions if d in self.radii and d not in truth.crashed]
+        if len(names) < 2:
+            return
+        p = np.stack([truth.positions[d] for d in names])
+        dist = np.linalg.norm(p[:, None, :] - p[None, :, :], axis=-1)
+        np.fill_diagonal(dist, np.inf)
+        i, j = np.unravel_index(int(np.argmin(dist)), dist.shape)
+        if dist[i, j] < self.min_separation_m:
+            self.min_separation_m = float(dist[i, j])
+            self.closest_pair = (names[i], names[j])
+        contact = np.array([self.radii[d] for d in names])
+        hit = dist < contact[:, None] + contact[None, :]
+        self.collided.update(names[k] for k in np.flatnonzero(hit.any(axis=1)))
+
+
+class RateAndLatency:
+    """Planner rates (Hz, as each Plan reports it) and the radio manager's latency figures.
+
+    Latency is the radio manager's: mocap frame a setpoint was planned from -> that setpoint's arrival
+    at the drone (RadioStats.frame_latency_ms_*), per drone over its last window and per radio over
+    the whole run, in mission-clock ms.
+    """
+
+    def __init__(self) -> None:
+        self.planner_hz: dict[str, float] = {}
+        self._hz_samples: dict[str, deque[float]] = {}
+        self.link_p95_ms: dict[str, float] = {}
+        self.run_ms: dict[str, tuple[float | None, float | None]] = {}
+
+    def add_rate(self, drone: str, hz: float) -> None:
+        self.planner_hz[drone] = hz
+        self._hz_samples.setdefault(drone, deque(maxlen=SAMPLES_KEPT)).append(hz)
+
+    def add_radio(self, stats: RadioStats) -> None:
+        for link in stats.links:
+            if link.frame_latency_ms_p95 is not None:
+                self.link_p95_ms[link.drone] = link.frame_latency_ms_p95
+        if stats.run_frame_latency_ms_p95 is not None:
+            self.run_ms[stats.radio] = (stats.run_frame_latency_ms_p50, stats.run_frame_latency_ms_p95)
+
+    def latency_ms(self, drone: str) -> float | None:
+        """The drone's latency p95 over the radio manager's last window, ms (None before the first)."""
+        return self.link_p95_ms.get(drone)
+
+    def figures(self) -> dict[str, Any]:
+        """{"planner_hz": {...}, "latency_ms": {...}}: planner rate per drone (median over the run), min and
+        mean over drones; latency p50 / p95 over the run (the worst radio), per radio and per drone."""
+        hz = {d: float(np.median(s)) for d, s in self._hz_samples.items() if s}
+        p50 = [v[0] for v in self.run_ms.values() if v[0] is not None]
+        p95 = [v[1] for v in self.run_ms.values() if v[1] is not None]
+        return {
+            "planner_hz": {
+                "min": min(hz.values()) if hz else None,
+                "mean": float(np.mean(list(hz.values()))) if hz else None,
+                "per_drone_median": dict(sorted(hz.items())),
+            },
+            "latency_ms": {
+                "p50": max(p50) if p50 else None,
+                "p95": max(p95) if p95 else None,
+                "per_radio_p95": {r: v[1] for r, v in sorted(self.run_ms.items())},
+                "per_drone_last_p95": dict(sorted(self.link_p95_ms.items())),
+            },
+        }
+
+
+def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord], drones: int, truth: TruthMonitor,
+                kills: Sequence[Mapping[str, Any]], wall_time_s: float, sim_time_s: float, clock: str,
+                rates: RateAndLatency, worker_deaths: Sequence[Mapping[str, Any]] = (),
+                redispatches: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
+    """The summary JSON object (docs/cli.md "Run summary")."""
+    collided = sorted(truth.collided)
+    return {
+        "mission": mission,
+        "completed": completed,
+        "phases": [asdict(p) for p in phases],
+        "survival": (drones - len(collided)) / drones if drones else None,
+        "collisions": len(collided),
+        "collided": collided,
+        "min_separation_m": truth.min_separation_m if math.isfinite(truth.min_separation_m) else None,
+        "closest_pair": list(truth.closest_pair) if truth.closest_pair else None,
+        "kills": [dict(k) for k in kills],
+        "wall_time_s": wall_time_s,
+        "sim_time_s": sim_time_s,
+        "clock": clock,
+        **rates.figures(),
+        "worker_deaths": [dict(w) for w in worker_deaths],
+        "redispatches": [dict(r) for r in redispatches],
+    }

@@ -1,0 +1,310 @@
+"""A planner worker's pure part: what it heard on the bus -> GRF-MPPI inputs -> Plan and Setpoint payloads.
+
+A worker hosting n drones plans them in one call as B = n problems of one agent each (so drones of
+different groups, each with its own pattern, share a batch). For hosted drone i (problem i):
+
+- its state [x, y, vx, vy] from its DroneState (the tracker's motion-capture estimate);
+- its group's region at the planning time (groundstation.runtime.formation.region_at);
+- occupants: the positions of its group's drones in the swarm (eq:attraction's unoccupied grid);
+- neighbours: the group's other drones in the swarm within the sensing radius (the nearest
+  max_neighbours), each as its last shared plan rolled forward by one UKF step per cycle of age
+  (eq:ukf_neighbor, groundstation.prediction.roll_forward_shared_trajectory); a group that does not
+  share plans, or a neighbour whose plan is missing or stale, is predicted from its motion-capture
+  state with the constant-velocity UKF instead;
+- obstacles: the tracker's tracks for the drone's group (obstacles/<group>/tracks: every obstacle and
+  every airborne drone of the other groups) and the group's own drones near the flight height that
+  have left the swarm (landing, or hovering after their worker was killed), all predicted over the
+  horizon with the constant-velocity model (eq:ukf_obstacle). Other groups' plans are never read.
+
+Shapes: B hosted drones, H the horizon, J neighbours and O obstacles per drone (padded, `valid`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from groundstation.bus.payloads import DroneState, ObstacleTracks, Plan, PatternUpdate, Setpoint
+from groundstation.mission import Mission
+from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningContext, pattern_batch
+from groundstation.planner import Plan as PlannerPlan
+from groundstation.prediction import NeighbourPredictionConfig, TrackerConfig, roll_forward_shared_trajectory
+from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
+from groundstation.runtime.formation import region_at
+
+PADDING_POSITION = 1.0e4  # m: where padding entities sit (masked by `valid` anyway; far, so no term sees them)
+PADDING_VARIANCE = 1.0e-4  # m^2: a positive-definite covariance for padding entities (Cholesky-safe)
+STATE_COVARIANCE_FLOOR = 1.0e-6  # m^2 / (m/s)^2 added to tracked covariances (Cholesky-safe)
+
+
+@dataclass(frozen=True)
+class SwarmInfo:
+    """What a worker knows of the mission's drones: their groups, whether groups share plans, body radii, height."""
+
+    group_of: Mapping[str, str]
+    share_plans: Mapping[str, bool]
+    radius: Mapping[str, float]
+    flight_height: float
+
+    @staticmethod
+    def of(mission: Mission) -> SwarmInfo:
+        return SwarmInfo(
+            group_of={r.name: r.group for r in mission.drones},
+            share_plans={g: mission.group(g).share_plans for g in mission.group_names},
+            radius={r.name: mission.robot_type(r).radius for r in mission.drones},
+            flight_height=mission.takeoff.height,
+        )
+
+
+@dataclass(frozen=True)
+class BusView:
+    """The latest of everything a worker subscribes to (a snapshot; the worker's process fills it).
+
+    states: drone -> DroneState (every drone); plans: drone -> the last Plan received from its group
+    (or made here); tracks: group -> the tracker's obstacles/<group>/tracks; swarm: drones whose swarm/alive token is
+    up (planned by a living worker), the hosted ones included; pattern: the current mission/pattern.
+    """
+
+    states: Mapping[str, DroneState]
+    plans: Mapping[str, Plan]
+    tracks: Mapping[str, ObstacleTracks]
+    swarm: frozenset[str]
+    pattern: PatternUpdate
+
+
+@dataclass(frozen=True)
+class PlanningProblem:
+    """One batched planner call: state [B, 1, 4] (m, m/s) and the context; drones[b] is problem b."""
+
+    drones: tuple[str, ...]
+    state: Tensor
+    context: PlanningContext
+    frames: tuple[tuple[int, float], ...]  # (mocap frame id, its stamp s) each drone's state came from
+
+
+def _planar_state(state: DroneState) -> tuple[np.ndarray, np.ndarray]:
+    """([x, y, vx, vy], its covariance [4, 4]) from a DroneState (covariance of x, y, z, vx, vy, vz)."""
+    index = [0, 1, 3, 4]
+    x = np.concatenate((state.position[:2], state.velocity[:2]))
+    cov = np.asarray(state.covariance)[np.ix_(index, index)] + np.eye(4) * STATE_COVARIANCE_FLOOR
+    return x, cov
+
+
+class Predictor:
+    """Horizon predictions of tracked entities and shared plans on the planner's device and dtype."""
+
+    def __init__(self, cfg: PlannerConfig, device: torch.device, dtype: torch.dtype,
+                 neighbour_config: NeighbourPredictionConfig | None = None) -> None:
+        self.cfg, self.device, self.dtype = cfg, device, dtype
+        self.tracker_config = TrackerConfig(dt=cfg.dt)
+        self.neighbour_config = neighbour_config or NeighbourPredictionConfig()
+        self._own_cov: Tensor | None = None
+
+    def tracked(self, x: np.ndarray, cov: np.ndarray, elapsed_s: np.ndarray) -> tuple[Tensor, Tensor]:
+        """Constant-velocity prediction (eq:ukf_obstacle) of Q tracks x [Q, 4], cov [Q, 4, 4] made
+        elapsed_s [Q] seconds ago -> mean [Q, H+1, 2] m (step 0 = now), cov [Q, H+1, 2, 2] m^2.
+
+        The constant-velocity model is linear, where the UKF's prediction is the Kalman prediction
+        x' = F x, P' = F P F^T + Q exactly (filterpy 2.0, shared/API-NOTES.md); it is computed in that
+        form because a worker predicts every drone and obstacle every cycle.
+        """
+        dd = dict(device=self.device, dtype=torch.float64)
+        mean, p = torch.as_tensor(x, **dd), torch.as_tensor(cov, **dd)
+        if len(x) and float(np.max(elapsed_s)) > 1e-6:
+            age = torch.as_tensor(elapsed_s, **dd)
+            f = torch.eye(4, **dd).expand(len(x), 4, 4).clone()
+            f[:, 0, 2] = f[:, 1, 3] = age
+            q = torch.stack([cv_process_noise(float(a), self.tracker_config.acceleration_std, **dd) for a in elapsed_s])
+            mean, p = (f @ mean.unsqueeze(-1)).squeeze(-1), f @ p @ f.mT + q
+        f, q = cv_transition(self.cfg.dt, **dd), cv_process_noise(self.cfg.dt, self.tracker_config.acceleration_std, **dd)
+        means, covs = [mean], [p]
+        for _ in range(self.cfg.horizon):
+            mean, p = mean @ f.T, f @ p @ f.T + q
+            means.append(mean)
+            covs.append(p)
+        return (torch.stack(means, dim=-2)[..., :2].to(self.dtype),
+                torch.stack(covs, dim=-3)[..., :2, :2].to(self.dtype))
+
+    def shared(self, plans: Sequence[Plan], now_s: float) -> tuple[Tensor, Tensor]:
+        """Neighbours' shared plans rolled forward to now (eq:ukf_neighbor): one UKF step per cycle of age.
+        -> mean [P, H+1, 2] m, cov [P, H+1, 2, 2] m^2."""
+        dd = dict(device=self.device, dtype=torch.float64)
+        mean = torch.as_tensor(np.stack([p.trajectory[:, :2] for p in plans]), **dd)
+        cov = torch.as_tensor(np.stack([p.covariance[:, :2, :2] for p in plans]), **dd)
+        cov = cov + torch.eye(2, **dd) * STATE_COVARIANCE_FLOOR
+        age = torch.as_tensor([plan_age(p, now_s, self.cfg.dt) for p in plans], device=self.device)
+        rolled_mean, rolled_cov = roll_forward_shared_trajectory(mean, cov, horizon_dt=self.cfg.dt, age=age,
+                                                                 config=self.neighbour_config)
+        return rolled_mean.to(self.dtype), rolled_cov.to(self.dtype)
+
+    def own_covariance(self, plans: int) -> Tensor:
+        """The covariance a worker shares with each of `plans` plans: from position_std it grows along the
+        horizon by the neighbour model's UKF recursion (eq:ukf_neighbor). The model is linear, so the
+        growth does not depend on the trajectory: computed once. -> [plans, H+1, 2, 2] m^2."""
+        if self._own_cov is None:
+            still = torch.zeros(1, self.cfg.horizon + 1, 2, dtype=torch.float64, device=self.device)
+            _, self._own_cov = roll_forward_shared_trajectory(still, None, horizon_dt=self.cfg.dt, age=0,
+                                                              config=self.neighbour_config)
+        return self._own_cov.expand(plans, *self._own_cov.shape[1:])
+
+
+def plan_age(plan: Plan, now_s: float, dt_s: float) -> int:
+    """Planning cycles since `plan` was made (0 or more), counted in steps of dt_s."""
+    return max(0, int(round((now_s - plan.stamp_s) / dt_s)))
+
+
+def _usable(plan: Plan | None, now_s: float, cfg: PlannerConfig) -> bool:
+    """A shared plan is used while it still covers the horizon of the same length and step."""
+    return (plan is not None and plan.trajectory.shape[0] == cfg.horizon + 1 and abs(plan.dt_s - cfg.dt) < 1e-9
+            and plan_age(plan, now_s, cfg.dt) < cfg.horizon)
+
+
+def _pad(rows: Sequence[Sequence[tuple[Tensor, Tensor, float]]], horizon: int, device: torch.device,
+         dtype: torch.dtype) -> Entities | None:
+    """Per-problem lists of (mean [H+1, 2], cov [H+1, 2, 2], radius) -> Entities [B, 1, J, H+1, 2] padded."""
+    j = max((len(r) for r in rows), default=0)
+    if j == 0:
+        return None
+    b = len(rows)
+    dd = dict(device=device, dtype=dtype)
+    mean = torch.full((b, 1, j, horizon + 1, 2), PADDING_POSITION, **dd)
+    cov = (torch.eye(2, **dd) * PADDING_VARIANCE).expand(b, 1, j, horizon + 1, 2, 2).clone()
+    radius = torch.zeros(b, 1, j, **dd)
+    valid = torch.zeros(b, 1, j, dtype=torch.bool, device=device)
+    for i, entities in enumerate(rows):
+        for k, (m, c, r) in enumerate(entities):
+            mean[i, 0, k], cov[i, 0, k], radius[i, 0, k], valid[i, 0, k] = m, c, r, True
+    return Entities(mean=mean, valid=valid, radius=radius, cov=cov)
+
+
+def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor
+                     ) -> PlanningProblem:
+    """The batched GRF-MPPI call for the hosted `drones` (each must have a state and its group a pattern)."""
+    cfg, device, dtype = predictor.cfg, predictor.device, predictor.dtype
+    regions, occupants, own, frames = [], [], [], []
+    neighbour_rows: list[list[tuple[Tensor, Tensor, float]]] = []
+    obstacle_rows: list[list[tuple[Tensor, Tensor, float]]] = []
+    tracked = {g: _track_entities(view.tracks.get(g), now_s, predictor) for g in {info.group_of[d] for d in drones}}
+    mocap = _mocap_predictions(view.states, now_s, predictor)  # every drone, from its motion-capture state
+    shared_plans = [d for d in view.swarm if d in view.plans and _usable(view.plans.get(d), now_s, cfg)]
+    rolled = dict(zip(shared_plans, zip(*predictor.shared([view.plans[d] for d in shared_plans], now_s)))) \
+        if shared_plans else {}
+    for drone in drones:
+        state = view.states[drone]
+        group = info.group_of[drone]
+        regions.append(region_at(view.pattern.groups[group], now_s))
+        x, _ = _planar_state(state)
+        own.append(x)
+        frames.append((state.frame_id, state.stamp_s))
+        members = [d for d in info.group_of if info.group_of[d] == group and d in view.states
+                   and (d in view.swarm or d in drones)]
+        occupants.append(np.stack([view.states[d].position[:2] for d in members]))
+        near = sorted((float(np.linalg.norm(view.states[d].position[:2] - x[:2])), d) for d in members if d != drone)
+        neighbours = [d for dist, d in near if dist <= cfg.sensing_radius][:cfg.max_neighbours]
+        sharing = info.share_plans.get(group, True)
+        predicted = [rolled[d] if sharing and d in rolled else mocap.get(d) for d in neighbours]
+        neighbour_rows.append([(p[0], p[1], info.radius.get(d, cfg.agent_radius))
+                               for d, p in zip(neighbours, predicted) if p is not None])
+        left = [d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap
+                and abs(float(view.states[d].position[2]) - info.flight_height)
+                < info.radius.get(d, cfg.agent_radius) + info.radius.get(drone, cfg.agent_radius)]
+        obstacle_rows.append(tracked[group] + [(mocap[d][0], mocap[d][1], info.radius.get(d, cfg.agent_radius))
+                                               for d in left])
+    m = max(len(o) for o in occupants)
+    occ = torch.full((len(drones), m, 2), PADDING_POSITION, device=device, dtype=dtype)
+    occ_valid = torch.zeros(len(drones), m, dtype=torch.bool, device=device)
+    for i, o in enumerate(occupants):
+        occ[i, :len(o)] = torch.as_tensor(o, device=device, dtype=dtype)
+        occ_valid[i, :len(o)] = True
+    context = PlanningContext(
+        pattern=pattern_batch(regions),
+        occupants=occ,
+        occupant_valid=occ_valid,
+        neighbours=_pad(neighbour_rows, cfg.horizon, device, dtype),
+        obstacles=_pad(obstacle_rows, cfg.horizon, device, dtype),
+    )
+    state = torch.as_tensor(np.stack(own), device=device, dtype=dtype).unsqueeze(1)
+    return PlanningProblem(drones=tuple(drones), state=state, context=context, frames=tuple(frames))
+
+
+def _track_entities(tracks: ObstacleTracks | None, now_s: float, predictor: Predictor) -> list[tuple[Tensor, Tensor, float]]:
+    if tracks is None or not tracks.tracks:
+        return []
+    x = np.stack([np.concatenate((t.position, t.velocity)) for t in tracks.tracks])
+    cov = np.stack([np.asarray(t.covariance) + np.eye(4) * STATE_COVARIANCE_FLOOR for t in tracks.tracks])
+    mean, cov_h = predictor.tracked(x, cov, np.full(len(x), max(0.0, now_s - tracks.stamp_s)))
+    return [(mean[i], cov_h[i], t.radius) for i, t in enumerate(tracks.tracks)]
+
+
+def _mocap_predictions(states: Mapping[str, DroneState], now_s: float, predictor: Predictor
+                       ) -> dict[str, tuple[Tensor, Tensor]]:
+    names = [d for d, s in states.items() if not s.lost]
+    if not names:
+        return {}
+    planar = [_planar_state(states[d]) for d in names]
+    elapsed = np.array([max(0.0, now_s - states[d].stamp_s) for d in names])
+    mean, cov = predictor.tracked(np.stack([p[0] for p in planar]), np.stack([p[1] for p in planar]), elapsed)
+    return {d: (mean[i], cov[i]) for i, d in enumerate(names)}
+
+
+class HostedPlanner:
+    """GrfMppi for the drones a worker hosts, keeping each drone's warm start when the set changes."""
+
+    def __init__(self, cfg: PlannerConfig, device: torch.device | str) -> None:
+        self.planner = GrfMppi(cfg, device=device)
+        self.order: tuple[str, ...] = ()
+
+    def plan(self, problem: PlanningProblem) -> PlannerPlan:
+        """One cycle of Algorithm 1 for problem.drones: controls [B, 1, nu], states [B, 1, H+1, nx]."""
+        self._reorder(problem.drones)
+        return self.planner.step(problem.state, problem.context)
+
+    def _reorder(self, drones: tuple[str, ...]) -> None:
+        nominal = self.planner.nominal
+        if drones == self.order or nominal is None:
+            self.order = drones
+            return
+        kept = torch.zeros((len(drones), *nominal.shape[1:]), dtype=nominal.dtype, device=nominal.device)
+        for i, drone in enumerate(drones):
+            if drone in self.order:
+                kept[i] = nominal[self.order.index(drone)]
+        self.planner.nominal = kept
+        self.order = drones
+
+
+def payloads(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predictor: Predictor, *, cycle: int,
+             tick: int | None, now_s: float, planner_hz: float) -> list[tuple[Plan, Setpoint]]:
+    """(Plan, Setpoint) for each planned drone.
+
+    The plan shares the optimal trajectory [H+1, 3] (z = flight height) with a covariance growing along
+    the horizon. The setpoint is the plan half a step ahead (position and velocity midway between
+    steps 0 and 1, the acceleration of that step): the drone holds one setpoint for a whole cycle,
+    and the half-step reference makes its mean tracking error over the cycle zero, so it flies the plan.
+    """
+    cfg = predictor.cfg
+    states = plan.states[:, 0].to(torch.float64)  # [B, H+1, nx]
+    cov = predictor.own_covariance(len(problem.drones)).cpu().numpy()
+    positions = cfg.dynamics.position(states).cpu().numpy()
+    velocities = cfg.dynamics.velocity(states).cpu().numpy()
+    z = info.flight_height
+    out = []
+    for b, drone in enumerate(problem.drones):
+        traj3 = np.concatenate((positions[b], np.full((positions.shape[1], 1), z)), axis=1)
+        cov3 = np.zeros((cov.shape[1], 3, 3))
+        cov3[:, :2, :2] = cov[b]
+        cov3[:, 2, 2] = predictor.neighbour_config.position_std ** 2
+        frame_id, frame_stamp = problem.frames[b]
+        shared = Plan(drone=drone, group=info.group_of[drone], cycle=cycle, tick=tick, stamp_s=now_s, dt_s=cfg.dt,
+                      trajectory=traj3, covariance=cov3, planner_hz=planner_hz)
+        half_p = (positions[b, 0] + positions[b, 1]) / 2
+        half_v = (velocities[b, 0] + velocities[b, 1]) / 2
+        accel = (velocities[b, 1] - velocities[b, 0]) / cfg.dt
+        setpoint = Setpoint(drone=drone, cycle=cycle, tick=tick, stamp_s=now_s, frame_id=frame_id,
+                            frame_stamp_s=frame_stamp, position=[half_p[0], half_p[1], z],
+                            velocity=[half_v[0], half_v[1], 0.0], acceleration=[accel[0], accel[1], 0.0], yaw=0.0)
+        out.append((shared, setpoint))
+    return out

@@ -1,0 +1,43 @@
+"""`gs bench formation` end to end on a tiny protocol, and its errors."""
+
+import json
+import sys
+
+import pytest
+from typer.testing import CliRunner
+
+from groundstation.cli.main import app, main
+
+runner = CliRunner()
+
+
+def test_formation_smoke_writes_results_with_the_evaluation_fields(tmp_path):
+    out = tmp_path / "tmp"
+    res = runner.invoke(app, ["bench", "formation", "--trials", "1", "--patterns", "circle", "--steps", "5",
+                              "--samples", "64", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    data = json.loads((out / "formation.json").read_text())
+    assert data["experiment"] == "formation" and data["command"].startswith("gs ")
+    assert {"agents": 30, "trials": 1, "steps": 5, "samples": 64, "horizon": 15, "seed": 0}.items() <= data["protocol"].items()
+    assert [(r["pattern"], r["method"]) for r in data["rows"]] == [("circle", m) for m in ("attraction", "repulsion", "baseline")]
+    for row in data["rows"]:
+        for key in ("trials", "coverage_mean", "coverage_std", "uniformity_mean", "uniformity_std", "convergence_step", "min_separation_m"):
+            assert key in row
+        assert 0.0 <= row["coverage_mean"] <= 1.0  # a fraction, not a percentage
+    assert {p["method"] for p in data["paper"]} == {"attraction", "repulsion", "baseline"}
+    assert data["paper"][0]["coverage_mean"] == 0.919
+    assert data["wall_time_s"] > 0
+    md = (out / "formation.md").read_text()
+    assert "coverage % (paper)" in md and "91.9" in md
+    assert (out / "formation_circle_attraction.png").stat().st_size > 0
+    assert str(out / "formation.json") in res.output.replace("\n", "")
+
+
+@pytest.mark.parametrize(("args", "flag"), [(["--patterns", "circle,hexagon"], "--patterns"), (["--trials", "0"], "--trials"),
+                                           (["--methods", "magic"], "--methods")])
+def test_bad_flags_exit_2_naming_the_flag(monkeypatch, capsys, args, flag):
+    monkeypatch.setattr(sys, "argv", ["gs", "bench", "formation", *args])
+    with pytest.raises(SystemExit) as done:
+        main()
+    assert done.value.code == 2
+    assert flag in capsys.readouterr().err
