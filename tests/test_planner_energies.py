@@ -8,7 +8,7 @@ import torch
 
 from groundstation.patterns import Box, Circle, build_pattern
 from groundstation.planner import Entities, PlannerConfig, PlanningContext, Rollout
-from groundstation.planner.energies import attraction, boundary, collision_distance, control_effort, repulsion
+from groundstation.planner.energies import attraction, boundary, collision_distance, control_effort, repulsion, velocity
 from groundstation.planner.unoccupied import exact_centroid, unoccupied_grid
 
 
@@ -129,3 +129,14 @@ def test_control_effort_is_u_R_u():
     ctx = PlanningContext(pattern=Circle((0.0, 0.0), 1.0), occupants=torch.zeros(1, 0, 2))
     e = control_effort.energy(rollout_at(torch.zeros(2, 2), controls=u), ctx, cfg).flatten()
     torch.testing.assert_close(e, torch.tensor([0.5 * 0.5, 0.5 * 1.0]))
+
+
+def test_velocity_is_a_quadratic_speed_cost():
+    cfg = PlannerConfig.from_mapping({"velocity": {"weight": 0.5, "scale": 2.0}})
+    r = rollout_at(torch.zeros(2, 2))
+    v = torch.tensor([[1.0, 1.0], [2.0, 0.0]]).reshape(1, 1, 1, 2, 2)
+    r = Rollout(start=r.start, start_position=r.start_position, states=torch.cat((r.step_positions, v), dim=-1),
+                step_positions=r.step_positions, controls=r.controls, dt=0.1)
+    ctx = PlanningContext(pattern=Circle((0.0, 0.0), 1.0), occupants=torch.zeros(1, 0, 2))
+    e = velocity.energy(r, ctx, cfg).flatten()
+    torch.testing.assert_close(e, torch.tensor([0.5 * 2 / 4, 0.5 * 4 / 4]))

@@ -17,7 +17,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from groundstation.errors import InputError
 from groundstation.experiments import formation as formation_exp
 from groundstation.experiments import healing as healing_exp
-from groundstation.experiments import planner_speed
+from groundstation.experiments import cvar_speed, planner_speed
 from groundstation.experiments.results import invoked_command, write_results
 
 app = typer.Typer(help="Benchmarks that reproduce the paper's tables; results go to DIR/NAME.json and DIR/NAME.md.",
@@ -193,7 +193,7 @@ def healing(
 @app.command("planner")
 def planner(
     repeats: int = typer.Option(10, help="Timed cycles of ours per setting (median reported)."),
-    configs: str = typer.Option(",".join(s.name for s in planner_speed.SETTINGS), help="Comma-separated settings."),
+    configs: str = typer.Option(",".join([*(s.name for s in planner_speed.SETTINGS), cvar_speed.NAME]), help="Comma-separated settings."),
     reference_agents: int | None = typer.Option(None, help="Agents the reference is timed on (scaled to the swarm); default: 30 for swarm, 3 for paper_simulation."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     out: Path = typer.Option(Path("results"), help="Directory for planner.json and planner.md."),
@@ -201,7 +201,7 @@ def planner(
 ) -> None:
     """Planner speed: one swarm cycle of ours against a straightforward Algorithm 1 (EVALUATION.md "Planner speed")."""
     _threads(threads)
-    names = _names(configs, tuple(s.name for s in planner_speed.SETTINGS), "--configs")
+    names = _names(configs, (*(s.name for s in planner_speed.SETTINGS), cvar_speed.NAME), "--configs")
     _device(device)
     began = time.perf_counter()
     rows = []
@@ -214,6 +214,10 @@ def planner(
             timed = reference_agents or (3 if setting.name == "paper_simulation" else setting.agents)
             rows.append(planner_speed.time_setting(setting, repeats=_positive(repeats, "--repeats"), reference_agents=timed, device=device))
             progress.advance(task)
+        if cvar_speed.NAME in names:
+            progress.update(task, description=f"planner {cvar_speed.NAME}")
+            rows.append(cvar_speed.time_cvar_setting(repeats=repeats, reference_agents=reference_agents, device=device))
+            progress.advance(task)
         progress.update(task, description="planner approximation error")
         error = planner_speed.approximation_error(device=device)
         progress.advance(task)
@@ -225,3 +229,9 @@ def planner(
     for r in rows:
         _out.print(f"{r['config']}: ours {r['ours_ms']:.1f} ms, reference {r['reference_ms']:.0f} ms, speedup {r['speedup']:.1f}x")
     _out.print(f"wrote {json_path} and {md_path}")
+
+
+from groundstation.cli.bench_collision_cmd import collision, cvar  # noqa: E402  (Experiments 3 and 4)
+
+app.command("collision")(collision)
+app.command("cvar")(cvar)

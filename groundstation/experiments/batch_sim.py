@@ -77,9 +77,10 @@ class _SizedPatterns:
 
     def get(self, agents: int) -> tuple[Pattern, Tensor, float]:
         if agents not in self._cache:
-            pattern = self.base if agents == self.reference else elastic_scale(self.base, agents, self.reference)
+            # a trial with nobody left plans nobody: any pattern serves, and elastic scaling to 0 is undefined
+            pattern = self.base if agents in (0, self.reference) else elastic_scale(self.base, agents, self.reference)
             lattice = inside_lattice(pattern, METRIC_SPACING, device=self.device)
-            self._cache[agents] = (pattern, lattice, cover_radius(pattern_area(pattern, METRIC_SPACING), agents))
+            self._cache[agents] = (pattern, lattice, cover_radius(pattern_area(pattern, METRIC_SPACING), max(agents, 1)))
         return self._cache[agents]
 
 

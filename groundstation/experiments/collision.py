@@ -121,7 +121,7 @@ def run_cell(
     cfg = planner_config(method, protocol, alpha=alpha)
     static, dynamic = scenario_counts(scenario, dynamic_obstacles)
     predicted = method != "baseline"
-    world = ObstacleField(
+    world = ObstacleField.scenario(
         protocol.geometry, static, dynamic, protocol.trials, horizon=cfg.horizon, dt=cfg.dt, predict=predicted,
         seed=protocol.seed, device=cfg.device, dtype=cfg.torch_dtype,
     )

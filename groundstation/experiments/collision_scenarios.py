@@ -63,59 +63,90 @@ def scenario_counts(name: str, dynamic_obstacles: int | None = None) -> tuple[in
     return static, dynamic if dynamic_obstacles is None else dynamic_obstacles
 
 
-class ObstacleField:
-    """B trials of one obstacle field, advanced in lockstep with the batch simulator (its `world` hook).
+@dataclass(frozen=True)
+class Obstacles:
+    """B trials x O obstacles (float64): p(t) = centre + A (sin(omega t + phase) - sin(phase)) direction.
 
-    observe() -> Entities for the planner (obstacle count O shared by every agent of a trial);
+    centre [B, O, 2] (m, the position at t = 0), radius [B, O] (m), amplitude A [B, O] (m, 0 = static),
+    omega [B, O] (rad/s), phase [B, O] (rad), direction [B, O, 2] (unit vectors).
+    """
+
+    centre: Tensor
+    radius: Tensor
+    amplitude: Tensor
+    omega: Tensor
+    phase: Tensor
+    direction: Tensor
+
+    @staticmethod
+    def draw(geometry: FieldGeometry, static: int, dynamic: int, trials: int, seed: int) -> Obstacles:
+        """Random fields; trial b is drawn from seed + b, so a trial is the same whatever the batch it runs in."""
+        fields = [_draw_trial(geometry, static, dynamic, seed + b) for b in range(trials)]
+        return Obstacles(*(torch.stack(x) for x in zip(*fields)))
+
+
+def _draw_trial(geo: FieldGeometry, static: int, dynamic: int, seed: int) -> tuple[Tensor, ...]:
+    """One trial's obstacles (float64 on the CPU, so every device draws the same field)."""
+    g = torch.Generator().manual_seed(seed)
+    o = static + dynamic
+
+    def uniform(lo_hi: tuple[float, float], *shape: int) -> Tensor:
+        return lo_hi[0] + (lo_hi[1] - lo_hi[0]) * torch.rand(*shape, generator=g, dtype=torch.float64)
+
+    centre = torch.stack((uniform((geo.field_start, geo.field_end), o), uniform((-geo.field_half_width, geo.field_half_width), o)), dim=-1)
+    radius = uniform(geo.obstacle_radius, o)
+    moving = torch.arange(o) >= static
+    amp = torch.where(moving, uniform(geo.amplitude, o), torch.zeros(o, dtype=torch.float64))
+    speed = uniform(geo.speed, o)
+    omega = torch.where(moving, speed / amp.clamp_min(1e-9), torch.zeros(o, dtype=torch.float64))
+    phase = uniform((0.0, 2 * math.pi), o)
+    angle = uniform((0.0, math.pi), o)
+    direction = torch.stack((angle.cos(), angle.sin()), dim=-1)
+    return centre, radius, amp, omega, phase, direction
+
+
+class ObstacleField:
+    """B trials of obstacles advanced in lockstep with the batch simulator (its `world` hook).
+
+    observe() -> Entities for the planner (O obstacles shared by every agent of a trial);
     advance() moves the obstacles one step; collided(positions, alive, agent_radius) -> [B, N] bool.
-    Trial b is drawn from seed + b, so a trial is the same whatever the batch it runs in.
     """
 
     def __init__(
         self,
-        geometry: FieldGeometry,
-        static: int,
-        dynamic: int,
-        trials: int,
+        obstacles: Obstacles,
         *,
         horizon: int,
         dt: float,
         predict: bool,
+        measurement_std: float,
+        tracker_acceleration_std: float,
         seed: int = 0,
         device: torch.device | str = "cpu",
         dtype: torch.dtype = torch.float32,
     ) -> None:
-        self.geometry, self.horizon, self.dt, self.predict = geometry, horizon, dt, predict
+        self.horizon, self.dt, self.predict, self.measurement_std = horizon, dt, predict, measurement_std
         self.device, self.dtype = torch.device(device), dtype
-        self.count = static + dynamic
-        fields = [self._draw(static, dynamic, seed + b) for b in range(trials)]
-        centre, radius, amp, omega, phase, direction = (torch.stack(x).to(self.device) for x in zip(*fields))
-        self.centre, self.radius = centre, radius  # [B, O, 2], [B, O]
-        self.amplitude, self.omega, self.phase, self.direction = amp, omega, phase, direction
-        self.tracker = CvUkf(TrackerConfig(dt=dt, acceleration_std=geometry.tracker_acceleration_std, measurement_std=geometry.measurement_std))
+        o = Obstacles(*(getattr(obstacles, f).to(self.device) for f in Obstacles.__dataclass_fields__))
+        self.count = o.centre.shape[1]
+        self.centre, self.radius = o.centre, o.radius
+        self.amplitude, self.omega, self.phase, self.direction = o.amplitude, o.omega, o.phase, o.direction
+        self.tracker = CvUkf(TrackerConfig(dt=dt, acceleration_std=tracker_acceleration_std, measurement_std=measurement_std))
         self.noise = torch.Generator(device=self.device).manual_seed(seed + 7919)
         self.step_index = 0
         self.tracks: TrackState | None = None
-        self.last_fix: Tensor | None = None
 
-    def _draw(self, static: int, dynamic: int, seed: int) -> tuple[Tensor, ...]:
-        """One trial's obstacles (float64 on the CPU, so every device draws the same field)."""
-        g, geo = torch.Generator().manual_seed(seed), self.geometry
-        o = static + dynamic
-
-        def uniform(lo_hi: tuple[float, float], *shape: int) -> Tensor:
-            return lo_hi[0] + (lo_hi[1] - lo_hi[0]) * torch.rand(*shape, generator=g, dtype=torch.float64)
-
-        centre = torch.stack((uniform((geo.field_start, geo.field_end), o), uniform((-geo.field_half_width, geo.field_half_width), o)), dim=-1)
-        radius = uniform(geo.obstacle_radius, o)
-        moving = torch.arange(o) >= static
-        amp = torch.where(moving, uniform(geo.amplitude, o), torch.zeros(o, dtype=torch.float64))
-        speed = uniform(geo.speed, o)
-        omega = torch.where(moving, speed / amp.clamp_min(1e-9), torch.zeros(o, dtype=torch.float64))
-        phase = uniform((0.0, 2 * math.pi), o)
-        angle = uniform((0.0, math.pi), o)
-        direction = torch.stack((angle.cos(), angle.sin()), dim=-1)
-        return centre, radius, amp, omega, phase, direction
+    @staticmethod
+    def scenario(
+        geometry: FieldGeometry, static: int, dynamic: int, trials: int, *, horizon: int, dt: float, predict: bool,
+        seed: int = 0, device: torch.device | str = "cpu", dtype: torch.dtype = torch.float32,
+    ) -> ObstacleField:
+        """A random field of the collision experiments (geometry's obstacles, noise and tracker)."""
+        return ObstacleField(
+            Obstacles.draw(geometry, static, dynamic, trials, seed), horizon=horizon, dt=dt, predict=predict,
+            measurement_std=geometry.measurement_std, tracker_acceleration_std=geometry.tracker_acceleration_std,
+            seed=seed, device=device, dtype=dtype,
+        )
 
     def true_positions(self, step: int | None = None) -> Tensor:
         """Obstacle centres [B, O, 2] (m) at `step` (default: now), float64."""
@@ -130,9 +161,8 @@ class ObstacleField:
         predict=False (baseline): the latest measurement held over the horizon, no covariance.
         """
         truth = self.true_positions()
-        fix = truth + torch.randn(truth.shape, generator=self.noise, dtype=truth.dtype, device=truth.device) * self.geometry.measurement_std
+        fix = truth + torch.randn(truth.shape, generator=self.noise, dtype=truth.dtype, device=truth.device) * self.measurement_std
         self.tracks = self.tracker.start(fix) if self.tracks is None else self.tracker.step(self.tracks, fix)
-        self.last_fix = fix
         radius = self.radius.to(self.dtype)
         if not self.predict:
             held = fix.unsqueeze(-2).expand(*fix.shape[:-1], self.horizon + 1, 2)

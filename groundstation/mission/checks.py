@@ -308,6 +308,8 @@ def with_vehicle_dynamics(m: Mission) -> Mission:
         raise SchemaError(("planner", "dynamics", "model"),
                           f"expected {model!r} (the drones are {vehicles[first.name]}s, robot type {first.type!r}), "
                           f"found {written!r}")
+    if written is not None or model == VEHICLE_DYNAMICS["quadrotor"]:
+        return m  # written and right, or the planner's default model: the section stays as the file has it
     return dataclasses.replace(m, planner={**m.planner, "dynamics": {"model": model, **dynamics}})
 
 

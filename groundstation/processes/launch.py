@@ -228,6 +228,16 @@ class Launcher:
         seq = self.child_named("sequencer")
         return None if seq.process.poll() is None else seq.process.returncode
 
+    def _sequencer_exit(self) -> int:
+        """The sequencer finished the mission: its exit code (it exits within moments; SIGTERM if it hangs)."""
+        process = self.child_named("sequencer").process
+        try:
+            return process.wait(STOP_GRACE_S)
+        except subprocess.TimeoutExpired:
+            log.warning("the sequencer finished but did not exit: SIGTERM")
+            process.terminate()
+            return process.wait()
+
     def _land_everyone(self, session) -> None:
         answers = call(session, keys.CMD_LAND, DronesCommand(drones=()), CommandReply, timeout=5.0)
         message = next((a.reply.message for a in answers if a.reply is not None), "the sequencer did not answer")
@@ -275,6 +285,9 @@ class Launcher:
                     code = self._check_children()
                     if code is not None:
                         break
+                    if progress.finished.is_set():
+                        code = self._sequencer_exit()
+                        break
                     if self.stop_requests > 1 or (landing_since is not None
                                                   and time.monotonic() - landing_since > LAND_WAIT_S):
                         return 130 if self.stop_requests else 1
@@ -308,6 +321,7 @@ class MissionProgress:
         self.tasks = [self.progress.add_task(f"phase {p.name}", total=1.0, info="pending", start=False)
                       for p in mission.phases]
         self.current: int | None = None
+        self.finished = threading.Event()  # the sequencer published mission_completed
 
     def __enter__(self) -> MissionProgress:
         self.progress.start()
@@ -330,8 +344,11 @@ class MissionProgress:
                              info=f"coverage {status.coverage:.2f}, {alive} drones planned")
 
     def on_event(self, _key: str, event: Event) -> None:
+        if event.kind == "mission_completed":
+            self.finished.set()
         if event.kind == "phase_ended" and isinstance(event.data.get("index"), int):
             index = event.data["index"]
+            self.current = None
             coverage = event.data.get("coverage")
             self.progress.update(self.tasks[index], completed=1.0,
                                  info=f"{event.data.get('ended_by')}, coverage "

@@ -1,7 +1,9 @@
 """`gs radio MISSION`: the radio manager. Setpoints and commands from the bus -> CRTP packets -> radio driver.
 
 Subscribes swarm/*/setpoint (Setpoint), radio/cmd (RadioCommand), mocap/frame
-(poses to forward as external pose) and sim/clock (its clock). Publishes
+(poses to forward as external pose), sim/clock (its clock), and, for the order of
+a lockstep tick's traffic, the swarm/alive/* tokens, gs/alive/sequencer and
+sequencer/ack. Publishes
 sim/air/<channel> (mock radio: the packets' deliveries, for the sim),
 radio/ack (lockstep: after the air packets they cover, from this session),
 radio/stats, gs/events (emergency, watchdog). The core is
@@ -15,8 +17,8 @@ from dataclasses import dataclass
 
 from drivers.mocap_frame import MocapFrame
 from groundstation.bus import keys
-from groundstation.bus.payloads import ClockTick, RadioCommand, Setpoint
-from groundstation.bus.subscriber import subscribe
+from groundstation.bus.payloads import ClockTick, RadioCommand, Setpoint, TickAck
+from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
 from groundstation.radio import Outbox, RadioManager, RadioManagerConfig
@@ -39,7 +41,8 @@ def run(options: RadioOptions) -> int:
     mission = load_mission(options.mission)
     lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
     config = RadioManagerConfig(lockstep=lockstep, require_takeoff=options.require_takeoff, pose_hz=options.pose_hz,
-                                stats_period_s=options.stats_period_s, broadcast_repeats=options.broadcast_repeats)
+                                stats_period_s=options.stats_period_s, broadcast_repeats=options.broadcast_repeats,
+                                tick_wait_s=mission.clock.tick_timeout_s / 2)  # before the sim's own timeout
     with ProcessRuntime("radio", options.bus, log_level=options.log_level) as rt:
         manager = RadioManager(mission, config, seed=options.seed)
         rt.on_exit(manager.close)
@@ -51,7 +54,11 @@ def run(options: RadioOptions) -> int:
         subs = [subscribe(rt.session, keys.ALL_SETPOINTS, Setpoint, enqueue("setpoint")),
                 subscribe(rt.session, keys.RADIO_CMD, RadioCommand, enqueue("command")),
                 subscribe(rt.session, keys.MOCAP_FRAME, MocapFrame, enqueue("frame")),  # type: ignore[arg-type]
-                subscribe(rt.session, keys.SIM_CLOCK, ClockTick, enqueue("tick"))]
+                subscribe(rt.session, keys.SIM_CLOCK, ClockTick, enqueue("tick")),
+                subscribe(rt.session, keys.SEQUENCER_ACK, TickAck, enqueue("sequencer_ack"))]
+        # held for the process's life (a watcher that is dropped stops watching)
+        watchers = [LivelinessWatcher(rt.session, key_expr, lambda key, up, kind=kind: work.put((kind, key, up)))
+                    for key_expr, kind in ((keys.ALL_ALIVE, "token"), (keys.process_alive("sequencer"), "sequencer"))]
         out = Publishers(rt.session, lockstep=lockstep)
         rt.announce()
         rt.log.info("%s radio for %d drones on %s (%s)", mission.drivers.radio.driver, len(manager.drones),
@@ -61,6 +68,9 @@ def run(options: RadioOptions) -> int:
             "command": lambda key, cmd: manager.on_command(cmd),
             "frame": lambda key, frame: manager.on_frame(frame),
             "tick": lambda key, tick: manager.on_tick(tick),
+            "token": lambda key, up: manager.on_token(keys.drone_of_alive(key), up),
+            "sequencer": lambda key, up: manager.on_sequencer(up),
+            "sequencer_ack": lambda key, ack: manager.on_sequencer_ack(ack),
         }
         while not rt.stopping:
             try:

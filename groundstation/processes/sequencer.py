@@ -136,6 +136,7 @@ class Sequencer:
             subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log),
             subscribe(s, keys.ALL_PLANS, Plan, lambda _k, p: self.rates.add_rate(p.drone, p.planner_hz), logger=self.log),
             subscribe(s, keys.SIM_TRUTH, SimTruth, self._on_truth, logger=self.log),
+            subscribe(s, keys.EVENTS, Event, self._on_event, logger=self.log),
             subscribe(s, keys.RADIO_STATS, RadioStats, lambda _k, r: self.rates.add_radio(r), logger=self.log),
         ]
         if self.lockstep:
@@ -154,7 +155,14 @@ class Sequencer:
             serve(s, keys.CMD_ADVANCE, None, lambda _k, _r: self._ask("advance", None), logger=self.log),
         ]
         self.rt.announce()
-        self.rt.on_exit(lambda: [q.undeclare() for q in self.queryables])
+        self.rt.on_exit(self._unwire)
+
+    def _unwire(self) -> None:
+        """Undeclare everything before the session closes: zenoh objects left to the garbage collector at
+        interpreter exit can hang it."""
+        for entity in (*self.queryables, *self.subs, self.alive, self.processes, self.workers,
+                       *self.publishers.values()):
+            entity.undeclare()
 
     def _on_state(self, _key: str, state: DroneState) -> None:
         with self.lock:
@@ -163,6 +171,11 @@ class Sequencer:
     def _on_truth(self, _key: str, truth: SimTruth) -> None:
         with self.lock:
             self.truth.add(truth)
+
+    def _on_event(self, _key: str, event: Event) -> None:
+        if event.kind == "crash" and event.source == "sim":
+            with self.lock:
+                self.truth.add_crash(event)
 
     def _mission_file(self) -> MissionFile:
         return MissionFile(name=self.mission.name, path=self.options.mission, text=self.text,

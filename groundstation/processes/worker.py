@@ -19,6 +19,7 @@ import queue
 import socket
 import threading
 import time
+import zlib
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -90,7 +91,9 @@ class Worker:
         self.lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
         self.info = SwarmInfo.of(mission)
         overrides = {k: v for k, v in (("samples", options.samples), ("horizon", options.horizon)) if v is not None}
-        cfg = PlannerConfig.from_mapping(mission.planner, where="planner").with_(device=options.device, **overrides)
+        cfg = PlannerConfig.from_mapping(mission.planner, where="planner")
+        # workers must not draw the same samples: each seeds its sampler from the mission's seed and its name
+        cfg = cfg.with_(device=options.device, seed=cfg.seed + zlib.crc32(worker_id.encode()), **overrides)
         self.cfg = cfg
         self.device = torch.device(options.device)
         self.predictor = Predictor(cfg, self.device, cfg.torch_dtype)
@@ -155,6 +158,7 @@ class Worker:
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:
             self.pattern = update
+            self._sync_tokens()  # in lockstep the sequencer holds the tick until these tokens are up
         self.log.info("pattern of phase %s (%s)", update.phase_name,
                       ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
 

@@ -5,6 +5,8 @@
     outbox = manager.on_command(command)              # radio/cmd: takeoff, land, go_to, stop, emergency
     outbox = manager.on_frame(frame)                  # external poses (packed, broadcast) at pose_hz
     outbox = manager.on_tick(tick)                    # lockstep clock
+    outbox = manager.on_token("cf1", alive=False)       # swarm/alive/<id>: whom a lockstep tick waits for
+    outbox = manager.on_sequencer(alive=True)         # gs/alive/sequencer, and its TickAck: on_sequencer_ack
     outbox = manager.poll(dropped_payloads=n)         # radio/stats once per stats_period_s of its clock
 
 Driver (mission drivers.radio.driver): mock -> MockRadioDriver over a RadioMedium
@@ -12,6 +14,17 @@ whose deliveries to the sim's drones come back from `take_relayed()` and go out
 as AirPacket bytes on sim/air/<channel>; cflib -> CflibRadioDriver on the
 robots' radio:// URIs, or on udp://127.0.0.1:<udp_base_port + i> when
 drivers.sim is true (the sim's CRTP-over-UDP endpoints).
+
+Lockstep order: setpoints and commands tagged with tick k are held until the sim
+opened k (sim/clock), every drone whose swarm/alive token was present then has
+answered, and the sequencer (while gs/alive/sequencer lives) has acknowledged k
+and all the commands it says it tagged with k have come (a vanished token is not
+waited for; after tick_wait_s of wall time the tick goes out with what it has).
+Then they go on air in one canonical order: the tick's poses, its commands in
+arrival order, its setpoints in mission order, then one radio/ack naming the
+drones. The order in which the workers' messages
+happen to arrive therefore never changes the shared dongle's queue or the mock
+radio's random draws: a lockstep run is reproducible.
 
 Clock: in lockstep, traffic answering tick k is sent at t_k (sim time; the
 mock's arrival times are t_k + air time + latency, delivered during tick k's
@@ -37,6 +50,7 @@ from __future__ import annotations
 
 import logging
 import math
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -63,7 +77,8 @@ GO_TO_SPEED = 0.5  # m/s: the duration of a go_to that names none
 @dataclass(frozen=True)
 class RadioManagerConfig:
     """lockstep: acknowledge ticks; require_takeoff: see FlightGate; pose_hz: external-pose rate (0: none);
-    stats_period_s: radio/stats period on the manager's clock; broadcast_repeats: sends per broadcast command."""
+    stats_period_s: radio/stats period on the manager's clock; broadcast_repeats: sends per broadcast command;
+    tick_wait_s: wall time a lockstep tick's traffic waits for missing drones before it goes out anyway."""
 
     lockstep: bool
     require_takeoff: bool = True
@@ -71,6 +86,7 @@ class RadioManagerConfig:
     stats_period_s: float = 0.5
     broadcast_repeats: int = 3
     watchdog_s: float = 0.5
+    tick_wait_s: float = 5.0
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.pose_hz) and self.pose_hz >= 0):
@@ -121,6 +137,16 @@ class _Drone:
     radio_key: str
     gate: FlightGate
     window: _Window = field(default_factory=_Window)
+
+
+@dataclass
+class _TickTraffic:
+    """A lockstep tick's setpoints (by drone) and tagged commands, held until the tick is complete."""
+
+    first_wall: float
+    setpoints: dict[str, Setpoint] = field(default_factory=dict)
+    commands: list[RadioCommand] = field(default_factory=list)
+    sequencer_commands: int | None = None  # from the sequencer's ack of the tick; None: not acked yet
 
 
 @dataclass
@@ -177,8 +203,12 @@ class RadioClock:
         self._reference(t)
 
     def _reference(self, t: float) -> None:
-        if self._ref is None or t >= self.now():
-            self._ref = (t, self._wall())
+        if self._ref is None or t >= self._ref[0]:
+            self._ref = (t, self._wall())  # the newest sim time heard of, when it was heard
+
+    def wall(self) -> float:
+        """Wall-clock seconds (monotonic): only for safety timeouts, never for mission time."""
+        return self._wall()
 
     def tick_time(self, tick: int) -> float:
         """t_k of tick k: as the sim published it, else k dt."""
@@ -190,12 +220,9 @@ class RadioClock:
         if self._ref is None:
             return 0.0  # nothing heard from the sim yet: deliver at its next step
         t, wall = self._ref
+        # never backwards: when the sim fell behind wall time, the clock waits for it to catch up
         self._last = max(self._last, t + (self._wall() - wall))
         return self._last
-
-    def for_message(self, tick: int | None) -> float:
-        """Send time of traffic answering `tick` (lockstep), else now."""
-        return self.tick_time(tick) if (self.lockstep and tick is not None) else self.now()
 
 
 class RadioManager:
@@ -237,6 +264,13 @@ class RadioManager:
         self._latest_frame: MocapFrame | None = None
         self._last_stats_t: float | None = None
         self._warned: set[str] = set()
+        self._alive: set[str] = set()  # drones with a swarm/alive token
+        self._open_tick: int | None = None  # the newest tick the sim opened
+        self._expected: set[str] = set()  # drones whose setpoints the open tick waits for
+        self._pending: dict[int, _TickTraffic] = {}
+        self._flushed_through = -1
+        self._sequencer_alive = False
+        self._wait_for_sequencer = False  # the open tick waits for the sequencer's ack
 
     def _open_links(self, mission: Mission, dongles: dict[int, RadioLink]) -> None:
         for robot in mission.drones:
@@ -253,6 +287,13 @@ class RadioManager:
             self.drones[robot.name] = _Drone(robot.name, uri, radio, self.driver.connect(uri), key, gate)
 
     def close(self) -> None:
+        """Close every link at once: a cflib link's close waits up to 1 s for its receive thread."""
+        links = [d.link for d in self.drones.values()] + [r.broadcast for r in self.radios.values() if r.broadcast]
+        closers = [threading.Thread(target=link.close, name=f"close {link.uri}") for link in links]
+        for closer in closers:
+            closer.start()
+        for closer in closers:
+            closer.join()
         self.driver.close()
 
     # -- sending ------------------------------------------------------------------------------------
@@ -289,53 +330,144 @@ class RadioManager:
 
     # -- inputs -------------------------------------------------------------------------------------
     def on_tick(self, tick: ClockTick) -> Outbox:
-        """Lockstep: the poses of the frame at t_k go on air at t_k with the tick's setpoints (never late)."""
+        """The sim opened tick k: its poses (the frame at t_k) go on air first, then the tick's buffered traffic."""
         self.clock.on_tick(tick)
         out = self._watchdogs(tick.t_s)
+        if not self.config.lockstep:
+            return out
         frame = self._latest_frame
-        if self.config.lockstep and self.config.pose_hz > 0 and frame is not None and self._pose_due(tick.t_s):
+        if self.config.pose_hz > 0 and frame is not None and self._pose_due(tick.t_s):
             self._send_poses(frame, tick.t_s, out)
+        if self._open_tick is None or tick.tick > self._open_tick:
+            self._open_tick = tick.tick
+            self._expected = set(self._alive)
+            self._wait_for_sequencer = self._sequencer_alive
+        out.extend(self._flush_ready())
         return out
 
+    def on_token(self, drone: str, alive: bool) -> Outbox:
+        """swarm/alive/<drone> appeared or vanished: a vanished drone is no longer waited for."""
+        if alive:
+            self._alive.add(drone)
+            return Outbox()
+        self._alive.discard(drone)
+        self._expected.discard(drone)
+        return self._flush_ready()
+
+    def on_sequencer(self, alive: bool) -> Outbox:
+        """gs/alive/sequencer appeared or vanished: a lockstep tick waits for its ack only while it lives."""
+        self._sequencer_alive = alive
+        if not alive:
+            self._wait_for_sequencer = False
+        return self._flush_ready()
+
+    def on_sequencer_ack(self, ack: TickAck) -> Outbox:
+        """The sequencer is done with tick k and tagged `ack.commands` radio commands with it."""
+        if ack.tick > self._flushed_through:
+            self._pending_tick(ack.tick).sequencer_commands = ack.commands
+        return self._flush_ready()
+
     def on_setpoint(self, key_drone: str, sp: Setpoint) -> Outbox:
-        """A Setpoint from swarm/<key_drone>/setpoint: forward it (gate permitting), then ack its tick in lockstep."""
-        out = Outbox()
+        """A Setpoint from swarm/<key_drone>/setpoint: on air now, or (lockstep, tagged) with the rest of its tick."""
         drone = self.drones.get(key_drone)
         if drone is None or sp.drone != key_drone:
             self.bad += 1
             self._warn_once(f"setpoint-{key_drone}", "dropping a setpoint on swarm/%s/setpoint for drone %r: "
                             "not a drone of this mission or not the key's drone", key_drone, sp.drone)
-            return out
-        t = self.clock.for_message(sp.tick)
+            return Outbox()
+        if self.config.lockstep and sp.tick is not None:
+            self._pending_tick(sp.tick).setpoints[drone.name] = sp
+            return self._flush_ready()
+        out = Outbox()
+        self._forward(drone, sp, self.clock.now(), out)
+        return out
+
+    def on_command(self, cmd: RadioCommand) -> Outbox:
+        """radio/cmd: on air now (broadcast for every drone), or (lockstep, tagged) first in its tick's traffic."""
+        if self.config.lockstep and cmd.tick is not None:
+            self._pending_tick(cmd.tick).commands.append(cmd)
+            return self._flush_ready()
+        out = Outbox()
+        self._execute(cmd, self.clock.now(), out)
+        return out
+
+    # -- a lockstep tick's traffic ------------------------------------------------------------------
+    def _pending_tick(self, tick: int) -> _TickTraffic:
+        if tick not in self._pending:
+            self._pending[tick] = _TickTraffic(first_wall=self.clock.wall())
+        return self._pending[tick]
+
+    def _flush_ready(self) -> Outbox:
+        """Put on air every tick that is complete: late ones at once, the open one once every expected drone
+        answered, later ones not before the sim opens them."""
+        out = Outbox()
+        for tick in sorted(self._pending):
+            late = (self._open_tick is not None and tick < self._open_tick) or tick <= self._flushed_through
+            if late or (tick == self._open_tick and self._complete(self._pending[tick])):
+                self._flush(tick, out)
+        return out
+
+    def _complete(self, traffic: _TickTraffic) -> bool:
+        if not self._expected <= set(traffic.setpoints):
+            return False
+        if not self._wait_for_sequencer:
+            return True
+        return traffic.sequencer_commands is not None and len(traffic.commands) >= traffic.sequencer_commands
+
+    def _flush(self, tick: int, out: Outbox) -> None:
+        """Tick `tick`'s commands (in arrival order), then its setpoints in mission order, then one ack for all."""
+        traffic = self._pending.pop(tick)
+        self._flushed_through = max(self._flushed_through, tick)
+        t = self.clock.tick_time(tick)
+        for cmd in traffic.commands:
+            self._execute(cmd, t, out)
+        answered = [name for name in self.drones if name in traffic.setpoints]
+        for name in answered:
+            self._forward(self.drones[name], traffic.setpoints[name], t, out)
+        out.put(keys.RADIO_ACK, TickAck(tick=tick, source="radio", drones=tuple(answered),
+                                        commands=len(traffic.commands)))
+
+    def _flush_overdue(self) -> Outbox:
+        """Safety: a tick whose traffic waited tick_wait_s of wall time goes out with what it has."""
+        out = Outbox()
+        now = self.clock.wall()
+        for tick in sorted(self._pending):
+            if now - self._pending[tick].first_wall >= self.config.tick_wait_s:
+                traffic = self._pending[tick]
+                missing = sorted(self._expected - set(traffic.setpoints)) if tick == self._open_tick else []
+                if tick == self._open_tick and self._wait_for_sequencer and traffic.sequencer_commands is None:
+                    missing.append("the sequencer")
+                log.warning("tick %d: sending without %s after %.1f s", tick,
+                            ", ".join(missing) or "the sim's tick or the sequencer's commands", self.config.tick_wait_s)
+                self._flush(tick, out)
+        return out
+
+    # -- on air -------------------------------------------------------------------------------------
+    def _forward(self, drone: _Drone, sp: Setpoint, t: float, out: Outbox) -> None:
+        """One setpoint as a full-state setpoint on the drone's link at time t, if its gate allows."""
         allowed, why = drone.gate.allows(t)
         if not allowed:
             drone.window.suppressed += 1
             log.debug("%s: setpoint held back: %s", drone.name, why)
-        else:
-            try:
-                packet = FullStateSetpoint(tuple(sp.position), tuple(sp.velocity), tuple(sp.acceleration),
-                                           _yaw_quaternion(sp.yaw), 0.0, 0.0, 0.0).encode()
-            except ValueError as exc:  # |value| beyond what an int16 mm field holds
-                packet = None
-                self.bad += 1
-                self._warn_once(f"encode-{drone.name}", "%s: setpoint cannot be encoded: %s", drone.name, exc)
-            if packet is not None:
-                relayed = self._unicast(drone, packet, t, out)
-                drone.window.setpoints += 1
-                drone.gate.forwarded(t)
-                arrivals = [air.arrival for air in relayed] if self.medium is not None else [t]
-                for arrival in arrivals:
-                    ms = 1000.0 * (arrival - sp.frame_stamp_s)
-                    drone.window.frame_latency.add(ms)
-                    self.run_frame_latency.add(ms)
-        if self.config.lockstep and sp.tick is not None:
-            out.put(keys.RADIO_ACK, TickAck(tick=sp.tick, source="radio", drones=(drone.name,)))
-        return out
+            return
+        try:
+            packet = FullStateSetpoint(tuple(sp.position), tuple(sp.velocity), tuple(sp.acceleration),
+                                       _yaw_quaternion(sp.yaw), 0.0, 0.0, 0.0).encode()
+        except ValueError as exc:  # |value| beyond what an int16 mm field holds
+            self.bad += 1
+            self._warn_once(f"encode-{drone.name}", "%s: setpoint cannot be encoded: %s", drone.name, exc)
+            return
+        relayed = self._unicast(drone, packet, t, out)
+        drone.window.setpoints += 1
+        drone.gate.forwarded(t)
+        arrivals = [air.arrival for air in relayed] if self.medium is not None else [t]
+        for arrival in arrivals:
+            ms = 1000.0 * (arrival - sp.frame_stamp_s)
+            drone.window.frame_latency.add(ms)
+            self.run_frame_latency.add(ms)
 
-    def on_command(self, cmd: RadioCommand) -> Outbox:
-        """radio/cmd: the high-level command on air (broadcast for every drone), then its lockstep ack."""
-        out = Outbox()
-        t = self.clock.for_message(cmd.tick)
+    def _execute(self, cmd: RadioCommand, t: float, out: Outbox) -> None:
+        """A high-level command on air at time t: broadcast for every drone, else unicast to each named one."""
         unknown = [d for d in cmd.drones if d not in self.drones]
         if unknown:
             self.bad += 1
@@ -346,29 +478,25 @@ class RadioManager:
         except InputError as exc:
             self.bad += 1
             log.error("radio/cmd refused: %s", exc)
-            packets, duration = [], 0.0
+            return
         for packet in packets:
             if cmd.drones:
                 for drone in targets:
                     self._unicast(drone, packet, t, out)
             else:
                 self._broadcast(packet, t, out, self.config.broadcast_repeats)
-        if packets:
-            for drone in targets:
-                if cmd.action == "takeoff":
-                    drone.gate.takeoff(t, duration)
-                elif cmd.action == "go_to":
-                    drone.gate.go_to(t, duration)
-                else:
-                    drone.gate.ground()
-            log.info("%s %s at t=%.3f s", cmd.action, ", ".join(d.name for d in targets) if cmd.drones else "(all)", t)
-            if cmd.action == "emergency":
-                out.put(keys.EVENTS, Event(kind="emergency", stamp_s=t, source="radio",
-                                           message=f"emergency stop sent to {', '.join(d.name for d in targets)}",
-                                           data={"drones": [d.name for d in targets]}))
-        if self.config.lockstep and cmd.tick is not None:
-            out.put(keys.RADIO_ACK, TickAck(tick=cmd.tick, source="radio", drones=(), commands=1))
-        return out
+        for drone in targets:
+            if cmd.action == "takeoff":
+                drone.gate.takeoff(t, duration)
+            elif cmd.action == "go_to":
+                drone.gate.go_to(t, duration)
+            else:
+                drone.gate.ground()
+        log.info("%s %s at t=%.3f s", cmd.action, ", ".join(d.name for d in targets) if cmd.drones else "(all)", t)
+        if cmd.action == "emergency":
+            out.put(keys.EVENTS, Event(kind="emergency", stamp_s=t, source="radio",
+                                       message=f"emergency stop sent to {', '.join(d.name for d in targets)}",
+                                       data={"drones": [d.name for d in targets]}))
 
     def _command_packets(self, cmd: RadioCommand, targets: list[_Drone]) -> tuple[list[CrtpPacket], float]:
         """The packets of a command and the duration of its manoeuvre (s)."""
@@ -451,7 +579,7 @@ class RadioManager:
     # -- statistics ---------------------------------------------------------------------------------
     def poll(self, dropped_payloads: int = 0) -> Outbox:
         """radio/stats for every radio when stats_period_s of the clock has passed since the last ones."""
-        out = Outbox()
+        out = self._flush_overdue() if self.config.lockstep else Outbox()
         t = self.clock.now()
         if self._last_stats_t is None:
             self._last_stats_t = t

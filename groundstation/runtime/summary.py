@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from groundstation.bus.payloads import RadioStats, SimTruth
+from groundstation.bus.payloads import Event, RadioStats, SimTruth
 
 SAMPLES_KEPT = 20000  # planner-rate samples kept per drone
 
@@ -55,7 +55,8 @@ class TruthMonitor:
     """Collisions and the minimum separation over a run, from sim/truth.
 
     radii: drone -> body radius m. Separation is the 3-D centre distance between two drones that have
-    not crashed (a drone landed on the floor is far below one flying over it).
+    not crashed (a drone landed on the floor is far below one flying over it), sampled at every sim/truth
+    (once per tick); the sim's crash events, detected at its physics rate, add their contact distance.
     """
 
     def __init__(self, radii: Mapping[str, float]) -> None:
@@ -65,6 +66,18 @@ class TruthMonitor:
         self.closest_pair: tuple[str, str] | None = None
         self.first_t_s: float | None = None
         self.last_t_s: float | None = None
+
+    def add_crash(self, event: Event) -> None:
+        """A sim crash event (gs/events kind crash): the drone, and for a drone-drone crash the other one, collided.
+        The sim detects contact at its physics rate, so its distance enters the minimum separation."""
+        if event.drone in self.radii:
+            self.collided.add(event.drone)
+        other, distance = event.data.get("other"), event.data.get("distance_m")
+        if event.data.get("kind") == "drone-drone" and other in self.radii:
+            self.collided.add(other)
+            if isinstance(distance, (int, float)) and distance < self.min_separation_m:
+                self.min_separation_m = float(distance)
+                self.closest_pair = (event.drone, other)
 
     def add(self, truth: SimTruth) -> None:
         if self.first_t_s is None:

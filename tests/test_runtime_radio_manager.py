@@ -1,0 +1,318 @@
+"""The radio manager's core: setpoint and command packets, its flight rules, lockstep acks, poses, statistics.
+
+Most tests close the loop in-process: the manager's AirPackets are injected into a sim_backend World built
+from the same mission, as `gs sim` does with what it receives on sim/air/<channel>.
+"""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+import pytest
+
+from drivers.crtp import (EmergencyStop, ExternalPosePacked, FullStateSetpoint, GoTo, Land, NotifySetpointsStop,
+                          Takeoff, decode)
+from drivers.mocap_frame import MocapFrame, RigidBody
+from drivers.mock_radio import AirPacket
+from groundstation.bus import keys
+from groundstation.bus.payloads import ClockTick, Event, RadioCommand, RadioStats, Setpoint, TickAck
+from groundstation.mission import load_mission, load_mission_text
+from groundstation.radio import RadioManager, RadioManagerConfig
+from groundstation.radio.manager import Outbox, RadioClock
+from groundstation.simulation import build_world
+
+DEMO = "mission_files/demo.yaml"
+DT = 0.1
+
+
+def _setpoint(drone, tick, position, frame_stamp=None):
+    t = tick * DT
+    return Setpoint(drone=drone, cycle=tick, tick=tick, stamp_s=t, frame_id=12 * tick,
+                    frame_stamp_s=t if frame_stamp is None else frame_stamp, position=position,
+                    velocity=[0, 0, 0], acceleration=[0, 0, 0], yaw=0.0)
+
+
+def _air(outbox: Outbox) -> list[AirPacket]:
+    return [AirPacket.decode(data) for key, data in outbox.messages if key.startswith("sim/air/")]
+
+
+def _of(outbox: Outbox, key: str, payload_type):
+    return [payload_type.decode(data) for k, data in outbox.messages if k == key]
+
+
+class Loop:
+    """Manager and world in lockstep, the way gs radio and gs sim run them over the bus."""
+
+    def __init__(self, mission_path=DEMO, **config):
+        self.mission = load_mission(mission_path)
+        self.manager = RadioManager(self.mission, RadioManagerConfig(lockstep=True, **{"pose_hz": 0.0, **config}))
+        self.world = build_world(self.mission)
+        self.tick = 0
+
+    def deliver(self, outbox: Outbox) -> Outbox:
+        for packet in _air(outbox):
+            assert self.world.radio.inject(packet)
+        return outbox
+
+    def open_tick(self) -> Outbox:
+        return self.deliver(self.manager.on_tick(ClockTick(tick=self.tick, t_s=self.world.time, dt_s=DT)))
+
+    def step(self) -> None:
+        self.world.run_for(DT)
+        self.tick += 1
+
+
+def test_setpoints_are_held_back_until_the_takeoff_is_over_then_fly_the_drone():
+    loop = Loop()
+    target = [0.5, 0.3, 1.2]
+    loop.open_tick()
+    held = loop.manager.on_setpoint("cf1", _setpoint("cf1", 0, target))
+    assert _of(held, keys.RADIO_ACK, TickAck) == [TickAck(tick=0, source="radio", drones=("cf1",))] and not _air(held)
+    takeoff = loop.deliver(loop.manager.on_command(RadioCommand(action="takeoff", drones=(), stamp_s=0.0, tick=0)))
+    air = _air(takeoff)
+    assert len(air) == 3 * 6  # broadcast, repeated 3 times, one delivery per drone on the channel
+    assert {type(decode(a.raw)) for a in air} == {Takeoff} and decode(air[0].raw).height_m == 1.0
+    assert takeoff.messages[-1] == (keys.RADIO_ACK, TickAck(tick=0, source="radio", drones=(), commands=1).encode())
+    forwarded_at = None
+    while loop.tick < 45:
+        loop.step()
+        loop.open_tick()
+        out = loop.deliver(loop.manager.on_setpoint("cf1", _setpoint("cf1", loop.tick, target)))
+        if _air(out) and forwarded_at is None:
+            forwarded_at = loop.tick
+            (packet,) = _air(out)
+            assert out.messages[-1][0] == keys.RADIO_ACK  # the ack follows the air packet it covers
+            sp = decode(packet.raw)
+            assert isinstance(sp, FullStateSetpoint) and sp.position == pytest.approx(target, abs=1e-3)
+            assert loop.tick * DT + 0.001 < packet.arrival < loop.tick * DT + 0.006  # air time + 2 ms +- jitter
+    assert forwarded_at == 20  # takeoff duration 2.0 s at 10 Hz
+    assert loop.world.crazyflies["cf1"].position == pytest.approx(target, abs=0.02)
+    assert loop.world.crazyflies["cf1"].status == "streaming"
+    assert loop.world.crazyflies["cf2"].status == "hovering"  # took off, streams nothing
+
+
+def test_land_takes_over_from_streaming_and_grounds_the_drone():
+    loop = Loop()
+    loop.open_tick()
+    loop.deliver(loop.manager.on_command(RadioCommand(action="takeoff", drones=("cf2",), stamp_s=0.0, tick=0,
+                                                      duration_s=1.0)))
+    for _ in range(15):
+        loop.step()
+        loop.open_tick()
+        loop.deliver(loop.manager.on_setpoint("cf2", _setpoint("cf2", loop.tick, [0.6, 1.0, 1.0])))
+    land = loop.deliver(loop.manager.on_command(RadioCommand(action="land", drones=("cf2",), stamp_s=1.5,
+                                                             tick=loop.tick)))
+    assert [type(decode(a.raw)) for a in _air(land)] == [NotifySetpointsStop, Land]  # unicast, release first
+    for _ in range(35):
+        loop.step()
+        loop.open_tick()
+        out = loop.manager.on_setpoint("cf2", _setpoint("cf2", loop.tick, [0.6, 1.0, 1.0]))
+        assert not _air(out) and _of(out, keys.RADIO_ACK, TickAck)  # held back, still answered
+    cf2 = loop.world.crazyflies["cf2"]
+    assert cf2.position[2] == pytest.approx(0.0, abs=1e-6) and cf2.status == "idle"
+
+
+def test_emergency_sends_both_wire_forms_and_an_event():
+    loop = Loop()
+    loop.open_tick()
+    out = loop.manager.on_command(RadioCommand(action="emergency", drones=("cf3",), stamp_s=0.0))
+    assert [decode(a.raw) for a in _air(out)] == [EmergencyStop("supervisor"), EmergencyStop("localization")]
+    (event,) = _of(out, keys.EVENTS, Event)
+    assert event.kind == "emergency" and event.data == {"drones": ["cf3"]}
+    assert not _of(out, keys.RADIO_ACK, TickAck)  # an untagged command is not part of a tick
+
+
+def test_go_to_flies_a_named_drone_and_refuses_a_goal_for_everyone():
+    loop = Loop()
+    loop.open_tick()
+    loop.deliver(loop.manager.on_command(RadioCommand(action="takeoff", drones=("cf4",), stamp_s=0, duration_s=1.0)))
+    loop.step()
+    loop.manager.on_frame(MocapFrame(0, 0.1, (RigidBody("cf4", (-1.2, 0.0, 0.3), (0.0, 0.0, 0.0, 1.0)),)))
+    out = loop.deliver(loop.manager.on_command(RadioCommand(action="go_to", drones=("cf4",), stamp_s=0.1,
+                                                            position=[-1.2, 1.0, 0.3])))
+    notify, goto = (decode(a.raw) for a in _air(out))
+    assert isinstance(notify, NotifySetpointsStop) and isinstance(goto, GoTo)
+    assert goto.duration_s == pytest.approx(2.0)  # 1 m at GO_TO_SPEED 0.5 m/s
+    loop.open_tick()
+    refused = loop.manager.on_command(RadioCommand(action="go_to", drones=(), stamp_s=0.1, position=[0, 0, 1], tick=1))
+    assert not _air(refused) and _of(refused, keys.RADIO_ACK, TickAck)[0].commands == 1 and loop.manager.bad == 1
+
+
+def test_a_lockstep_tick_goes_on_air_in_mission_order_once_every_expected_drone_answered():
+    loop = Loop(require_takeoff=False)
+    for d in ("cf1", "cf2", "cf3"):
+        loop.manager.on_token(d, True)
+    early = loop.manager.on_setpoint("cf2", _setpoint("cf2", 0, [0.6, 1.0, 1.0]))  # before the sim opened tick 0
+    assert not early
+    assert not loop.open_tick().messages  # opened, but cf1 and cf3 have not answered
+    assert not loop.manager.on_setpoint("cf3", _setpoint("cf3", 0, [-0.6, 1.0, 1.0]))
+    loop.manager.on_token("cf4", True)  # appears while tick 0 is open: waited for from tick 1
+    out = loop.manager.on_setpoint("cf1", _setpoint("cf1", 0, [1.2, 0.0, 1.0]))
+    assert [decode(a.raw).position[0] for a in _air(out)] == pytest.approx([1.2, 0.6, -0.6], abs=1e-3)  # cf1, cf2, cf3
+    assert [a.arrival for a in _air(out)] == sorted(a.arrival for a in _air(out))
+    assert _of(out, keys.RADIO_ACK, TickAck) == [TickAck(tick=0, source="radio", drones=("cf1", "cf2", "cf3"))]
+    assert out.messages[-1][0] == keys.RADIO_ACK
+    late = loop.manager.on_setpoint("cf4", _setpoint("cf4", 0, [-1.2, 0.0, 1.0]))  # after its tick went out: at once
+    assert len(_air(late)) == 1 and _of(late, keys.RADIO_ACK, TickAck)[0].drones == ("cf4",)
+    loop.step()
+    loop.open_tick()
+    for d in ("cf1", "cf2", "cf3"):
+        assert not loop.manager.on_setpoint(d, _setpoint(d, 1, [0, 0, 1]))  # cf4 is expected now
+    out = loop.manager.on_token("cf4", False)  # its worker died: no more waiting
+    assert _of(out, keys.RADIO_ACK, TickAck)[0].drones == ("cf1", "cf2", "cf3")
+
+
+def test_a_tick_waits_for_the_sequencer_and_puts_its_commands_first():
+    loop = Loop(require_takeoff=False)
+    loop.manager.on_sequencer(True)
+    loop.manager.on_token("cf1", True)
+    loop.open_tick()
+    assert not loop.manager.on_setpoint("cf1", _setpoint("cf1", 0, [1.2, 0.0, 1.0]))
+    assert not loop.manager.on_sequencer_ack(TickAck(tick=0, source="sequencer", drones=(), commands=1))
+    out = loop.manager.on_command(RadioCommand(action="land", drones=("cf2",), stamp_s=0.0, tick=0))
+    kinds = [type(decode(a.raw)) for a in _air(out)]
+    assert kinds == [NotifySetpointsStop, Land, FullStateSetpoint]  # the tick's command, then its setpoints
+    assert _of(out, keys.RADIO_ACK, TickAck) == [TickAck(tick=0, source="radio", drones=("cf1",), commands=1)]
+    loop.step()
+    loop.open_tick()
+    assert not loop.manager.on_setpoint("cf1", _setpoint("cf1", 1, [1.2, 0.0, 1.0]))
+    assert _of(loop.manager.on_sequencer(False), keys.RADIO_ACK, TickAck)  # the sequencer is gone: no more waiting
+
+
+def test_a_tick_missing_a_drone_goes_out_after_tick_wait_s_of_wall_time():
+    mission = load_mission(DEMO)
+    wall = [0.0]
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=True, pose_hz=0.0, tick_wait_s=5.0,
+                                                       require_takeoff=False), wall=lambda: wall[0])
+    manager.on_token("cf1", True)
+    manager.on_token("cf2", True)
+    manager.on_tick(ClockTick(tick=0, t_s=0.0, dt_s=DT))
+    manager.on_setpoint("cf1", _setpoint("cf1", 0, [1.2, 0, 1]))
+    wall[0] = 4.9
+    assert not manager.poll().messages
+    wall[0] = 5.0
+    out = manager.poll()
+    assert _of(out, keys.RADIO_ACK, TickAck) == [TickAck(tick=0, source="radio", drones=("cf1",))]
+
+
+def test_wrong_or_unencodable_setpoints_are_counted():
+    loop = Loop(require_takeoff=False)
+    loop.open_tick()
+    impostor = loop.manager.on_setpoint("cf1", _setpoint("cf2", 0, [0, 0, 1]))
+    assert not impostor.messages  # not the key's drone: not trusted, not acknowledged
+    stranger = loop.manager.on_setpoint("cf9", _setpoint("cf9", 0, [0, 0, 1]))
+    assert not stranger.messages
+    far = loop.manager.on_setpoint("cf1", _setpoint("cf1", 0, [40.0, 0, 1]))  # beyond int16 millimetres
+    assert not _air(far) and _of(far, keys.RADIO_ACK, TickAck)
+    assert loop.manager.bad == 3
+
+
+def test_latency_and_link_statistics():
+    loop = Loop(require_takeoff=False, stats_period_s=0.5)
+    assert not loop.manager.poll()
+    for _ in range(6):
+        loop.open_tick()
+        t = loop.world.time
+        loop.deliver(loop.manager.on_setpoint("cf1", _setpoint("cf1", loop.tick, [1.2, 0, 0.5], frame_stamp=t - 0.010)))
+        loop.step()
+    (stats,) = _of(loop.manager.poll(dropped_payloads=4), keys.RADIO_STATS, RadioStats)
+    assert stats.radio == "radio://0/80/2M" and stats.window_s == pytest.approx(0.5) and stats.dropped_payloads == 4
+    cf1 = next(link for link in stats.links if link.drone == "cf1")
+    assert (cf1.sent, cf1.acked, cf1.ack_rate, cf1.setpoints) == (6, 6, 1.0, 6)
+    assert 1.0 < cf1.latency_ms_mean < 5.0  # 1 ms air time + 2 ms latency +- jitter
+    assert cf1.frame_latency_ms_p50 == pytest.approx(cf1.latency_ms_mean + 10.0, abs=1.0)
+    assert stats.run_frame_latency_ms_p50 == pytest.approx(cf1.frame_latency_ms_p50)
+    assert stats.packets_per_s == pytest.approx(6 / 0.5) and stats.budget_used == pytest.approx(12 / 1000)
+    idle = next(link for link in stats.links if link.drone == "cf2")
+    assert idle.sent == 0 and idle.ack_rate is None and idle.frame_latency_ms_p50 is None
+
+
+def test_poses_go_out_packed_on_the_broadcast_address_at_each_tick():
+    loop = Loop(pose_hz=25.0)
+    bodies = tuple(RigidBody(name, tuple(cf.position), (0.0, 0.0, 0.0, 1.0)) for name, cf in loop.world.crazyflies.items())
+    assert not loop.manager.on_frame(MocapFrame(0, 0.0, bodies))  # lockstep: poses travel with the tick
+    air = _air(loop.open_tick())
+    packets = [decode(a.raw) for a in air]
+    assert all(isinstance(p, ExternalPosePacked) and len(p.poses) == 2 for p in packets)
+    assert len(air) == 3 * 6  # 3 packets of 2 poses, each heard by the 6 drones
+    loop.step()
+    cf5 = loop.world.crazyflies["cf5"]
+    assert cf5.estimate is not None and cf5.estimate.position == pytest.approx(cf5.position, abs=1e-3)
+    assert len(cf5.peers) == 5
+
+
+def test_a_drone_whose_setpoints_stop_raises_one_watchdog_warning():
+    loop = Loop(require_takeoff=False)
+    loop.open_tick()
+    loop.manager.on_setpoint("cf6", _setpoint("cf6", 0, [0.6, -1.0, 1.0]))
+    events = []
+    for _ in range(10):
+        loop.step()
+        events += _of(loop.open_tick(), keys.EVENTS, Event)
+    assert [(e.kind, e.drone, e.stamp_s) for e in events] == [("watchdog", "cf6", pytest.approx(0.5))]
+
+
+def test_realtime_clock_follows_the_newest_sim_time_and_never_runs_backwards():
+    wall = [100.0]
+    clock = RadioClock(lockstep=False, tick_dt_s=DT, wall=lambda: wall[0])
+    assert clock.now() == 0.0  # nothing heard yet
+    clock.on_frame(2.0)
+    wall[0] += 0.05
+    assert clock.now() == pytest.approx(2.05)
+    clock.on_frame(1.9)  # an older frame arriving late changes nothing
+    assert clock.now() == pytest.approx(2.05)
+    wall[0] += 0.05
+    clock.on_frame(2.02)  # the sim fell behind wall time: hold (never answer less than 2.05) until it catches up
+    assert clock.now() == pytest.approx(2.05)
+    wall[0] += 0.2
+    assert clock.now() == pytest.approx(2.22)
+    locked = RadioClock(lockstep=True, tick_dt_s=DT)
+    locked.on_tick(ClockTick(tick=7, t_s=0.7, dt_s=DT))
+    assert locked.now() == 0.7 and locked.tick_time(7) == 0.7 and locked.tick_time(9) == pytest.approx(0.9)
+
+
+def _free_udp_base(count: int) -> int:
+    """A base port with `count` free UDP ports after it (checked now)."""
+    for base in range(23000, 40000, 97):
+        socks = []
+        try:
+            for i in range(count):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                socks.append(s)
+                s.bind(("127.0.0.1", base + i))
+            return base
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    raise RuntimeError("no free UDP ports")
+
+
+def test_cflib_driver_flies_the_sim_over_udp():
+    pytest.importorskip("cflib")
+    from sim_backend.realtime import RealTimeLoop
+    from sim_backend.udp_link import CrtpUdpServer
+
+    base = _free_udp_base(6)
+    text = open(DEMO).read().replace("radio: {driver: mock}", f"radio: {{driver: cflib}}\n  udp_base_port: {base}")
+    mission = load_mission_text(text, "demo-cflib.yaml")
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=False))
+    world = build_world(mission, mock_radio=False)
+    server = CrtpUdpServer(base_port=base)
+    try:
+        for cf in world.crazyflies.values():
+            server.add(cf)
+        server.start()
+        assert [d.uri for d in manager.drones.values()] == [f"udp://127.0.0.1:{base + i}" for i in range(6)]
+        with RealTimeLoop(world) as rt:
+            manager.on_command(RadioCommand(action="takeoff", drones=(), stamp_s=0.0, height=0.5, duration_s=0.5))
+            assert rt.wait_until(lambda w: all(cf.position[2] > 0.45 for cf in w.crazyflies.values()), timeout=10.0)
+        (stats,) = manager.stats(1.0, 1.0, 0)
+        assert stats.radio == "udp://127.0.0.1" and stats.budget_used == 0.0
+        assert all(link.sent == 1 and link.acked is None and link.latency_ms_mean is None for link in stats.links)
+    finally:
+        manager.close()
+        server.close()
+    assert np.isfinite([cf.position for cf in world.crazyflies.values()]).all()

@@ -1,0 +1,124 @@
+"""The sim's pure parts: the lockstep barrier's rule, and the World a mission builds."""
+
+from __future__ import annotations
+
+import pytest
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import TickAck
+from groundstation.mission import load_mission
+from groundstation.simulation import TickBarrier, build_world, mocap_config, tick_steps
+from groundstation.tracking import RoomCatalog
+
+RADIO, SEQUENCER = keys.process_alive("radio"), keys.process_alive("sequencer")
+
+
+def _radio(tick, *drones, commands=0):
+    return TickAck(tick=tick, source="radio", drones=drones, commands=commands)
+
+
+def _sequencer(tick, commands=0):
+    return TickAck(tick=tick, source="sequencer", drones=(), commands=commands)
+
+
+def _barrier(*tokens):
+    barrier = TickBarrier()
+    for key in (RADIO, *tokens):
+        barrier.token(key, True)
+    return barrier
+
+
+def test_a_tick_waits_for_every_live_drone_and_the_sequencer():
+    barrier = _barrier(SEQUENCER, keys.alive("cf1"), keys.alive("cf2"))
+    barrier.open(0)
+    assert not barrier.complete and barrier.missing().drones == ("cf1", "cf2") and barrier.missing().sequencer
+    barrier.ack(_radio(0, "cf1"))
+    barrier.ack(_sequencer(0))
+    assert barrier.missing().drones == ("cf2",) and not barrier.missing().sequencer
+    barrier.ack(_radio(1, "cf2"))  # another tick's answer counts for nothing
+    assert not barrier.complete and barrier.stale_acks == 1
+    barrier.ack(_radio(0, "cf2"))
+    assert barrier.complete
+    barrier.open(1)  # the next tick starts from nothing
+    assert barrier.missing().drones == ("cf1", "cf2")
+
+
+def test_a_vanished_token_is_not_waited_for_and_a_new_one_only_from_the_next_tick():
+    barrier = _barrier(keys.alive("cf1"), keys.alive("cf2"))
+    barrier.open(5)
+    barrier.token(keys.alive("cf2"), False)
+    barrier.token(keys.alive("cf3"), True)  # appears while tick 5 is open: it may have missed sim/clock 5
+    assert barrier.missing().drones == ("cf1",)
+    barrier.ack(_radio(5, "cf1"))
+    assert barrier.complete
+    barrier.open(6)
+    assert barrier.missing().drones == ("cf1", "cf3")
+
+
+def test_without_the_radio_manager_nobody_acknowledges_drones():
+    barrier = TickBarrier()
+    barrier.token(keys.alive("cf1"), True)
+    barrier.open(0)
+    assert barrier.complete and barrier.expected_drones() == frozenset()
+
+
+def test_the_sequencer_radio_commands_must_be_on_air_before_the_tick_is_done():
+    barrier = _barrier(SEQUENCER)
+    barrier.open(0)
+    barrier.ack(_sequencer(0, commands=2))
+    assert barrier.missing().commands == 2
+    barrier.ack(_radio(0, commands=1))
+    assert barrier.missing().commands == 1 and not barrier.complete
+    barrier.ack(_radio(0, commands=1))
+    assert barrier.complete
+    assert "nothing" == barrier.missing().describe()
+
+
+def test_missing_reads_as_a_sentence():
+    barrier = _barrier(SEQUENCER, keys.alive("cf3"))
+    barrier.open(2)
+    assert barrier.missing().describe() == "radio acks for cf3; the sequencer's ack"
+
+
+def test_unrelated_liveliness_keys_are_ignored():
+    barrier = _barrier()
+    barrier.token("gs/workers/w1", True)
+    barrier.open(0)
+    assert barrier.complete
+
+
+def test_demo_world_has_every_drone_where_the_mission_puts_it():
+    mission = load_mission("mission_files/demo.yaml")
+    world = build_world(mission)
+    assert list(world.crazyflies) == list(mission.drone_names)
+    cf2 = world.crazyflies["cf2"]
+    assert cf2.position == pytest.approx(list(mission.robots["cf2"].initial_position))
+    assert cf2.radio.address == 0xE7E7E7E702 and world.radio is not None
+    assert world.config.physics_hz == 480 and tick_steps(mission) == 48
+    assert mocap_config(mission, seed=3).position_noise_std == 0.001 and mocap_config(mission).rate_hz == 120
+
+
+def test_gate_world_names_its_obstacles_as_the_tracker_does():
+    mission = load_mission("mission_files/gate.yaml")
+    world = build_world(mission, mock_radio=False)
+    catalog = RoomCatalog.from_mission(mission)
+    assert set(world.obstacles) == {o.name for o in catalog.obstacles}
+    moving = [b.name for b in world.rigid_bodies() if b.name not in world.crazyflies]
+    assert moving == ["entry", "exit"] and world.radio is None
+    entry = world.obstacles["entry"]
+    assert entry.peak_speed == pytest.approx(0.8) and entry.direction == (0.0, 1.0)
+
+
+def test_gs_sim_refuses_a_mission_without_a_sim_and_bad_process_names(tmp_path):
+    from groundstation.errors import InputError
+    from groundstation.processes.common import BusOptions
+    from groundstation.processes.sim import SimOptions, run
+
+    text = open("mission_files/demo.yaml").read().replace("sim: true", "sim: false").replace("source: sim",
+                                                                                              "source: external")
+    hardware = tmp_path / "hardware.yaml"
+    hardware.write_text(text)
+    with pytest.raises(InputError, match="drivers.sim: this mission flies real drones"):
+        run(SimOptions(str(hardware), BusOptions()))
+    with pytest.raises(InputError, match="--wait-for: process 'no such' cannot be a key chunk"):
+        run(SimOptions("mission_files/demo.yaml", BusOptions(), wait_for=("radio", "no such")))

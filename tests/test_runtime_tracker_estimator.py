@@ -1,0 +1,172 @@
+"""The tracker's pure core: the drone Kalman filter on synthetic mocap, loss after 0.25 s, obstacle tracks, groups."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from drivers.mocap_frame import MocapFrame, RigidBody
+from groundstation.bus import keys
+from groundstation.errors import InputError
+from groundstation.mission import load_mission
+from groundstation.tracking import DroneEstimator, EstimatorConfig, RoomCatalog, Tracker, TrackingConfig
+
+RATE = 120.0
+NOISE = 0.001
+MISSIONS = "mission_files"
+
+
+def _fixes(v, p0, frames, seed=0):
+    rng = np.random.default_rng(seed)
+    t = np.arange(frames) / RATE
+    truth = np.asarray(p0) + t[:, None] * np.asarray(v)
+    return t, truth, truth + rng.normal(0.0, NOISE, truth.shape)
+
+
+def test_constant_velocity_estimate_has_the_right_velocity_and_a_consistent_covariance():
+    v = np.array([0.6, -0.4, 0.15])
+    errors, sigmas = [], []
+    for seed in range(5):
+        t, truth, z = _fixes(v, (0.3, -1.0, 0.5), 360, seed)
+        est = DroneEstimator("cf1", (0.0, 0.0, 0.0), EstimatorConfig(measurement_std=NOISE))
+        for ti, zi in zip(t, z):
+            est.step(ti, zi)
+        errors.append(np.concatenate([est.position - truth[-1], est.velocity - v]))
+        sigmas.append(np.sqrt(np.diag(est.covariance)))
+        assert not est.lost and est.fixes == 360
+        assert np.allclose(est.covariance, est.covariance.T)
+        assert np.all(np.linalg.eigvalsh(est.covariance) > 0)
+    errors, sigmas = np.abs(np.array(errors)), np.array(sigmas)
+    assert np.all(errors[:, 3:] < 0.1), errors              # m/s, from 1 mm noise at 120 Hz over 3 s
+    assert np.all(errors[:, :3] < 3 * NOISE), errors
+    assert np.all(sigmas[:, :3] < NOISE) and np.all(sigmas[:, 3:] < 0.1)  # it has converged below the raw noise
+    assert np.all(errors < 4 * sigmas)                        # and its covariance does not claim too much
+    assert np.mean(errors < 2 * sigmas) > 0.8
+
+
+def test_a_drone_without_poses_is_lost_after_0_25_s_of_mocap_time_and_predicted_on():
+    v = np.array([0.5, 0.0, 0.0])
+    t, _, z = _fixes(v, (0.0, 0.0, 1.0), 240)
+    est = DroneEstimator("cf1", (0.0, 0.0, 1.0))
+    lost_at, var_before = None, None
+    for k, (ti, zi) in enumerate(zip(t, z)):
+        seen = k < 120  # poses stop after t = 119/120 s
+        est.step(ti, zi if seen else None)
+        if k == 119:
+            var_before = est.covariance[0, 0]
+        if est.lost and lost_at is None:
+            lost_at = ti
+    assert lost_at == pytest.approx(119 / RATE + 0.25)  # the first frame 0.25 s after the last pose
+    assert est.covariance[0, 0] > 50 * var_before      # predicted on: the uncertainty grows
+    assert est.position[0] == pytest.approx(0.5 * t[-1], abs=0.05)  # ... along its last velocity
+    est.step(t[-1] + 1 / RATE, z[-1])
+    assert not est.lost
+
+
+def test_estimator_settings_are_checked():
+    with pytest.raises(InputError, match="tracker.loss_timeout_s: expected a positive number"):
+        EstimatorConfig(loss_timeout_s=0)
+
+
+def _frame(k, bodies):
+    return MocapFrame(k, k / RATE, tuple(RigidBody(n, None if p is None else tuple(p), None if p is None
+                                                   else (0.0, 0.0, 0.0, 1.0)) for n, p in bodies.items()))
+
+
+def _demo_tracker(**config):
+    mission = load_mission(f"{MISSIONS}/demo.yaml")
+    return mission, Tracker(RoomCatalog.from_mission(mission), TrackingConfig(**config))
+
+
+def test_states_every_frame_and_loss_events_once():
+    mission, tracker = _demo_tracker()
+    start = {d.name: d.initial_position for d in mission.drones}
+    outs = []
+    for k in range(60):
+        bodies = dict(start)
+        if k >= 10:
+            bodies["cf3"] = None  # occluded from frame 10 on
+        outs.append(tracker.on_frame(_frame(k, bodies)))
+    assert all(len(o.states) == 6 for o in outs)                       # state_hz None: every frame
+    assert [o.states[0].stamp_s for o in outs[:3]] == [0.0, 1 / RATE, 2 / RATE]
+    lost = [(k, e) for k, o in enumerate(outs) for e in o.events]
+    assert [(k, e.kind, e.drone) for k, e in lost] == [(39, "tracking_lost", "cf3")]  # 9/120 + 0.25 s = frame 39
+    cf3 = [s for s in outs[59].states if s.drone == "cf3"][0]
+    assert cf3.lost and cf3.frame_id == 59 and cf3.stamp_s == pytest.approx(59 / RATE)  # predicted to the frame
+    back = tracker.on_frame(_frame(60, start))
+    assert [(e.kind, e.drone) for e in back.events] == [("tracking_regained", "cf3")]
+
+
+def test_lockstep_publishes_once_per_tick_at_the_frame_of_t_k_even_when_the_tick_comes_first():
+    mission, tracker = _demo_tracker(state_hz=0.0)
+    start = {d.name: d.initial_position for d in mission.drones}
+    assert not tracker.on_frame(_frame(0, start)).states  # ticks only
+    out = tracker.on_tick(0.0)
+    assert len(out.states) == 6 and {s.stamp_s for s in out.states} == {0.0}
+    assert set(out.tracks) == {keys.OBSTACLE_TRACKS, keys.group_obstacle_tracks("default")}
+    for k in range(1, 12):
+        assert not tracker.on_frame(_frame(k, start))
+    assert not tracker.on_tick(0.1).states  # frame 12 (t = 0.1 s) has not arrived yet
+    out = tracker.on_frame(_frame(12, start))
+    assert len(out.states) == 6 and {s.frame_id for s in out.states} == {12}
+    assert not tracker.on_tick(0.1).states  # already published for this frame: not twice
+
+
+def test_decimated_states():
+    mission, tracker = _demo_tracker(state_hz=30.0)
+    start = {d.name: d.initial_position for d in mission.drones}
+    published = [k for k in range(24) if tracker.on_frame(_frame(k, start)).states]
+    assert published == [0, 4, 8, 12, 16, 20]
+
+
+def test_obstacles_come_from_moving_bodies_and_the_static_map():
+    mission = load_mission(f"{MISSIONS}/gate.yaml")
+    tracker = Tracker(RoomCatalog.from_mission(mission))
+    drones = {d.name: d.initial_position for d in mission.drones}
+    for k in range(240):  # "entry" moves along y at 0.5 m/s; "exit" is never seen
+        out = tracker.on_frame(_frame(k, {**drones, "entry": (-2.0, -1.0 + 0.5 * k / RATE, 1.0)}))
+    tracks = {t.id: t for t in out.tracks[keys.OBSTACLE_TRACKS].tracks}
+    assert set(tracks) == {"gate-north", "gate-north-outer", "gate-south", "gate-south-outer", "entry"}
+    entry = tracks["entry"]
+    assert entry.radius == 0.2 and entry.position == pytest.approx([-2.0, -1.0 + 0.5 * 239 / RATE], abs=0.01)
+    assert entry.velocity == pytest.approx([0.0, 0.5], abs=0.05)
+    assert tracks["gate-north"].position.tolist() == [0.0, 2.75] and tracks["gate-north"].radius == 0.25
+    assert not tracks["gate-north"].velocity.any()
+    later = tracker.on_frame(_frame(240 + 2 * 120, drones))  # unseen for 2 s: the track is dropped
+    assert "entry" not in {t.id for t in later.tracks[keys.OBSTACLE_TRACKS].tracks}
+
+
+def test_each_group_sees_the_airborne_drones_of_the_other_group_as_obstacles():
+    mission = load_mission(f"{MISSIONS}/crossing.yaml")
+    tracker = Tracker(RoomCatalog.from_mission(mission))
+    bodies = {d.name: (d.initial_position[0], d.initial_position[1], 1.0) for d in mission.drones}
+    bodies["cf12"] = mission.robots["cf12"].initial_position  # still on the floor: no obstacle to anybody
+    for k in range(30):
+        out = tracker.on_frame(_frame(k, bodies))
+    red = {t.id: t for t in out.tracks[keys.group_obstacle_tracks("red")].tracks}
+    blue = {t.id: t for t in out.tracks[keys.group_obstacle_tracks("blue")].tracks}
+    assert set(red) == {"cf7", "cf8", "cf9", "cf10", "cf11"}
+    assert set(blue) == {"cf1", "cf2", "cf3", "cf4", "cf5", "cf6"}
+    assert not out.tracks[keys.OBSTACLE_TRACKS].tracks
+    cf7 = red["cf7"]
+    assert cf7.position == pytest.approx([2.1, 1.8], abs=0.005) and cf7.radius == 0.2
+    assert cf7.covariance.shape == (4, 4) and cf7.covariance[0, 0] < 1e-5
+
+
+def test_two_bodies_with_one_name_are_refused():
+    text = open(f"{MISSIONS}/gate.yaml").read().replace("name: entry", "name: cf1")
+    from groundstation.mission import load_mission_text
+    with pytest.raises(InputError, match=r"obstacles.dynamic\[0\].name: 'cf1' is already the name of robots.cf1"):
+        RoomCatalog.from_mission(load_mission_text(text, "gate.yaml"))
+
+
+def test_gs_tracker_cli_refuses_ticks_only_in_realtime_with_exit_code_2():
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    gs = Path(sys.executable).with_name("gs")
+    out = subprocess.run([str(gs), "tracker", f"{MISSIONS}/demo.yaml", "--realtime", "--state-hz", "0"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2, out.stderr
+    assert "--state-hz: 0 publishes only at lockstep ticks" in out.stderr and "Traceback" not in out.stderr
