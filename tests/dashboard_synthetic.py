@@ -28,6 +28,25 @@ from groundstation.mission import load_mission
 from groundstation.mission.schema import Mission
 from groundstation.patterns import inside_lattice
 
+# A small mission for the tests: 4 drones, two phases, a static obstacle (written to a file where a path is needed).
+TEST_MISSION_YAML = """\
+name: dashtest
+arena: {size: [4.0, 4.0], ceiling: 2.0}
+clock: {mode: lockstep, planner_hz: 10}
+area_per_agent: 0.5
+takeoff: {height: 1.0, duration_s: 1.0}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [1.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [0.0, 1.0, 0.0]}
+  cf3: {uri: radio://0/80/2M/E7E7E7E703, initial_position: [-1.0, 0.0, 0.0]}
+  cf4: {uri: radio://0/80/2M/E7E7E7E704, initial_position: [0.0, -1.0, 0.0]}
+obstacles:
+  static: [{centre: [1.5, 1.5], radius: 0.2, name: pillar}]
+phases:
+  - {name: circle, pattern: circle, trigger: {type: timeout, after_s: 1.0}}
+  - {name: square, pattern: square, trigger: {type: timeout, after_s: 1.0}}
+"""
+
 GAIN = 0.12          # fraction of the way to its target a drone covers per tick
 CLIMB_S = 1.0        # takeoff duration
 OBSTACLE_RADIUS = 0.25

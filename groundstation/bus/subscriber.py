@@ -118,10 +118,18 @@ class Subscription(Generic[P]):
 
 
 def subscribe(session: zenoh.Session, key_expr: str, payload_type: type[P], on_payload: Callable[[str, P], None], *,
-              logger: logging.Logger = log) -> Subscription[P]:
-    """Declare a subscriber on `key_expr` whose samples reach on_payload(key, payload) decoded, or are dropped."""
+              logger: logging.Logger = log, direct: bool = False) -> Subscription[P]:
+    """Declare a subscriber on `key_expr` whose samples reach on_payload(key, payload) decoded, or are dropped.
+
+    zenoh-python runs each subscriber's callback in a Python thread of its own, so two
+    subscribers of one process may see a peer's messages in another order than it sent
+    them. direct=True runs on_payload on zenoh's network thread instead, in arrival order
+    across every direct subscriber (what the lockstep ack-after-air rule needs); keep
+    such a handler short and never let it block.
+    """
     decoder = DecodingSubscriber(payload_type, on_payload, logger=logger)
-    return Subscription(session.declare_subscriber(key_expr, decoder), decoder)
+    handler = zenoh.handlers.Callback(decoder, indirect=False) if direct else decoder
+    return Subscription(session.declare_subscriber(key_expr, handler), decoder)
 
 
 class LivelinessWatcher:

@@ -10,7 +10,7 @@ from typing import Optional
 
 import typer
 
-from groundstation.dashboard.viewer import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, VIEWER_SCHEMES, serve_web, web_viewer_url
+from groundstation.dashboard.urls import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, VIEWER_SCHEMES, web_viewer_url
 from groundstation.errors import InputError
 
 app = typer.Typer(help="Live rerun dashboard of a mission (it only subscribes: attach and detach at will).",
@@ -69,6 +69,8 @@ def serve(
     web_port: int = typer.Option(DEFAULT_WEB_PORT, "--web-port"),
 ) -> None:
     """Serve recordings with rerun's web viewer on 127.0.0.1 (for a machine without a display: ssh -L)."""
+    from groundstation.dashboard.viewer import serve_web
+
     for path in recordings:
         if not path.is_file():
             raise InputError(f"no such recording: {path}", where="RECORDINGS")

@@ -4,16 +4,26 @@
     from groundstation.dashboard import log_batch_trial                         # a batch-sim trial -> .rrd
     from groundstation.dashboard import read_rrd                                # a recording, read back
     from groundstation.dashboard import screenshot_recording                    # an .rrd -> PNG (web viewer + Chromium)
+
+Names load on first use (PEP 562), so that importing a light submodule (urls) or the `gs` CLI does
+not pull in rerun and torch.
 """
 
-from groundstation.dashboard.app import BusOptions, Dashboard, fetch_mission, run_dashboard
-from groundstation.dashboard.batch import log_batch_trial
-from groundstation.dashboard.blueprint import build_blueprint
-from groundstation.dashboard.recorder import Recorder
-from groundstation.dashboard.rrd import RrdContents, read_rrd
-from groundstation.dashboard.screenshot import screenshot_recording
+from __future__ import annotations
 
-__all__ = [
-    "BusOptions", "Dashboard", "Recorder", "RrdContents", "build_blueprint", "fetch_mission", "log_batch_trial",
-    "read_rrd", "run_dashboard", "screenshot_recording",
-]
+import importlib
+from typing import Any
+
+_EXPORTS = {
+    "BusOptions": "app", "Dashboard": "app", "fetch_mission": "app", "run_dashboard": "app",
+    "log_batch_trial": "batch", "build_blueprint": "blueprint", "Recorder": "recorder",
+    "RrdContents": "rrd", "read_rrd": "rrd", "screenshot_recording": "screenshot",
+}
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'groundstation.dashboard' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"groundstation.dashboard.{module}"), name)

@@ -31,7 +31,8 @@ from groundstation.bus.session import close_quietly, open_session
 from groundstation.dashboard.blueprint import build_blueprint
 from groundstation.dashboard.recorder import Recorder
 from groundstation.dashboard.settings import DrawSettings
-from groundstation.dashboard.viewer import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, Outputs, open_outputs
+from groundstation.dashboard.urls import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT
+from groundstation.dashboard.viewer import Outputs, open_outputs
 from groundstation.errors import InputError
 from groundstation.mission import load_mission, load_mission_text
 from groundstation.mission.schema import Mission

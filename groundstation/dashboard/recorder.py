@@ -15,8 +15,11 @@ Every entity is logged on the "sim_time" timeline at the stamp its payload carri
 clock: sim time in lockstep), so a recording of a lockstep run does not depend on machine load;
 rerun adds log_time (wall clock) by itself. The derived drawings and metrics (pattern outline of a
 moving pattern, unoccupied cells, neighbour links, obstacle predictions, coverage, uniformity,
-pattern score, min separation, agents alive) are refreshed once per frame of `refresh_s`
-mission time, when the first state of a later frame arrives, from the states of the frame before.
+pattern score, min separation, agents alive) are drawn once per frame: frame k holds the states
+stamped in [k, k+1) x refresh_s, and is drawn at the newest stamp in it, from each drone's state at
+that stamp, once every drone's states have moved past it (or states two frames later arrive, so
+that a drone gone silent holds nothing up). zenoh keeps the order of one key's samples but not
+across keys (different drones), so the frame is taken from stamps, not from arrival order.
 """
 
 from __future__ import annotations
@@ -96,8 +99,10 @@ class Recorder:
         self._stopping = threading.Event()
         self._progress = threading.Condition()
         self._styled: set[str] = set()
-        self._frame_due: float | None = None      # mission time at which the current frame ends
-        self._frame_stamp: float | None = None    # stamp of the newest state of the current frame
+        self._frame_s: float | None = None        # frame length, fixed by the first state
+        self._next_frame: int | None = None       # the oldest frame not drawn yet
+        self._frame_stamps: dict[int, float] = {}  # pending frame -> newest state stamp in it
+        self._newest_state = -float("inf")
         self._tracks_drawn: ObstacleTracks | None = None
         self._reported_drops = 0
         self._last_drop_report = -float("inf")
@@ -140,8 +145,11 @@ class Recorder:
         self.rec.log(scene.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         if self.mission is not None:
             self._log_static_world()
-        else:
-            self._try_fetch_mission()
+        elif self.fetch_mission is not None:
+            # a first try; it does not hold back the retry when the sequencer shows up
+            mission = self.fetch_mission()
+            if mission is not None:
+                self._take_mission(mission, send_blueprint=True)
         self._thread = threading.Thread(target=self._run, name="dashboard-logger", daemon=True)
         self._thread.start()
 
@@ -167,8 +175,7 @@ class Recorder:
             if stopping and not items:
                 break
             self._report_drops(force=False)
-        if self._frame_stamp is not None:
-            self._refresh(self._frame_stamp)
+        self._draw_frames(final=True)
         self._report_drops(force=True)
         with self._progress:
             self._progress.notify_all()
@@ -220,27 +227,44 @@ class Recorder:
     # --- payload handlers (logging thread) ----------------------------------------------------------
 
     def _on_state(self, state: DroneState) -> None:
-        if self._frame_due is not None and state.stamp_s >= self._frame_due - 1e-9:
-            self._refresh(self._frame_stamp)
-        if self._frame_due is None or state.stamp_s >= self._frame_due - 1e-9:
-            self._frame_due = state.stamp_s + self.settings.refresh_s
-        self._frame_stamp = state.stamp_s if self._frame_stamp is None else max(self._frame_stamp, state.stamp_s)
         record = self.swarm.apply_state(state)
-        self._draw_drone(record.name, state.stamp_s)
+        set_sim_time(self.rec, state.stamp_s)
+        self.rec.log(scene.drone_path(record.name), scene.drone_point(
+            record.name, state.position, record.status(self.swarm.floor, state.stamp_s), self.settings.agent_radius))
+        if self._frame_s is None:
+            self._frame_s = self.settings.refresh_s
+        frame = self._frame_of(state.stamp_s)
+        if self._next_frame is None:
+            self._next_frame = frame
+        if frame >= self._next_frame:  # a state of a frame already drawn changes nothing there
+            self._frame_stamps[frame] = max(self._frame_stamps.get(frame, -float("inf")), state.stamp_s)
+        self._newest_state = max(self._newest_state, state.stamp_s)
+        self._draw_frames(final=False)
 
-    def _draw_drone(self, name: str, t_s: float) -> None:
-        record = self.swarm.drones[name]
-        if record.state is None:
-            return
-        set_sim_time(self.rec, t_s)
-        self.rec.log(scene.drone_path(name), scene.drone_point(name, record.state.position,
-                                                               record.status(self.swarm.floor),
-                                                               self.settings.agent_radius))
+    def _frame_of(self, t_s: float) -> int:
+        assert self._frame_s is not None
+        return int(t_s / self._frame_s + 1e-6)
+
+    def _draw_frames(self, *, final: bool) -> None:
+        """Draw every pending frame that is complete (all of them when final), oldest first."""
+        while self._frame_stamps:
+            frame = self._next_frame
+            if frame not in self._frame_stamps:  # no state stamped in this frame: skip the gap
+                self._next_frame = min(self._frame_stamps)
+                continue
+            end = (frame + 1) * self._frame_s
+            reporting = [r.state for r in self.swarm.drones.values() if r.state is not None]
+            complete = (final or all(s.stamp_s >= end - 1e-9 for s in reporting)
+                        or self._newest_state >= end + 2 * self._frame_s - 1e-9)
+            if not complete:
+                return
+            self._refresh(self._frame_stamps.pop(frame))
+            self._next_frame = frame + 1
 
     def _on_plan(self, plan: Plan) -> None:
         record = self.swarm.apply_plan(plan)
         set_sim_time(self.rec, plan.stamp_s)
-        self.rec.log(scene.plan_path(plan.drone), scene.plan_strip(plan, record.status(self.swarm.floor)))
+        self.rec.log(scene.plan_path(plan.drone), scene.plan_strip(plan, record.status(self.swarm.floor, plan.stamp_s)))
         self._scalar(scene.planner_rate_path(plan.drone), plan.planner_hz, name=plan.drone)
 
     def _on_setpoint(self, setpoint: Setpoint) -> None:
@@ -263,10 +287,16 @@ class Recorder:
         self._text(scene.LOG_PHASE, scene.phase_text(phase), phase.started_s)
 
     def _on_event(self, event: Event) -> None:
-        self.swarm.apply_event(event)
+        record = self.swarm.apply_event(event)
         self._text(scene.LOG_EVENTS, scene.event_text(event), event.stamp_s)
-        if event.drone is not None and event.drone in self.swarm.drones:
-            self._draw_drone(event.drone, event.stamp_s)  # the new colour shows at the event's time
+        if record is None or record.state is None:
+            return
+        # The colour changes at the event's stamp. States stamped later may have been drawn already (zenoh
+        # does not order samples across keys): recolour those rows too, so that arrival order does not matter.
+        path = scene.drone_path(record.name)
+        for t_s in [event.stamp_s] + [s.stamp_s for s in record.history if s.stamp_s > event.stamp_s]:
+            set_sim_time(self.rec, t_s)
+            self.rec.log(path, scene.drone_recolour(record.status(self.swarm.floor, t_s)))
 
     def _on_radio(self, stats: RadioStats) -> None:
         set_sim_time(self.rec, stats.stamp_s)
@@ -289,12 +319,11 @@ class Recorder:
 
     # --- derived drawings, once per frame ------------------------------------------------------------
 
-    def _refresh(self, t_s: float | None) -> None:
-        if t_s is None:
-            return
+    def _refresh(self, t_s: float) -> None:
+        """The derived drawings and metrics of the frame drawn at mission time t_s, from the states then."""
         set_sim_time(self.rec, t_s)
-        flying = self.swarm.flying()
-        positions = self.swarm.positions(flying)
+        flying = self.swarm.flying(t_s=t_s)
+        positions = self.swarm.positions(flying, t_s)
         self._draw_patterns(t_s, outline_all=False)
         self._formation_metrics(t_s)
         if len(flying) >= 2:
@@ -305,10 +334,10 @@ class Recorder:
         else:
             self.rec.log(scene.LINKS, rr.Clear(recursive=False))
         self._scalar(scene.DRONES_FLYING, len(flying), name="drones flying")
-        if self.swarm.pattern is not None:
-            self._scalar(scene.AGENTS_ALIVE, sum(g.agents for g in self.swarm.pattern.groups.values()),
-                         name="agents alive")
-        tracks = self.swarm.tracks
+        pattern = self.swarm.pattern_at(t_s)
+        if pattern is not None:
+            self._scalar(scene.AGENTS_ALIVE, sum(g.agents for g in pattern.groups.values()), name="agents alive")
+        tracks = self.swarm.tracks_at(t_s)
         if tracks is not None and tracks is not self._tracks_drawn:
             s = self.settings
             for path, archetype in scene.obstacle_tracks(tracks, s.horizon, s.dt_s, s.flight_height):
@@ -319,12 +348,12 @@ class Recorder:
 
     def _draw_patterns(self, t_s: float, *, outline_all: bool) -> None:
         """Outline (when new, or moving) and unoccupied cells of each group's pattern at mission time t_s."""
-        pattern = self.swarm.pattern
+        pattern = self.swarm.pattern_at(t_s)
         if pattern is None:
             return
         s = self.settings
         set_sim_time(self.rec, t_s)
-        occupants = self.swarm.positions(self.swarm.flying())[:, :2]
+        occupants = self.swarm.positions(self.swarm.flying(t_s=t_s), t_s)[:, :2]
         for group, gp in pattern.groups.items():
             path = scene.pattern_path(group)
             if outline_all or len(gp.path) > 0:
@@ -335,16 +364,16 @@ class Recorder:
             self.rec.log(f"{path}/unoccupied", scene.unoccupied_points(cells, s.flight_height, s.grid_spacing))
 
     def _formation_metrics(self, t_s: float) -> None:
-        pattern = self.swarm.pattern
+        pattern = self.swarm.pattern_at(t_s)
         if pattern is None:
             return
         for group, gp in pattern.groups.items():
-            members = self.swarm.flying(group)
+            members = self.swarm.flying(group, t_s)
             if not members:
                 continue
             region = geometry.pattern_at(gp, t_s, self.settings.area_per_agent)
             try:
-                metrics = formation_metrics(torch.as_tensor(self.swarm.positions(members)[:, :2]), region)
+                metrics = formation_metrics(torch.as_tensor(self.swarm.positions(members, t_s)[:, :2]), region)
             except ValueError:  # a pattern with no lattice point inside has no metrics
                 continue
             for metric in scene.FORMATION_METRICS:

@@ -23,17 +23,23 @@ from rerun.chunk import RrdReader
 from groundstation.dashboard.blueprint import SIM_TIME
 
 
+ROW_ID = "rerun.controls.RowId"
+
+
 @dataclass(frozen=True)
 class Row:
-    """One logged row of one entity: its sim_time (s, None when static or untimed) and component values."""
+    """One logged row of one entity: its sim_time (s, None when static or untimed), its row id (rerun's
+    TUID: bytes that sort in logging order; the viewer breaks ties at equal times with it) and values."""
 
     sim_time_s: float | None
+    row_id: bytes
     static: bool
     values: dict[str, Any]
 
 
 class RrdContents:
-    """Every row of the first recording in an .rrd, grouped by entity path and sorted by sim_time."""
+    """Every row of the first recording in an .rrd, grouped by entity path and sorted by sim_time, then by
+    logging order (what the viewer shows at a time is the last row logged for it)."""
 
     def __init__(self, path: str | Path) -> None:
         reader = RrdReader(path)
@@ -50,14 +56,16 @@ class RrdContents:
                 times = [None if t is None else t * 1e-9 for t in times]
             else:
                 times = [None] * batch.num_rows
+            row_ids = batch.column(ROW_ID).to_pylist()
             components = [n for n in names if ":" in n]
             columns = {n: batch.column(n).to_pylist() for n in components}
             static = chunk.is_static
             rows = self._rows.setdefault(entity, [])
             for i, t in enumerate(times):
-                rows.append(Row(t, static, {n: columns[n][i] for n in components if columns[n][i] is not None}))
+                rows.append(Row(t, row_ids[i], static,
+                                {n: columns[n][i] for n in components if columns[n][i] is not None}))
         for rows in self._rows.values():
-            rows.sort(key=lambda r: (r.sim_time_s is not None, r.sim_time_s or 0.0))
+            rows.sort(key=lambda r: (r.sim_time_s is not None, r.sim_time_s or 0.0, r.row_id))
 
     @property
     def entity_paths(self) -> set[str]:
@@ -89,12 +97,12 @@ class RrdContents:
         return [(t, float(v[0])) for t, v in self.timed(entity, "Scalars:scalars")]
 
     def colours(self, entity: str) -> list[tuple[float | None, tuple[int, int, int]]]:
-        """The first colour of each row as (r, g, b) (rerun stores 0xRRGGBBAA)."""
-        out = []
+        """The Points3D colour the viewer shows at each time a colour was logged (the last row logged for
+        that time wins), as (r, g, b) of the first point (rerun stores 0xRRGGBBAA)."""
+        shown: dict[float | None, int] = {}
         for t, v in self.timed(entity, "Points3D:colors"):
-            c = int(v[0])
-            out.append((t, ((c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255)))
-        return out
+            shown[t] = int(v[0])
+        return [(t, ((c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255)) for t, c in shown.items()]
 
     def texts(self, prefix: str = "log") -> list[tuple[float | None, str, str | None, str]]:
         """(sim_time_s, entity, level, text) of every TextLog row under `prefix`, in time order."""

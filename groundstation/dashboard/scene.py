@@ -130,6 +130,11 @@ def drone_point(name: str, position: Sequence[float], status: str, radius: float
     return rr.Points3D([position], radii=[radius], colors=[STATE_COLOURS[status]], labels=[name], show_labels=True)
 
 
+def drone_recolour(status: str) -> rr.Points3D:
+    """A partial update of a drone's entity: only its colour changes (an event changed its status)."""
+    return rr.Points3D.from_fields(colors=[STATE_COLOURS[status]])
+
+
 def plan_strip(plan: Plan, status: str) -> rr.LineStrips3D:
     """The drone's planned trajectory [H+1, 3] (paper: the shared predicted trajectory) as one strip."""
     return rr.LineStrips3D([plan.trajectory], colors=[_dim(STATE_COLOURS[status])], radii=rr.Radius.ui_points(1.5))

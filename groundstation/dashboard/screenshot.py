@@ -16,7 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from groundstation.dashboard.browser import HeadlessChromium
-from groundstation.dashboard.viewer import free_ports, serve_web, web_viewer_url
+from groundstation.dashboard.urls import web_viewer_url
+from groundstation.dashboard.viewer import free_ports, serve_web
 
 _STARTED_JS = "document.title.includes('Rerun') && !document.body.innerText.includes('Loading')"
 

@@ -164,8 +164,15 @@ def time_setting(setting: SpeedSetting, *, repeats: int = 10, reference_agents: 
     }
 
 
-def approximation_error(setting: SpeedSetting = SETTINGS[0], device: str = "cpu") -> dict[str, Any]:
-    """How far the per-cycle field and the sampled SDF are from the exact terms, at one cycle's rollout states."""
+ERROR_SETTING = SpeedSetting("swarm_error", agents=30, samples=128, horizon=15, dt=0.1)
+
+
+def approximation_error(setting: SpeedSetting = ERROR_SETTING, device: str = "cpu") -> dict[str, Any]:
+    """How far the per-cycle field and the sampled SDF are from the exact terms, at one cycle's rollout states.
+
+    The swarm scene with K = 128 (the exact attraction is the slow part: 30 x 128 x 15 states
+    against every unoccupied point).
+    """
     scene = make_scene(setting, device=device)
     planner = GrfMppi(scene.cfg)
     gen = torch.Generator(device=device).manual_seed(1)
@@ -196,6 +203,7 @@ def approximation_error(setting: SpeedSetting = SETTINGS[0], device: str = "cpu"
         "first_control_difference_max": float((costs["fast"] - costs["exact"]).norm(dim=-1).max()),
         "first_control_exact_mean": float(costs["exact"].norm(dim=-1).mean()),
         "rollout_states": int(field.numel()),
+        "samples": setting.samples,
     }
 
 
@@ -217,13 +225,13 @@ def planner_markdown(rows: list[dict[str, Any]], error: dict[str, Any], command:
         markdown_table(header, table),
         "",
         "Approximation error of the fast terms at one cycle's rollout states "
-        f"({error['rollout_states']} states, swarm setting):",
+        f"({error['rollout_states']} states: the swarm scene with K = {error['samples']}):",
         "",
         markdown_table(["quantity", "value"], [
-            ["attraction |a|: max abs error (m)", number(error["attraction_abs_error_max_m"], 4)],
-            ["attraction |a|: 99th percentile abs error (m)", number(error["attraction_abs_error_p99_m"], 4)],
-            ["attraction |a|: mean abs error (m)", number(error["attraction_abs_error_mean_m"], 5)],
-            ["attraction |a|: mean value (m)", number(error["attraction_mean_m"], 3)],
+            ["attraction, norm of a: max abs error (m)", number(error["attraction_abs_error_max_m"], 4)],
+            ["attraction, norm of a: 99th percentile abs error (m)", number(error["attraction_abs_error_p99_m"], 4)],
+            ["attraction, norm of a: mean abs error (m)", number(error["attraction_abs_error_mean_m"], 5)],
+            ["attraction, norm of a: mean value (m)", number(error["attraction_mean_m"], 3)],
             ["Phi: max abs error within 0.5 m of the boundary (m)", number(error["sdf_abs_error_near_boundary_max_m"], 4)],
             ["Phi: max abs error anywhere (m)", number(error["sdf_abs_error_max_m"], 4)],
             ["first control: max difference fast vs exact (m/s^2)", number(error["first_control_difference_max"], 4)],

@@ -81,21 +81,24 @@ def unoccupied_grid(
     return UnoccupiedGrid(xs=xs, ys=ys, spacing=spacing, unoccupied=inside & ~occupied)
 
 
-def exact_centroid(grid: UnoccupiedGrid, p: Tensor, bandwidth: float, chunk: int = 4096) -> tuple[Tensor, Tensor]:
+def exact_centroid(grid: UnoccupiedGrid, p: Tensor, bandwidth: float, chunk: int = 8192) -> tuple[Tensor, Tensor]:
     """S1(p) / S0(p) summed over every unoccupied point: p [B, P, 2] -> (centroid [B, P, 2], has_points [B, P]).
 
     has_points is False where the problem has no unoccupied point at all (the centroid is then p).
-    Queries are processed `chunk` at a time to bound memory (B x chunk x G).
+    Queries are processed `chunk` at a time to bound memory (B x chunk x the most unoccupied points).
     """
-    points = grid.points.to(p)  # [G, 2]
     mask = grid.unoccupied.flatten(1)  # [B, G]
-    has = mask.any(dim=1, keepdim=True).expand(p.shape[:2])
+    count = mask.sum(dim=1)
+    width = max(int(count.max()), 1)
+    # each problem's unoccupied points first, padded to the same count (padding masked out below)
+    order = torch.argsort(mask.to(torch.int8), dim=1, descending=True, stable=True)[:, :width]
+    points = grid.points.to(p)[order]  # [B, W, 2]
+    real = torch.arange(width, device=p.device) < count.unsqueeze(1)  # [B, W]
+    has = (count > 0).unsqueeze(1).expand(p.shape[:2])
     out = []
     for start in range(0, p.shape[1], chunk):
-        q = p[:, start : start + chunk]
-        logits = -torch.cdist(q, points.expand(p.shape[0], -1, -1)).square() / (2 * bandwidth**2)
-        logits = logits.masked_fill(~mask.unsqueeze(1), -math.inf)
-        w = torch.softmax(logits, dim=-1).nan_to_num(0.0)  # all -inf rows (no unoccupied point) give NaN
+        logits = torch.cdist(p[:, start : start + chunk], points).square_().mul_(-0.5 / bandwidth**2)
+        w = torch.softmax(logits.masked_fill_(~real.unsqueeze(1), -math.inf), dim=-1).nan_to_num_(0.0)
         out.append(w @ points)
     centroid = torch.cat(out, dim=1)
     return torch.where(has.unsqueeze(-1), centroid, p), has

@@ -51,11 +51,11 @@ def run(options: RadioOptions) -> int:
         def enqueue(kind: str):
             return lambda key, payload: work.put((kind, key, payload))
 
-        subs = [subscribe(rt.session, keys.ALL_SETPOINTS, Setpoint, enqueue("setpoint")),
-                subscribe(rt.session, keys.RADIO_CMD, RadioCommand, enqueue("command")),
-                subscribe(rt.session, keys.MOCAP_FRAME, MocapFrame, enqueue("frame")),  # type: ignore[arg-type]
-                subscribe(rt.session, keys.SIM_CLOCK, ClockTick, enqueue("tick")),
-                subscribe(rt.session, keys.SEQUENCER_ACK, TickAck, enqueue("sequencer_ack"))]
+        # direct: one queue in arrival order (the frame of t_k before sim/clock k, as the sim sent them)
+        subs = [subscribe(rt.session, key, payload_type, enqueue(kind), direct=True) for key, payload_type, kind in (
+            (keys.ALL_SETPOINTS, Setpoint, "setpoint"), (keys.RADIO_CMD, RadioCommand, "command"),
+            (keys.MOCAP_FRAME, MocapFrame, "frame"), (keys.SIM_CLOCK, ClockTick, "tick"),
+            (keys.SEQUENCER_ACK, TickAck, "sequencer_ack"))]
         # held for the process's life (a watcher that is dropped stops watching)
         watchers = [LivelinessWatcher(rt.session, key_expr, lambda key, up, kind=kind: work.put((kind, key, up)))
                     for key_expr, kind in ((keys.ALL_ALIVE, "token"), (keys.process_alive("sequencer"), "sequencer"))]

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import zenoh
 
 from groundstation.bus import keys
@@ -50,6 +51,8 @@ from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
 
 REQUIRED_PROCESSES = ("radio", "tracker")  # gs/alive/<name> tokens the sequencer waits for before takeoff
 TAKEOFF_SETTLE_S = 0.5  # mission time after the takeoff trajectory before the first phase
+SETTLE_SPEED_M_S = 0.15  # after the last phase the planners go on until every drone is this slow...
+SETTLE_MAX_S = 3.0  # ...or this long (mission time): a drone released while moving overshoots, unplanned
 LAND_SPEED_M_S = 0.5  # landing duration = height / this (at least LAND_MIN_S)
 LAND_MIN_S = 2.0
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for the swarm's states of that tick
@@ -122,7 +125,7 @@ class Sequencer:
         self.advance_requested = False
         self.await_tokens: set[str] = set()
         self.pending: _PendingTick | None = None
-        self.takeoff_end = self.land_end = 0.0
+        self.takeoff_end = self.land_end = self.settle_until = 0.0
         self.wait_started = time.monotonic()
         self.last_status = 0.0
         self.status = self._status_report()
@@ -282,7 +285,7 @@ class Sequencer:
 
     def _rescale(self) -> None:
         """Publish the current phase's pattern sized for the drones in the swarm now (s = sqrt(N / N_ref))."""
-        if self.stage != "phase" or self.phase_index is None or self.pattern is None:
+        if self.stage not in ("phase", "settling") or self.phase_index is None or self.pattern is None:
             return
         start = next(iter(self.pattern.groups.values())).start_s
         self.pattern = pattern_update(self.mission, self.phase_index, self._agents(), start, self.now_s)
@@ -396,6 +399,9 @@ class Sequencer:
             self.advance_requested = False
             if end is not None:
                 self._end_phase(end)
+        elif self.stage == "settling" and (now_s >= self.settle_until or self._swarm_speed() < SETTLE_SPEED_M_S):
+            self.log.info("swarm settled (fastest drone %.2f m/s)", self._swarm_speed())
+            self._land_all(completed=self.completed)
         elif self.stage == "landing" and now_s >= self.land_end:
             self._finish()
         self.status = self._status_report()
@@ -471,7 +477,14 @@ class Sequencer:
         if self.phase_index + 1 < len(self.mission.phases):
             self._start_phase(self.phase_index + 1)
         else:
-            self._land_all(completed=all(r.ended_by != "cap" for r in self.records))
+            self.completed = all(r.ended_by != "cap" for r in self.records)
+            self.stage, self.settle_until = "settling", self.now_s + SETTLE_MAX_S
+
+    def _swarm_speed(self) -> float:
+        """The fastest flying drone's planar speed, m/s (from its state)."""
+        with self.lock:
+            speeds = [float(np.linalg.norm(self.states[d].velocity[:2])) for d in self.flying if d in self.states]
+        return max(speeds, default=0.0)
 
     def _land_all(self, *, completed: bool, radio: bool = True) -> None:
         if self.stage in ("landing", "done"):
@@ -545,7 +558,7 @@ class Sequencer:
                 latency_ms=self.rates.latency_ms(d) if d in alive else None, worker=self.dispatch.owner.get(d)))
         phase = self.mission.phases[self.phase_index].name if self.phase_index is not None else None
         f = self.figures
-        # outside a phase, "phase" names the stage (waiting, takeoff, landing, done)
+        # outside a phase, "phase" names the stage (waiting, takeoff, settling, landing, done)
         return StatusReport(mission=self.mission.name, phase=phase if self.stage == "phase" else self.stage,
                             phase_index=self.phase_index, stamp_s=self.now_s,
                             coverage=None if f is None else f.coverage,

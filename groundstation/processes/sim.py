@@ -97,11 +97,12 @@ class SimProcess:
         self.cond = threading.Condition()
         self.subs: list[Subscription] = []
         if mock:
-            self.subs.append(subscribe(session, keys.ALL_AIR, AirPacket, self._on_air))  # type: ignore[arg-type]
+            # direct: the air packets are injected before the radio's ack that follows them is counted
+            self.subs.append(subscribe(session, keys.ALL_AIR, AirPacket, self._on_air, direct=True))  # type: ignore[arg-type]
         else:
             self._serve_udp()
-        self.subs += [subscribe(session, keys.RADIO_ACK, TickAck, self._on_ack),
-                      subscribe(session, keys.SEQUENCER_ACK, TickAck, self._on_ack)]
+        self.subs += [subscribe(session, keys.RADIO_ACK, TickAck, self._on_ack, direct=True),
+                      subscribe(session, keys.SEQUENCER_ACK, TickAck, self._on_ack, direct=True)]
         self.watchers = [LivelinessWatcher(session, keys.ALL_ALIVE, self._on_token),
                          LivelinessWatcher(session, keys.ALL_PROCESSES, self._on_token)]
         rt.announce()
@@ -136,7 +137,10 @@ class SimProcess:
                             packet.address, packet.channel)
             return
         self.air["injected"] += 1
-        self.air["late"] += late
+        if late:
+            self.air["late"] += 1
+            self.log.debug("late air packet %s for %010X: arrival %.4f s, the world is at %.4f s", packet.raw.hex(),
+                           packet.address, packet.arrival, self.world.time)
 
     def _on_ack(self, key: str, ack: TickAck) -> None:
         with self.cond:

@@ -53,10 +53,11 @@ def run(options: TrackerOptions) -> int:
     tracker = Tracker(RoomCatalog.from_mission(mission), tracking_config(mission, lockstep, options.state_hz))
     with ProcessRuntime("tracker", options.bus, log_level=options.log_level) as rt:
         work: queue.SimpleQueue[tuple[str, object]] = queue.SimpleQueue()
+        # direct: frames and ticks in the order the sim sent them (the frame of t_k before sim/clock k)
         frames = subscribe(rt.session, keys.MOCAP_FRAME, MocapFrame,  # type: ignore[arg-type]
-                           lambda key, frame: work.put(("frame", frame)))
-        ticks = subscribe(rt.session, keys.SIM_CLOCK, ClockTick, lambda key, tick: work.put(("tick", tick))) \
-            if lockstep else None
+                           lambda key, frame: work.put(("frame", frame)), direct=True)
+        ticks = subscribe(rt.session, keys.SIM_CLOCK, ClockTick, lambda key, tick: work.put(("tick", tick)),
+                          direct=True) if lockstep else None
         out = Publishers(rt.session, lockstep=lockstep)
         rt.announce()
         rt.log.info("tracking %d drones and %d mission obstacles (%s)", len(tracker.drones),
