@@ -23,10 +23,10 @@ import numpy as np
 from groundstation.bus import keys
 from groundstation.bus.payloads import (DroneState, Event, GroupPattern, LinkStats, ObstacleTrack, ObstacleTracks,
                                         Payload, PatternUpdate, PhaseUpdate, Plan, RadioStats, Setpoint)
-from groundstation.dashboard.geometry import pattern_at
 from groundstation.mission import load_mission
 from groundstation.mission.schema import Mission
 from groundstation.patterns import inside_lattice
+from groundstation.runtime.formation import region_at, sized_description
 
 # A small mission for the tests: 4 drones, two phases, a static obstacle (written to a file where a path is needed).
 TEST_MISSION_YAML = """\
@@ -63,17 +63,9 @@ class SyntheticRun:
     killed: tuple[str, ...]
 
 
-def _desc(mission: Mission, index: int, agents: int) -> dict:
-    pattern = mission.phases[index].pattern
-    desc = {"name": pattern} if isinstance(pattern, str) else dict(pattern)
-    if not any(k in desc for k in ("size", "area", "scale")):
-        desc["area"] = agents * mission.area_per_agent
-    return desc
-
-
-def _targets(group: GroupPattern, t_s: float, count: int, area_per_agent: float) -> np.ndarray:
+def _targets(group: GroupPattern, t_s: float, count: int) -> np.ndarray:
     """count farthest-point samples of the pattern's inside lattice, [count, 2] m."""
-    cells = inside_lattice(pattern_at(group, t_s, area_per_agent), 0.05).double().numpy()
+    cells = inside_lattice(region_at(group, t_s), 0.05).double().numpy()
     chosen = [int(np.argmin(np.linalg.norm(cells - cells.mean(0), axis=1)))]
     dist = np.linalg.norm(cells - cells[chosen[0]], axis=1)
     while len(chosen) < count:
@@ -123,12 +115,12 @@ def synthetic_run(mission: Mission, *, ticks: int = 60, phase_ticks: Sequence[in
             messages.append((keys.EVENTS, Event(kind="phase_started", stamp_s=t, source="sequencer",
                                                 message=f"phase {phase.name} started", data={"index": index})))
             living = int(alive.sum())
-            group = GroupPattern(desc=_desc(mission, index, n), centre=list(phase.centre or (0.0, 0.0)),
+            group = GroupPattern(desc=sized_description(phase.pattern, n, mission.area_per_agent), centre=list(phase.centre or (0.0, 0.0)),
                                  scale=math.sqrt(living / n), agents=living, reference_agents=n, path=[], speed=0.0,
                                  start_s=t)
             messages.append((keys.MISSION_PATTERN, PatternUpdate(phase_index=index, phase_name=phase.name, stamp_s=t,
                                                                  groups={keys.DEFAULT_GROUP: group})))
-            targets = _retarget(group, t, pos, alive, mission.area_per_agent)
+            targets = _retarget(group, t, pos, alive)
         if kill is not None and k == kill_tick:
             i = names.index(kill)
             alive[i] = False
@@ -140,7 +132,7 @@ def synthetic_run(mission: Mission, *, ticks: int = 60, phase_ticks: Sequence[in
                                  reference_agents=n, path=[], speed=0.0, start_s=group.start_s)
             messages.append((keys.MISSION_PATTERN, PatternUpdate(phase_index=current[0], phase_name=current[1],
                                                                  stamp_s=t, groups={keys.DEFAULT_GROUP: group})))
-            targets = _retarget(group, t, pos, alive, mission.area_per_agent)
+            targets = _retarget(group, t, pos, alive)
         # move: glide in xy towards the target, climb to the takeoff height (killed drones descend)
         goal_z = np.where(alive, height, 0.0)
         climb = np.clip(dt / CLIMB_S * height, 0, None)
@@ -183,10 +175,10 @@ def synthetic_run(mission: Mission, *, ticks: int = 60, phase_ticks: Sequence[in
     return SyntheticRun(messages, states, phase_starts, (kill,) if kill else ())
 
 
-def _retarget(group: GroupPattern, t: float, pos: np.ndarray, alive: np.ndarray, area_per_agent: float) -> np.ndarray:
+def _retarget(group: GroupPattern, t: float, pos: np.ndarray, alive: np.ndarray) -> np.ndarray:
     targets = pos[:, :2].copy()
     living = np.flatnonzero(alive)
-    points = _targets(group, t, len(living), area_per_agent)
+    points = _targets(group, t, len(living))
     targets[living] = points[_assign(pos[living, :2], points)]
     return targets
 

@@ -25,6 +25,7 @@ from groundstation.errors import InputError
 from groundstation.mission import load_mission_text
 from groundstation.patterns import build_pattern
 from groundstation.prediction import CvUkf, TrackerConfig, TrackState
+from groundstation.runtime.formation import region_at
 
 
 @pytest.fixture(autouse=True)
@@ -47,19 +48,10 @@ def _group(desc="circle", *, agents=4, scale=1.0, centre=(0.0, 0.0), path=(), sp
 
 # --- geometry -------------------------------------------------------------------------------------
 
-def test_centre_moves_along_the_path_at_its_speed_and_holds_at_the_ends():
-    group = _group(path=[(0, 0), (2, 0), (2, 1)], speed=0.5, start_s=1.0)
-    assert np.allclose(geometry.centre_at(group, 0.0), [0, 0])       # before start_s
-    assert np.allclose(geometry.centre_at(group, 3.0), [1, 0])       # 1 m along the first leg
-    assert np.allclose(geometry.centre_at(group, 6.0), [2, 0.5])     # 2.5 m: half way up the second leg
-    assert np.allclose(geometry.centre_at(group, 60.0), [2, 1])      # past the end
-    assert np.allclose(geometry.centre_at(_group(centre=(1.5, -1)), 5.0), [1.5, -1])
-
-
 def test_outline_lies_on_the_boundary_and_follows_scale_and_centre():
     group = _group("A", scale=0.8, centre=(1.0, 2.0))
     lines = geometry.placed_outline(group, 0.0)
-    region = geometry.pattern_at(group, 0.0)
+    region = region_at(group, 0.0)
     points = torch.as_tensor(np.concatenate(lines), dtype=torch.float64)
     assert len(points) > 100
     step = max(np.subtract(region.bounds[2:], region.bounds[:2])) / geometry.OUTLINE_CELLS
@@ -80,7 +72,7 @@ def test_obstacle_prediction_is_the_planners_ukf_prediction():
     means, covs = geometry.predict_tracks((track,), 15, 0.1)
     ukf = CvUkf(TrackerConfig(dt=0.1))
     x = torch.tensor([[1.0, 2.0, 0.5, -0.2]], dtype=torch.float64)
-    mu, cu = ukf.predict_horizon(TrackState(x, torch.as_tensor(track.covariance)[None]), 15, 0.1)
+    mu, cu = ukf.predict_horizon(TrackState(x, torch.tensor(track.covariance)[None]), 15, 0.1)
     assert np.allclose(means, mu.numpy(), atol=1e-9) and np.allclose(covs, cu.numpy(), atol=1e-9)
 
 
@@ -184,7 +176,7 @@ def test_a_pattern_that_cannot_be_drawn_is_reported_not_fatal(tmp_path):
     rec.disconnect()
     assert recorder.errors == {"pattern": 1} and recorder.logged == {"state": 1}
     texts = [text for _, _, _, text in read_rrd(tmp_path / "bad.rrd").texts(scene.LOG_DASHBOARD)]
-    assert texts == ["cannot draw a pattern payload; see the dashboard's log"]
+    assert texts == ["cannot draw a pattern; see the dashboard's log"]
 
 
 # --- blueprint, text, outputs ------------------------------------------------------------------------

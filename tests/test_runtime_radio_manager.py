@@ -232,7 +232,9 @@ def test_poses_go_out_packed_on_the_broadcast_address_at_each_tick():
     loop = Loop(pose_hz=25.0)
     bodies = tuple(RigidBody(name, tuple(cf.position), (0.0, 0.0, 0.0, 1.0)) for name, cf in loop.world.crazyflies.items())
     assert not loop.manager.on_frame(MocapFrame(0, 0.0, bodies))  # lockstep: poses travel with the tick
-    air = _air(loop.open_tick())
+    opened = loop.open_tick()
+    air = _air(opened)
+    assert opened.messages[-1] == (keys.RADIO_ACK, TickAck(tick=0, source="radio", drones=()).encode())  # poses first
     packets = [decode(a.raw) for a in air]
     assert all(isinstance(p, ExternalPosePacked) and len(p.poses) == 2 for p in packets)
     assert len(air) == 3 * 6  # 3 packets of 2 poses, each heard by the 6 drones

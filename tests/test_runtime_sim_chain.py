@@ -180,6 +180,7 @@ def test_lockstep_chain_flies_lands_a_dropped_drone_and_survives_bad_payloads(hu
         logs = _stop(procs, tmp_path)
     assert "dropping malformed AirPacket on sim/air/80" in logs["sim"]
     assert "'wrong_channel': 1" in logs["sim"] and "0 tick timeouts" in logs["sim"]
+    assert "'late': 0" in logs["sim"]  # every air packet was in before the physics it belongs to
     assert "dropping malformed Setpoint on swarm/cf1/setpoint" in logs["radio"]
     sequencer.undeclare()
 

@@ -75,13 +75,23 @@ def test_the_sequencer_radio_commands_must_be_on_air_before_the_tick_is_done():
 
 
 def test_missing_reads_as_a_sentence():
-    barrier = _barrier(SEQUENCER, keys.alive("cf3"))
+    barrier = _barrier(SEQUENCER, keys.alive("cf3"), keys.alive("cf4"))
     barrier.open(2)
+    assert barrier.missing().describe() == "the radio for cf3, cf4; the sequencer's ack"
+    barrier.ack(_radio(2, "cf4"))
     assert barrier.missing().describe() == "radio acks for cf3; the sequencer's ack"
 
 
-def test_unrelated_liveliness_keys_are_ignored():
+def test_while_the_radio_lives_every_tick_waits_for_its_ack():
     barrier = _barrier()
+    barrier.open(0)
+    assert barrier.missing().radio and barrier.missing().describe() == "the radio's ack"
+    barrier.ack(_radio(0))  # its poses are on air
+    assert barrier.complete
+
+
+def test_unrelated_liveliness_keys_are_ignored():
+    barrier = TickBarrier()
     barrier.token("gs/workers/w1", True)
     barrier.open(0)
     assert barrier.complete
@@ -122,3 +132,35 @@ def test_gs_sim_refuses_a_mission_without_a_sim_and_bad_process_names(tmp_path):
         run(SimOptions(str(hardware), BusOptions()))
     with pytest.raises(InputError, match="--wait-for: process 'no such' cannot be a key chunk"):
         run(SimOptions("mission_files/demo.yaml", BusOptions(), wait_for=("radio", "no such")))
+
+
+def test_direct_subscribers_see_one_session_s_messages_in_the_order_it_sent_them():
+    """The ack-after-air rule: zenoh keeps a session's order on the wire, but zenoh-python runs each subscriber's
+    callback in its own thread unless it is direct; the sim's air and ack subscribers are direct."""
+    import threading
+
+    from groundstation.bus.payloads import ClockTick
+    from groundstation.bus.qos import qos
+    from groundstation.bus.session import close_quietly, free_tcp_port, open_session
+    from groundstation.bus.subscriber import subscribe
+
+    port = free_tcp_port()
+    radio, sim = open_session(listen=[f"tcp/127.0.0.1:{port}"]), open_session(connect=[f"tcp/127.0.0.1:{port}"])
+    try:
+        seen, lock, n = [], threading.Lock(), 500
+        subs = [subscribe(sim, key, kind, lambda k, p: (lock.acquire(), seen.append((k, p.tick)), lock.release()),
+                          direct=True) for key, kind in (("sim/air/80", ClockTick), (keys.RADIO_ACK, TickAck))]
+        publishers = [radio.declare_publisher(key, **qos(key, lockstep=True).kwargs()) for key in ("sim/air/80", keys.RADIO_ACK)]
+        for pub in publishers:
+            matched = threading.Event()
+            listener = pub.declare_matching_listener(lambda status: status.matching and matched.set())
+            assert pub.matching_status.matching or matched.wait(10.0)
+            listener.undeclare()
+        for i in range(n):
+            publishers[0].put(ClockTick(tick=i, t_s=0.0, dt_s=0.1).encode())
+            publishers[1].put(TickAck(tick=i, source="radio", drones=()).encode())
+        assert subs[1].wait_for(lambda c: c["received"].get(keys.RADIO_ACK) == n, 20.0)
+        assert seen == [(key, i) for i in range(n) for key in ("sim/air/80", keys.RADIO_ACK)]
+    finally:
+        close_quietly(sim)
+        close_quietly(radio)

@@ -160,13 +160,9 @@ def test_two_bodies_with_one_name_are_refused():
         RoomCatalog.from_mission(load_mission_text(text, "gate.yaml"))
 
 
-def test_gs_tracker_cli_refuses_ticks_only_in_realtime_with_exit_code_2():
-    import subprocess
-    import sys
-    from pathlib import Path
+def test_gs_tracker_refuses_ticks_only_in_realtime():
+    from groundstation.processes.common import BusOptions
+    from groundstation.processes.tracker import TrackerOptions, run
 
-    gs = Path(sys.executable).with_name("gs")
-    out = subprocess.run([str(gs), "tracker", f"{MISSIONS}/demo.yaml", "--realtime", "--state-hz", "0"],
-                         capture_output=True, text=True, timeout=120)
-    assert out.returncode == 2, out.stderr
-    assert "--state-hz: 0 publishes only at lockstep ticks" in out.stderr and "Traceback" not in out.stderr
+    with pytest.raises(InputError, match="--state-hz: 0 publishes only at lockstep ticks"):
+        run(TrackerOptions(f"{MISSIONS}/demo.yaml", BusOptions(), lockstep=False, state_hz=0.0))

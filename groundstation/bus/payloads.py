@@ -246,9 +246,9 @@ class ClockTick(Payload):
 class TickAck(Payload):
     """radio/ack (source "radio") and sequencer/ack (source "sequencer"): answers to lockstep tick `tick`.
 
-    Radio: drones whose setpoint for `tick` it has handled (on air, or held back by its flight
-    rules), published after that tick's sim/air packets; commands: how many radio/cmd tagged
-    with `tick` it has put on air. Sequencer: it is done with `tick`; commands: how many radio/cmd
+    Radio: once per tick, after that tick's sim/air packets (external poses included): drones
+    whose setpoint for `tick` it has handled (on air, or held back by its flight rules);
+    commands: how many radio/cmd tagged with `tick` it has put on air. Sequencer: it is done with `tick`; commands: how many radio/cmd
     it tagged with `tick` (the sim waits until the radio acknowledged as many).
     """
 

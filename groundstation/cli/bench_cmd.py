@@ -71,6 +71,7 @@ def _gains_note(cfg_mapping: dict) -> str:
         f"boundary w_b = {b['weight']}, kappa_b = {b['kappa']}, lambda_b = {b['linear']}, eps = {b['margin']} m; "
         f"attraction gamma_a = {a['gain']}, h = {a['bandwidth']} m, r_occupy = {a['r_occupy']} m, grid {a['grid_spacing']} m ({a['method']}); "
         f"repulsion gamma_r = {r['gain']}, h = {r['bandwidth']} m; control effort {cfg_mapping['control_effort']['weight']}; "
+        f"velocity (hover) {cfg_mapping['velocity']['weight']} per (m/s)^2; "
         f"collision ({c['potential']}) gain {c['gain']}, margin {c['margin']} m, crash penalty {c['crash_penalty']}; "
         f"neighbours: nearest {cfg_mapping['max_neighbours']} within {cfg_mapping['sensing_radius']} m. "
         "Full settings: the JSON's `planner`."

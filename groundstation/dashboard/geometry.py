@@ -1,75 +1,28 @@
-"""The numbers behind the dashboard's drawings: pattern placement and outline, uncertainty ellipses,
-neighbour links and unoccupied cells. numpy / torch in, numpy out; no rerun, no bus.
+"""The numbers behind the dashboard's drawings: pattern outline, uncertainty ellipses, neighbour links
+and unoccupied cells. numpy / torch in, numpy out; no rerun, no bus. Where a group's pattern sits
+at a mission time is groundstation.runtime.formation's (region_at), the planners' and sequencer's own.
 
 Units: metres, seconds, m^2 for covariances. Positions are [..., 2] (x, y) or [..., 3] (x, y, z).
 """
 
 from __future__ import annotations
 
-import json
 import math
-from collections.abc import Mapping
 from functools import lru_cache
-from typing import Any
 
 import contourpy
 import numpy as np
 import torch
 
 from groundstation.bus.payloads import GroupPattern, ObstacleTrack
-from groundstation.patterns import Pattern, build_pattern
+from groundstation.patterns import Pattern
 from groundstation.planner.unoccupied import unoccupied_grid
 from groundstation.prediction import TrackerConfig
 from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
+from groundstation.runtime.formation import base_pattern, centre_at
 
 OUTLINE_CELLS = 160  # grid cells across a pattern's larger side when its outline is traced
 ELLIPSE_SEGMENTS = 32
-
-
-def centre_at(group: GroupPattern, t_s: float) -> np.ndarray:
-    """Where the pattern's origin sits at mission time t_s, [2] m.
-
-    A static pattern (empty path) sits at `centre`; a moving one is `speed * (t_s - start_s)` metres
-    along its path polyline (held at the start before start_s and at the end after it).
-    """
-    path = np.asarray(group.path, dtype=np.float64)
-    if len(path) == 0:
-        return np.asarray(group.centre, dtype=np.float64)
-    if len(path) == 1:
-        return path[0].copy()
-    travelled = max(0.0, group.speed * (t_s - group.start_s))
-    legs = np.diff(path, axis=0)
-    lengths = np.linalg.norm(legs, axis=1)
-    ends = np.cumsum(lengths)
-    if travelled >= ends[-1]:
-        return path[-1].copy()
-    leg = int(np.searchsorted(ends, travelled, side="right"))
-    into = travelled - (ends[leg] - lengths[leg])
-    return path[leg] + legs[leg] * (into / lengths[leg] if lengths[leg] > 0 else 0.0)
-
-
-def _desc_key(desc: Mapping[str, Any] | str) -> str:
-    return json.dumps(desc, sort_keys=True, separators=(",", ":"))
-
-
-@lru_cache(maxsize=32)
-def _base_pattern(key: str, agents: int, area_per_agent: float) -> Pattern:
-    return build_pattern(json.loads(key), agents=agents, area_per_agent=area_per_agent, where="mission/pattern.desc")
-
-
-def base_pattern(group: GroupPattern, area_per_agent: float = 0.6) -> Pattern:
-    """The group's pattern in its own frame: `desc` built with groundstation.patterns.build_pattern.
-
-    `desc` arrives sized for reference_agents; an unsized description is sized to
-    reference_agents x area_per_agent m^2 as a mission file would be. Cached per description.
-    """
-    return _base_pattern(_desc_key(group.desc), max(1, group.reference_agents), float(area_per_agent))
-
-
-def pattern_at(group: GroupPattern, t_s: float, area_per_agent: float = 0.6) -> Pattern:
-    """The region the group must form at mission time t_s: base pattern scaled by the elastic factor
-    s = sqrt(N / N_ref) about its origin, then placed at centre_at(group, t_s)."""
-    return base_pattern(group, area_per_agent).scaled(group.scale).translated(centre_at(group, t_s).tolist())
 
 
 @lru_cache(maxsize=32)
@@ -91,11 +44,12 @@ def outline(pattern: Pattern) -> list[np.ndarray]:
     return [line.copy() for line in _outline(pattern)]
 
 
-def placed_outline(group: GroupPattern, t_s: float, area_per_agent: float = 0.6) -> list[np.ndarray]:
-    """outline() of pattern_at(group, t_s), traced once per base pattern and moved by the similarity
-    (scale, centre), so that a moving pattern costs no new contour per frame."""
-    centre = centre_at(group, t_s)
-    return [line * group.scale + centre for line in _outline(base_pattern(group, area_per_agent))]
+def placed_outline(group: GroupPattern, t_s: float) -> list[np.ndarray]:
+    """outline() of the group's region at mission time t_s (groundstation.runtime.formation.region_at:
+    the base pattern scaled by s = sqrt(N / N_ref), placed at centre_at(t_s)), traced once per base
+    pattern and moved by that similarity, so that a moving pattern costs no new contour per frame."""
+    centre = np.asarray(centre_at(group, t_s))
+    return [line * group.scale + centre for line in _outline(base_pattern(group))]
 
 
 def ellipse(mean: np.ndarray, cov: np.ndarray, *, sigmas: float = 2.0, pad: float = 0.0,

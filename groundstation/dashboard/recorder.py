@@ -27,6 +27,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -44,8 +45,9 @@ from groundstation.dashboard.blueprint import SIM_TIME, build_blueprint
 from groundstation.dashboard.frame_queue import FrameQueue
 from groundstation.dashboard.settings import DrawSettings
 from groundstation.dashboard.swarm_state import SwarmState
-from groundstation.metrics import formation_metrics, min_separation
+from groundstation.metrics import min_separation
 from groundstation.mission.schema import Mission
+from groundstation.runtime.formation import base_pattern, formation_figures, region_at
 
 log = logging.getLogger("groundstation.dashboard")
 
@@ -65,6 +67,7 @@ MUST_KEEP = frozenset({"pattern", "phase", "event"})
 UNIX_TIME_S = 1e9  # a stamp this large is Unix time (realtime mode): logged as a timestamp, not a duration
 DROP_REPORT_PERIOD_S = 1.0  # wall clock between two "dropped frames" notices
 MISSION_RETRY_S = 2.0  # wall clock between two queries of mission/file
+REDRAW_FRAMES = 32  # frames kept to be drawn again when a pattern stamped before them arrives after them
 
 
 def set_sim_time(rec: rr.RecordingStream, t_s: float) -> None:
@@ -103,6 +106,7 @@ class Recorder:
         self._next_frame: int | None = None       # the oldest frame not drawn yet
         self._frame_stamps: dict[int, float] = {}  # pending frame -> newest state stamp in it
         self._newest_state = -float("inf")
+        self._drawn_frames: deque[float] = deque(maxlen=REDRAW_FRAMES)  # stamps of the last frames drawn
         self._tracks_drawn: ObstacleTracks | None = None
         self._reported_drops = 0
         self._last_drop_report = -float("inf")
@@ -175,24 +179,30 @@ class Recorder:
             if stopping and not items:
                 break
             self._report_drops(force=False)
-        self._draw_frames(final=True)
+        self._guarded("frame", lambda: self._draw_frames(final=True))
         self._report_drops(force=True)
         with self._progress:
             self._progress.notify_all()
 
     def _handle(self, kind: str, payload: Any) -> None:
+        if self._guarded(kind, lambda: getattr(self, f"_on_{kind}")(payload)):
+            with self._progress:
+                self.logged[kind] = self.logged.get(kind, 0) + 1
+                self._progress.notify_all()
+
+    def _guarded(self, kind: str, action: Callable[[], None]) -> bool:
+        """Run action; a failure (a payload that decodes but cannot be drawn) is counted, reported once per
+        kind in log/dashboard, and never stops the logging thread."""
         try:
-            getattr(self, f"_on_{kind}")(payload)
-        except Exception:  # a payload that decodes but cannot be drawn must not stop the dashboard
+            action()
+            return True
+        except Exception:
             self.errors[kind] = self.errors.get(kind, 0) + 1
             if self.errors[kind] == 1:
-                log.exception("cannot draw a %s payload (further failures are only counted)", kind)
-                self._text(scene.LOG_DASHBOARD, rr.TextLog(f"cannot draw a {kind} payload; see the dashboard's log",
+                log.exception("cannot draw a %s (further failures are only counted)", kind)
+                self._text(scene.LOG_DASHBOARD, rr.TextLog(f"cannot draw a {kind}; see the dashboard's log",
                                                            level=rr.TextLogLevel.ERROR))
-            return
-        with self._progress:
-            self.logged[kind] = self.logged.get(kind, 0) + 1
-            self._progress.notify_all()
+            return False
 
     # --- mission ------------------------------------------------------------------------------------
 
@@ -258,7 +268,9 @@ class Recorder:
                         or self._newest_state >= end + 2 * self._frame_s - 1e-9)
             if not complete:
                 return
-            self._refresh(self._frame_stamps.pop(frame))
+            stamp = self._frame_stamps.pop(frame)
+            self._refresh(stamp)
+            self._drawn_frames.append(stamp)
             self._next_frame = frame + 1
 
     def _on_plan(self, plan: Plan) -> None:
@@ -276,11 +288,17 @@ class Recorder:
         self.swarm.apply_tracks(tracks)
 
     def _on_pattern(self, pattern: PatternUpdate) -> None:
+        for group in pattern.groups.values():  # only a pattern that builds enters the swarm's state
+            base_pattern(group)
         self.swarm.apply_pattern(pattern)
         self._try_fetch_mission()
         self._draw_patterns(pattern.stamp_s, outline_all=True)
         set_sim_time(self.rec, pattern.stamp_s)
         self._scalar(scene.AGENTS_ALIVE, sum(g.agents for g in pattern.groups.values()), name="agents alive")
+        # frames stamped after it may have been drawn with the pattern before (zenoh does not order samples
+        # across keys): draw them again; logged later, the new rows are what the viewer shows
+        for stamp in [t for t in self._drawn_frames if t >= pattern.stamp_s - 1e-9]:
+            self._refresh(stamp)
 
     def _on_phase(self, phase: PhaseUpdate) -> None:
         self._try_fetch_mission()
@@ -358,8 +376,8 @@ class Recorder:
             path = scene.pattern_path(group)
             if outline_all or len(gp.path) > 0:
                 self.rec.log(f"{path}/boundary",
-                             scene.pattern_outline(geometry.placed_outline(gp, t_s, s.area_per_agent), s.flight_height))
-            region = geometry.pattern_at(gp, t_s, s.area_per_agent)
+                             scene.pattern_outline(geometry.placed_outline(gp, t_s), s.flight_height))
+            region = region_at(gp, t_s)
             cells = geometry.unoccupied_cells(region, occupants, s.r_occupy, s.grid_spacing)
             self.rec.log(f"{path}/unoccupied", scene.unoccupied_points(cells, s.flight_height, s.grid_spacing))
 
@@ -371,14 +389,13 @@ class Recorder:
             members = self.swarm.flying(group, t_s)
             if not members:
                 continue
-            region = geometry.pattern_at(gp, t_s, self.settings.area_per_agent)
-            try:
-                metrics = formation_metrics(torch.as_tensor(self.swarm.positions(members, t_s)[:, :2]), region)
+            try:  # the sequencer's own figures (EVALUATION.md metrics) against the region of that time
+                figures = formation_figures(self.swarm.positions(members, t_s), region_at(gp, t_s))
             except ValueError:  # a pattern with no lattice point inside has no metrics
                 continue
             for metric in scene.FORMATION_METRICS:
-                value = float(metrics[metric])
-                if np.isfinite(value):
+                value = getattr(figures, metric)
+                if value is not None:
                     self._scalar(scene.formation_path(group, metric), value, name=f"{metric} ({group})")
 
     # --- small helpers ------------------------------------------------------------------------------------

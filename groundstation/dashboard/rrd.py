@@ -93,8 +93,12 @@ class RrdContents:
                 for t, v in self.timed(entity, "LineStrips3D:strips")]
 
     def scalars(self, entity: str) -> list[tuple[float | None, float]]:
-        """Scalars values per row (the first one of each row)."""
-        return [(t, float(v[0])) for t, v in self.timed(entity, "Scalars:scalars")]
+        """The Scalars value the viewer shows at each time one was logged (the last row logged for that
+        time wins: the dashboard draws a frame again when a late pattern changes it)."""
+        shown: dict[float | None, float] = {}
+        for t, v in self.timed(entity, "Scalars:scalars"):
+            shown[t] = float(v[0])
+        return list(shown.items())
 
     def colours(self, entity: str) -> list[tuple[float | None, tuple[int, int, int]]]:
         """The Points3D colour the viewer shows at each time a colour was logged (the last row logged for

@@ -3,13 +3,15 @@
     gs dashboard screenshot run.rrd --out docs/img/dashboard/run.png
 
 The viewer is ready when its page has started (the "Loading" text is gone) and two screenshots a
-`poll_s` apart are identical (everything streamed in has been drawn), or at `timeout_s`.
+`poll_s` apart are identical (everything streamed in has been drawn), or, given a `ready` test of
+the PNG, as soon as a screenshot passes it; at the latest at `timeout_s`.
 """
 
 from __future__ import annotations
 
 import io
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,18 +26,20 @@ _STARTED_JS = "document.title.includes('Rerun') && !document.body.innerText.incl
 
 @dataclass
 class Screenshot:
-    """A saved screenshot: its path, how long the viewer took to settle (s), whether it settled before the
-    timeout, and the page's console errors and warnings (for diagnosing a blank page)."""
+    """A saved screenshot: its path, how long the viewer took (s), whether it settled (or passed `ready`)
+    before the timeout, the page title, and the page's console errors and warnings (for a blank page)."""
 
     path: Path
     waited_s: float
     settled: bool
+    title: str = ""
     console: list[str] = field(default_factory=list)
 
 
 def screenshot_url(url: str, out: str | Path, *, width: int = 1400, height: int = 900, timeout_s: float = 90.0,
-                   poll_s: float = 1.5, min_wait_s: float = 3.0) -> Screenshot:
-    """Load `url` in headless Chromium and save a PNG of it to `out` once it has settled."""
+                   poll_s: float = 1.5, min_wait_s: float = 3.0,
+                   ready: Callable[[bytes], bool] | None = None) -> Screenshot:
+    """Load `url` in headless Chromium and save a PNG of it to `out` once it has settled (or passes `ready`)."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     start = time.monotonic()
@@ -47,14 +51,18 @@ def screenshot_url(url: str, out: str | Path, *, width: int = 1400, height: int 
             if not browser.evaluate(_STARTED_JS):
                 continue
             png = browser.screenshot()
-            if png == previous and time.monotonic() - start >= min_wait_s:
+            if ready is not None and ready(png):
+                settled = True
+                break
+            if ready is None and png == previous and time.monotonic() - start >= min_wait_s:
                 settled = True
                 break
             previous = png
         if not png:
             png = browser.screenshot()
         out.write_bytes(png)
-        return Screenshot(out, time.monotonic() - start, settled, list(browser.console))
+        return Screenshot(out, time.monotonic() - start, settled, browser.evaluate("document.title") or "",
+                          list(browser.console))
 
 
 def screenshot_recording(rrd: str | Path, out: str | Path, *, width: int = 1400, height: int = 900,

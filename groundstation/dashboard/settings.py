@@ -14,8 +14,7 @@ DEFAULT_ARENA = (-3.0, -3.0, 3.0, 3.0)  # m, what the views frame until a missio
 class DrawSettings:
     """horizon steps and dt_s of the obstacle prediction; agent_radius, sensing_radius (m) and
     max_neighbours of the links; r_occupy and grid_spacing (m) of the unoccupied cells; flight_height (m)
-    where 2D things (pattern, predictions) are drawn; area_per_agent (m^2) for unsized patterns;
-    refresh_s: mission time between two updates of the derived drawings and metrics."""
+    where 2D things (pattern, predictions) are drawn; refresh_s: mission time between two updates of the derived drawings and metrics."""
 
     horizon: int = 15
     dt_s: float = 0.1
@@ -25,7 +24,6 @@ class DrawSettings:
     r_occupy: float = 0.6
     grid_spacing: float = 0.1
     flight_height: float = 1.0
-    area_per_agent: float = 0.6
     refresh_s: float = 0.1
     arena: tuple[float, float, float, float] = DEFAULT_ARENA
     floor: float = 0.0
@@ -39,6 +37,6 @@ class DrawSettings:
                       r_occupy=planner.attraction.r_occupy, grid_spacing=planner.attraction.grid_spacing)
         if mission is None:
             return cls(**common)
-        return cls(**common, flight_height=mission.takeoff.height, area_per_agent=mission.area_per_agent,
+        return cls(**common, flight_height=mission.takeoff.height,
                    refresh_s=mission.clock.dt_s, arena=mission.arena.box, floor=mission.arena.floor,
                    ceiling=mission.arena.ceiling)

@@ -47,10 +47,10 @@ FORMATION_PLANNER: dict[str, Any] = {
     "dynamics": {"model": "double_integrator", "max_speed": 1.5, "max_accel": 3.0},
     "boundary": {"weight": 1.0, "kappa": 10.0, "linear": 5.0, "margin": 0.1},
     "attraction": {"gain": 2.0, "bandwidth": 0.6, "r_occupy": 0.6, "grid_spacing": 0.1, "method": "field"},
-    "repulsion": {"gain": 2.0, "bandwidth": 0.6},
+    "repulsion": {"gain": 0.5, "bandwidth": 0.6},
     "control_effort": {"weight": 0.05},
-    "velocity": {"weight": 0.0, "scale": 1.0},
-    "collision": {"potential": "distance", "gain": 1000.0, "margin": 0.25, "crash_penalty": 1000.0},
+    "velocity": {"weight": 1.5, "scale": 1.0},
+    "collision": {"potential": "distance", "gain": 1000.0, "margin": 0.3, "crash_penalty": 1000.0},
 }
 
 # paper Table "Density Field Formation Control": (coverage, coverage std, uniformity, uniformity std, convergence steps)

@@ -45,14 +45,15 @@ from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.runtime.dispatch import Dispatch
-from groundstation.runtime.formation import FormationFigures, formation_figures, path_end_s, pattern_update, region_at
+from groundstation.runtime.formation import (FormationFigures, formation_figures, hold_update, path_end_s,
+                                             pattern_update, region_at)
 from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
 from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
 
 REQUIRED_PROCESSES = ("radio", "tracker")  # gs/alive/<name> tokens the sequencer waits for before takeoff
 TAKEOFF_SETTLE_S = 0.5  # mission time after the takeoff trajectory before the first phase
-SETTLE_SPEED_M_S = 0.15  # after the last phase the planners go on until every drone is this slow...
-SETTLE_MAX_S = 3.0  # ...or this long (mission time): a drone released while moving overshoots, unplanned
+SETTLE_SPEED_M_S = 0.1  # before landing the swarm holds (formation.hold_update) until every drone is this slow...
+SETTLE_MAX_S = 4.0  # ...or this long (mission time): a drone released while moving overshoots, unplanned
 LAND_SPEED_M_S = 0.5  # landing duration = height / this (at least LAND_MIN_S)
 LAND_MIN_S = 2.0
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for the swarm's states of that tick
@@ -285,10 +286,13 @@ class Sequencer:
 
     def _rescale(self) -> None:
         """Publish the current phase's pattern sized for the drones in the swarm now (s = sqrt(N / N_ref))."""
-        if self.stage not in ("phase", "settling") or self.phase_index is None or self.pattern is None:
+        if self.stage == "settling":
+            self.pattern = self._hold_pattern()
+        elif self.stage == "phase" and self.pattern is not None:
+            start = next(iter(self.pattern.groups.values())).start_s
+            self.pattern = pattern_update(self.mission, self.phase_index, self._agents(), start, self.now_s)
+        else:
             return
-        start = next(iter(self.pattern.groups.values())).start_s
-        self.pattern = pattern_update(self.mission, self.phase_index, self._agents(), start, self.now_s)
         self._put(keys.MISSION_PATTERN, self.pattern)
 
     def _agents(self) -> dict[str, int]:
@@ -354,6 +358,8 @@ class Sequencer:
             self._radio("emergency", names)
             self._event("emergency", f"emergency stop of {', '.join(names) or 'every drone'}")
             if everyone:
+                if self.stage == "phase":
+                    self._record_phase("aborted", converged=False)
                 self._land_all(completed=False, radio=False)
             else:
                 for d in names:
@@ -361,8 +367,9 @@ class Sequencer:
                         self._leave_swarm(d, reason="emergency stop", land=False)
             return CommandReply(ok=True, message="motors cut", drones=tuple(names or self.mission.drone_names))
         if everyone:
-            self._land_all(completed=False)
-            return CommandReply(ok=True, message="every drone lands; the mission ends", drones=tuple(self.flying))
+            self._end_early()
+            return CommandReply(ok=True, message="every drone holds, then lands; the mission ends",
+                                drones=tuple(self.flying))
         landing = [d for d in names if d in self.flying]
         for d in landing:
             self._leave_swarm(d, reason="operator land")
@@ -463,22 +470,48 @@ class Sequencer:
                                         pattern_score=min(f.pattern_score for f in per_group),
                                         agents=sum(f.agents for f in per_group))
 
-    def _end_phase(self, end: PhaseEnd) -> None:
+    def _record_phase(self, ended_by: str, converged: bool) -> None:
         phase = self.mission.phases[self.phase_index]
         f = self.figures
         self.records.append(PhaseRecord(
             name=phase.name, pattern=pattern_label(phase.pattern), start_s=self.watch.started_s - self.t0,
-            end_s=self.now_s - self.t0, converged=end.converged, coverage=None if f is None else f.coverage,
+            end_s=self.now_s - self.t0, converged=converged, coverage=None if f is None else f.coverage,
             uniformity=None if f is None else f.uniformity, pattern_score=None if f is None else f.pattern_score,
-            agents_alive=len(self.flying), ended_by=end.reason))
-        self._event("phase_ended", f"phase {phase.name} ended ({end.reason}), coverage "
+            agents_alive=len(self.flying), ended_by=ended_by))
+        self._event("phase_ended", f"phase {phase.name} ended ({ended_by}), coverage "
                                    f"{'-' if f is None else f'{f.coverage:.3f}'}", index=self.phase_index,
-                    coverage=None if f is None else f.coverage, converged=end.converged, ended_by=end.reason)
+                    coverage=None if f is None else f.coverage, converged=converged, ended_by=ended_by)
+
+    def _end_phase(self, end: PhaseEnd) -> None:
+        self._record_phase(end.reason, end.converged)
         if self.phase_index + 1 < len(self.mission.phases):
             self._start_phase(self.phase_index + 1)
         else:
-            self.completed = all(r.ended_by != "cap" for r in self.records)
-            self.stage, self.settle_until = "settling", self.now_s + SETTLE_MAX_S
+            self._hold(completed=all(r.ended_by != "cap" for r in self.records))
+
+    def _end_early(self) -> None:
+        """The operator lands everyone: the running phase is recorded as aborted, the swarm holds, then lands."""
+        if self.stage == "phase":
+            self._record_phase("aborted", converged=False)
+        if self.stage in ("phase", "settling"):
+            self._hold(completed=False)
+        else:
+            self._land_all(completed=False)
+
+    def _hold_pattern(self) -> PatternUpdate:
+        with self.lock:
+            positions = {g: {d: self.states[d].position for d in self.flying
+                             if self.mission.robots[d].group == g and d in self.states}
+                         for g in self.mission.group_names}
+        return hold_update(positions, self.phase_index or 0, self.now_s)
+
+    def _hold(self, *, completed: bool) -> None:
+        """Bring the swarm to rest where it is, then land (settling stage): see formation.hold_update."""
+        self.completed = completed
+        self.pattern = self._hold_pattern()
+        self._put(keys.MISSION_PATTERN, self.pattern)
+        self.stage, self.settle_until = "settling", self.now_s + SETTLE_MAX_S
+        self.log.info("holding before landing (%s)", "mission completed" if completed else "mission ended early")
 
     def _swarm_speed(self) -> float:
         """The fastest flying drone's planar speed, m/s (from its state)."""
@@ -487,16 +520,9 @@ class Sequencer:
         return max(speeds, default=0.0)
 
     def _land_all(self, *, completed: bool, radio: bool = True) -> None:
+        """Revoke every drone from its worker and land them all (radio: False after an emergency stop)."""
         if self.stage in ("landing", "done"):
             return
-        if self.stage == "phase" and len(self.records) < (self.phase_index or 0) + 1:
-            phase = self.mission.phases[self.phase_index]
-            f = self.figures
-            self.records.append(PhaseRecord(
-                name=phase.name, pattern=pattern_label(phase.pattern), start_s=self.watch.started_s - self.t0,
-                end_s=self.now_s - self.t0, converged=False, coverage=None if f is None else f.coverage,
-                uniformity=None if f is None else f.uniformity, pattern_score=None if f is None else f.pattern_score,
-                agents_alive=len(self.flying), ended_by="aborted"))
         self.completed = completed
         for worker, record in list(self.dispatch.workers.items()):
             if record.drones:
@@ -636,6 +662,8 @@ class Sequencer:
                 self._put(keys.STATUS, self.status)
         if self.stage != "done":  # stopped by a signal: land what flies, say so
             self.log.info("stopping: every drone lands")
+            if self.stage == "phase":
+                self._record_phase("aborted", converged=False)
             self._land_all(completed=False)
             self._finish()
         return 0 if self.completed else 1

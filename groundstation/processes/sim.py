@@ -17,6 +17,7 @@ are published at the planner rate for information.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from dataclasses import dataclass
@@ -130,7 +131,8 @@ class SimProcess:
             self.air["wrong_channel"] += 1
             self._warn_once("channel", "dropping an air packet on %s that says channel %d", key, packet.channel)
             return
-        late = packet.arrival < self.world.time
+        # late: the physics step that should have delivered it (the first at or after its arrival) has run
+        late = math.ceil(packet.arrival * self.world.config.physics_hz - 1e-6) < self.world.step_count
         if not self.world.radio.inject(packet):  # type: ignore[union-attr]
             self.air["unroutable"] += 1
             self._warn_once("unroutable", "dropping an air packet for address %010X on channel %d: no such drone",

@@ -342,6 +342,7 @@ class RadioManager:
             self._open_tick = tick.tick
             self._expected = set(self._alive)
             self._wait_for_sequencer = self._sequencer_alive
+            self._pending_tick(tick.tick)  # every tick is acknowledged, with traffic or without
         out.extend(self._flush_ready())
         return out
 

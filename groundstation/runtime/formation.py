@@ -30,6 +30,7 @@ from groundstation.patterns import Pattern, build_pattern
 
 METRIC_SPACING = 0.05  # m, the coverage lattice of EVALUATION.md
 SIZING_KEYS = ("size", "area", "scale")
+HOLD_DIAMETER_M = 0.3  # the disc each drone holds in before landing
 
 
 def sized_description(desc: Mapping[str, Any] | str, agents: int, area_per_agent: float) -> dict[str, Any]:
@@ -71,6 +72,27 @@ def pattern_update(mission: Mission, phase_index: int, agents: Mapping[str, int]
         stamp_s=stamp_s,
         groups={g: group_pattern(mission, phase_index, g, agents.get(g, 0), start_s) for g in mission.group_names},
     )
+
+
+def hold_update(positions: Mapping[str, Mapping[str, Sequence[float]]], phase_index: int, stamp_s: float
+                ) -> PatternUpdate:
+    """mission/pattern that brings the swarm to rest where it is (before landing): each group's region is
+    the union of small discs, one around each of its drones (group -> drone -> position [2+] m).
+
+    Every grid point of such a region lies within r_occupy of a drone, so nothing is unoccupied and the
+    attraction vanishes; the boundary term keeps each drone in its disc and the collision terms stay on,
+    so the planners stop the drones without letting them run into each other. A drone released to the
+    high-level commander while moving overshoots its release point unplanned, which is what this avoids.
+    """
+    groups = {}
+    for group, members in positions.items():
+        discs = [{"name": "circle", "size": HOLD_DIAMETER_M, "centre": [float(p[0]), float(p[1])]}
+                 for p in members.values()]
+        if discs:
+            groups[group] = GroupPattern(desc={"union": discs, "scale": 1.0}, centre=(0.0, 0.0), scale=1.0,
+                                         agents=len(discs), reference_agents=len(discs), path=np.zeros((0, 2)),
+                                         speed=0.0, start_s=stamp_s)
+    return PatternUpdate(phase_index=phase_index, phase_name="hold", stamp_s=stamp_s, groups=groups)
 
 
 @lru_cache(maxsize=64)

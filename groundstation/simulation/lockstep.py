@@ -3,6 +3,8 @@
 The sim opens tick k (publishes sim/clock k at t_k, after every mocap frame up to
 t_k), then waits until:
 
+- the radio manager acknowledged k (while its token gs/alive/radio is present):
+  it does so once the tick's traffic, external poses included, is on air;
 - every *expected* drone is named in a radio/ack TickAck for k: expected are the
   drones whose swarm/alive/<id> token is present now and was already present
   when tick k was opened. A worker that declares a token while tick j is open
@@ -36,19 +38,22 @@ _BEFORE_START = None
 
 @dataclass(frozen=True)
 class Missing:
-    """Who has not answered the open tick: drones without a radio ack, the sequencer, radio commands not on air."""
+    """Who has not answered the open tick: the radio, drones without a radio ack, the sequencer, radio commands."""
 
     drones: tuple[str, ...] = ()
     sequencer: bool = False
     commands: int = 0
+    radio: bool = False
 
     def __bool__(self) -> bool:
-        return bool(self.drones or self.sequencer or self.commands)
+        return bool(self.drones or self.sequencer or self.commands or self.radio)
 
     def describe(self) -> str:
         parts = []
         if self.drones:
-            parts.append(f"radio acks for {', '.join(self.drones)}")
+            parts.append(f"{'the radio' if self.radio else 'radio acks'} for {', '.join(self.drones)}")
+        elif self.radio:
+            parts.append("the radio's ack")
         if self.sequencer:
             parts.append("the sequencer's ack")
         if self.commands:
@@ -64,6 +69,7 @@ class TickBarrier:
         self._drones: dict[str, int | None] = {}  # live drone token -> tick open when it appeared (None: before start)
         self._processes: dict[str, int | None] = {}
         self._acked: set[str] = set()
+        self._radio_acked = False
         self._sequencer_acked = False
         self._sequencer_commands = 0
         self._radio_commands = 0
@@ -88,6 +94,7 @@ class TickBarrier:
         """Tick `tick` is published: forget the answers to the previous one."""
         self.tick = tick
         self._acked = set()
+        self._radio_acked = False
         self._sequencer_acked = False
         self._sequencer_commands = 0
         self._radio_commands = 0
@@ -98,6 +105,7 @@ class TickBarrier:
             self.stale_acks += 1
             return
         if ack.source == RADIO:
+            self._radio_acked = True
             self._acked.update(ack.drones)
             self._radio_commands += ack.commands
         elif ack.source == SEQUENCER:
@@ -124,10 +132,11 @@ class TickBarrier:
     def missing(self) -> Missing:
         drones = tuple(sorted(self.expected_drones() - self._acked))
         sequencer = self.waits_for_process(SEQUENCER) and not self._sequencer_acked
+        radio = self.waits_for_process(RADIO) and not self._radio_acked
         commands = 0
         if self.waits_for_process(RADIO) and self._sequencer_acked:
             commands = max(0, self._sequencer_commands - self._radio_commands)
-        return Missing(drones, sequencer, commands)
+        return Missing(drones, sequencer, commands, radio)
 
     @property
     def complete(self) -> bool:
