@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import signal
 import subprocess
@@ -16,7 +17,7 @@ import pytest
 from dashboard_rrd import assert_dashboard_recording, assert_phases
 from dashboard_synthetic import TEST_MISSION_YAML, publish, synthetic_run, wait_until_matched
 from groundstation.bus import keys
-from groundstation.bus.payloads import MissionFile
+from groundstation.bus.payloads import DroneStatus, MissionFile, StatusReport
 from groundstation.bus.query import serve
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
 from groundstation.dashboard import BusOptions, Dashboard, read_rrd, scene
@@ -125,6 +126,31 @@ def test_gs_dashboard_without_display_records_and_says_how_to_open(tmp_path, hub
     rrd = read_rrd(recordings[0])  # complete after a clean detach
     assert_phases(rrd, run.phase_starts[:1])
     assert {scene.drone_path(d) for d in mission.drone_names} <= rrd.entity_paths
+
+
+def test_attaching_mid_phase_draws_that_phase_from_the_status(tmp_path, hub, mission):
+    session, port = hub
+    # a sequencer in phase 2 ("square") with cf2 gone: it answers gs/cmd/status and holds its token
+    report = StatusReport(mission=mission.name, phase="square", phase_index=1, stamp_s=7.5, coverage=0.8,
+                          uniformity=0.9, pattern_score=1.0, drones=tuple(
+                              DroneStatus(name=d, state="flying", position=[0, 0, 1], alive=d != "cf2",
+                                          planner_hz=10.0, latency_ms=3.0, worker=f"w-{d}")
+                              for d in mission.drone_names))
+    queryable = serve(session, keys.CMD_STATUS, None, lambda key, _: report)
+    token = session.liveliness().declare_token(keys.process_alive("sequencer"))
+    path = tmp_path / "attach.rrd"
+    with Dashboard(BusOptions(connect=(f"tcp/127.0.0.1:{port}",)), mission=mission, record=path,
+                   say=lambda _: None) as dash:
+        assert dash.recorder.wait_for(lambda logged: logged.get("sequencer_up", 0) == 1, timeout=20)
+    token.undeclare()
+    queryable.undeclare()
+    rrd = read_rrd(path)
+    assert [(t, text) for t, _, _, text in rrd.texts(scene.LOG_PHASE)] == [(7.5, 'attached during phase 2/2 "square"')]
+    assert rrd.scalars(scene.AGENTS_ALIVE) == [(7.5, 3.0)]  # the square rebuilt for the 3 drones alive
+    ((t, strips),) = rrd.strips(f"{scene.pattern_path(keys.DEFAULT_GROUP)}/boundary")
+    corners = np.abs(np.concatenate(strips)[:, :2]).max(axis=0)
+    side = math.sqrt(4 * mission.area_per_agent) * math.sqrt(3 / 4)  # sized for 4, scaled by sqrt(3/4)
+    assert t == 7.5 and np.allclose(corners, side / 2, atol=0.03)
 
 
 def test_every_key_the_dashboard_draws_is_subscribed():

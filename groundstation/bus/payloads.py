@@ -188,6 +188,8 @@ class GroupPattern(Record):
     already sized for reference_agents; centre [2] m where it sits; scale: the
     elastic factor s = sqrt(agents / reference_agents) to apply about the centre;
     a moving pattern follows path [M, 2] m (M = 0 when static) at speed m/s from start_s.
+    height: the height m the group's drones fly at (None: the mission's takeoff height);
+    workers move their setpoints' z towards it at the landing speed (a planned descent).
     """
 
     desc: dict[str, Any]
@@ -198,6 +200,7 @@ class GroupPattern(Record):
     path: array(None, 2)
     speed: float
     start_s: float
+    height: float | None = None
 
 
 @dataclass(**_PAYLOAD)

@@ -236,3 +236,8 @@ from groundstation.cli.bench_collision_cmd import collision, cvar  # noqa: E402 
 
 app.command("collision")(collision)
 app.command("cvar")(cvar)
+
+from groundstation.cli.bench_mission_cmd import fixedwing, sysu  # noqa: E402  (Experiments 5 and 6)
+
+app.command("sysu")(sysu)
+app.command("fixedwing")(fixedwing)

@@ -1,6 +1,6 @@
 """The dashboard process: open the bus, find the mission, point a recording at its outputs, record.
 
-    from groundstation.dashboard import BusOptions, run_dashboard
+    from groundstation.dashboard import BusOptions, run_dashboard     # BusOptions: groundstation.processes.common's
     run_dashboard(BusOptions(connect=("tcp/127.0.0.1:7447",)), record="run.rrd")   # blocks until Ctrl-C / stop
 
 or, to hold it in a `with` block (tests, or a launcher that runs it on a thread):
@@ -16,7 +16,6 @@ from __future__ import annotations
 import logging
 import signal
 import threading
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
 
@@ -25,9 +24,9 @@ import torch
 import zenoh
 
 from groundstation.bus import keys
-from groundstation.bus.payloads import MissionFile
+from groundstation.bus.payloads import MissionFile, StatusReport
 from groundstation.bus.query import call
-from groundstation.bus.session import close_quietly, open_session
+from groundstation.bus.session import close_quietly
 from groundstation.dashboard.blueprint import build_blueprint
 from groundstation.dashboard.recorder import Recorder
 from groundstation.dashboard.settings import DrawSettings
@@ -36,21 +35,12 @@ from groundstation.dashboard.viewer import Outputs, open_outputs
 from groundstation.errors import InputError
 from groundstation.mission import load_mission, load_mission_text
 from groundstation.mission.schema import Mission
+from groundstation.processes.common import BusOptions
 
 log = logging.getLogger("groundstation.dashboard")
 
 APPLICATION_ID = "groundstation"
 MISSION_QUERY_TIMEOUT_S = 1.0
-
-
-@dataclass(frozen=True)
-class BusOptions:
-    """How to join the bus, as every process takes it (groundstation.bus.session.open_session):
-    connect / listen zenoh endpoints (tcp/127.0.0.1:7447) and an optional zenoh config file."""
-
-    connect: tuple[str, ...] = ()
-    listen: tuple[str, ...] = ()
-    zenoh_config: str | Path | None = None
 
 
 def fetch_mission(session: zenoh.Session, timeout: float = MISSION_QUERY_TIMEOUT_S) -> Mission | None:
@@ -64,6 +54,12 @@ def fetch_mission(session: zenoh.Session, timeout: float = MISSION_QUERY_TIMEOUT
         except InputError as exc:
             log.warning("the mission served on mission/file does not load: %s", exc)
     return None
+
+
+def fetch_status(session: zenoh.Session, timeout: float = MISSION_QUERY_TIMEOUT_S) -> StatusReport | None:
+    """The sequencer's answer on gs/cmd/status (phase, drones alive), or None when nobody answers."""
+    return next((a.reply for a in call(session, keys.CMD_STATUS, None, StatusReport, timeout=timeout)
+                 if a.reply is not None), None)
 
 
 class Dashboard:
@@ -96,7 +92,7 @@ class Dashboard:
 
     def start(self) -> Dashboard:
         if isinstance(self.bus, BusOptions):
-            self.session = open_session(self.bus.listen, self.bus.connect, config_file=self.bus.zenoh_config)
+            self.session = self.bus.open()
             self._own_session = True
         else:
             self.session = self.bus
@@ -110,7 +106,7 @@ class Dashboard:
     def _start_recording(self) -> None:
         assert self.session is not None
         session = self.session
-        if self.mission is None:
+        if self.mission is None:  # already running: name the recording after it (else it comes with the sequencer)
             self.mission = fetch_mission(session)
         name = self.mission.name if self.mission is not None else "dashboard"
         self.rec = rr.RecordingStream(APPLICATION_ID, make_default=False, make_thread_default=False)
@@ -119,7 +115,8 @@ class Dashboard:
                                     web_port=self.web_port, name=name, say=self.say)
         self.rec.send_recording_name(name)
         self.recorder = Recorder(self.rec, mission=self.mission, capacity=self.capacity,
-                                 fetch_mission=lambda: fetch_mission(session))
+                                 fetch_mission=lambda: fetch_mission(session),
+                                 fetch_status=lambda: fetch_status(session))
         self.recorder.attach(session)
         self.recorder.start()
 
@@ -133,7 +130,7 @@ class Dashboard:
                 self.say(f"the dashboard dropped {self.dropped} frames under load (see log/dashboard)")
             self.recorder = None
         if self.rec is not None:
-            self.rec.flush(timeout_sec=10.0)
+            self.rec.flush(timeout_sec=2.0)
             self.rec.disconnect()  # finalises the file sink: footer written, file complete
             self.rec = None
         if self.outputs is not None:

@@ -101,7 +101,7 @@ class HeadlessChromium:
         self.call("Emulation.setDeviceMetricsOverride",
                   {"width": self.width, "height": self.height, "deviceScaleFactor": 1, "mobile": False})
 
-    def call(self, method: str, params: dict[str, Any] | None = None, *, timeout: float = 30.0,
+    def call(self, method: str, params: dict[str, Any] | None = None, *, timeout: float = 60.0,
              session: bool = True) -> dict[str, Any]:
         """Send one DevTools command and return its result (BrowserError on an error reply or a timeout)."""
         self._next_id += 1
@@ -149,7 +149,7 @@ class HeadlessChromium:
 
     def screenshot(self) -> bytes:
         """The page as PNG bytes."""
-        return base64.b64decode(self.call("Page.captureScreenshot", {"format": "png"}, timeout=60.0)["data"])
+        return base64.b64decode(self.call("Page.captureScreenshot", {"format": "png"}, timeout=120.0)["data"])
 
     def close(self) -> None:
         if self.process.poll() is None:

@@ -59,6 +59,15 @@ class FrameQueue:
             self._droppable = 0
             return items
 
+    def discard_droppable(self) -> int:
+        """Drop every droppable item now (counted as dropped); what must be kept stays. Returns how many."""
+        with self._cond:
+            kept = deque((d, item) for d, item in self._items if not d)
+            gone = len(self._items) - len(kept)
+            self._items, self._droppable = kept, 0
+            self._dropped += gone
+            return gone
+
     def close(self) -> None:
         """Wake a waiting drain(); later drains return what is left without waiting."""
         with self._cond:

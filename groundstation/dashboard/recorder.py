@@ -39,7 +39,7 @@ import zenoh
 from groundstation.bus import keys
 from groundstation.bus.payloads import (DroneState, Event, ObstacleTracks, PatternUpdate, PhaseUpdate, Plan, RadioStats,
                                         Setpoint, StatusReport)
-from groundstation.bus.subscriber import Subscription, subscribe
+from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscribe
 from groundstation.dashboard import geometry, scene
 from groundstation.dashboard.blueprint import SIM_TIME, build_blueprint
 from groundstation.dashboard.frame_queue import FrameQueue
@@ -47,7 +47,7 @@ from groundstation.dashboard.settings import DrawSettings
 from groundstation.dashboard.swarm_state import SwarmState
 from groundstation.metrics import min_separation
 from groundstation.mission.schema import Mission
-from groundstation.runtime.formation import base_pattern, formation_figures, region_at
+from groundstation.runtime.formation import base_pattern, formation_figures, pattern_update, region_at
 
 log = logging.getLogger("groundstation.dashboard")
 
@@ -63,10 +63,12 @@ SUBSCRIPTIONS: tuple[tuple[str, type, str], ...] = (
     (keys.RADIO_STATS, RadioStats, "radio"),
     (keys.STATUS, StatusReport, "status"),
 )
-MUST_KEEP = frozenset({"pattern", "phase", "event"})
+MUST_KEEP = frozenset({"pattern", "phase", "event", "sequencer_up"})
 UNIX_TIME_S = 1e9  # a stamp this large is Unix time (realtime mode): logged as a timestamp, not a duration
 DROP_REPORT_PERIOD_S = 1.0  # wall clock between two "dropped frames" notices
 MISSION_RETRY_S = 2.0  # wall clock between two queries of mission/file
+FLUSH_TIMEOUT_S = 2.0
+STOP_DRAIN_S = 3.0  # wall clock a stopping recorder keeps logging its backlog; then it drops the frames left
 REDRAW_FRAMES = 32  # frames kept to be drawn again when a pattern stamped before them arrives after them
 
 
@@ -83,21 +85,27 @@ class Recorder:
     """Bus payloads -> rerun entities (docs/dashboard.md lists them), on a logging thread of its own.
 
     mission: known up front (--mission), or later from `fetch_mission` (e.g. a query of mission/file),
-    which is tried at start and again when the sequencer shows up (phase or pattern), never on
-    zenoh's thread. capacity: frames the queue holds before it drops the oldest.
+    tried when the sequencer's token gs/alive/sequencer appears and again (at most every
+    MISSION_RETRY_S) on its phase or pattern payloads, never on zenoh's thread. fetch_status (e.g. a query of gs/cmd/status) tells a dashboard that attaches
+    in the middle of a phase which one it is, so that it draws that phase's pattern (rebuilt from
+    the mission) until the sequencer's next mission/pattern. capacity: frames the queue holds
+    before it drops the oldest.
     """
 
     def __init__(self, rec: rr.RecordingStream, *, mission: Mission | None = None, capacity: int = 4096,
-                 fetch_mission: Callable[[], Mission | None] | None = None) -> None:
+                 fetch_mission: Callable[[], Mission | None] | None = None,
+                 fetch_status: Callable[[], StatusReport | None] | None = None) -> None:
         self.rec = rec
         self.queue = FrameQueue(capacity)
         self.fetch_mission = fetch_mission
+        self.fetch_status = fetch_status
         self.mission: Mission | None = None
         self.settings = DrawSettings()
         self.swarm = SwarmState()
         self.logged: dict[str, int] = {}
         self.errors: dict[str, int] = {}
         self._subscriptions: list[Subscription] = []
+        self._watchers: list[LivelinessWatcher] = []
         self._thread: threading.Thread | None = None
         self._stopping = threading.Event()
         self._progress = threading.Condition()
@@ -117,9 +125,14 @@ class Recorder:
     # --- zenoh side (any thread) ---------------------------------------------------------------------
 
     def attach(self, session: zenoh.Session) -> None:
-        """Subscribe to every key the dashboard draws; it declares nothing else on the bus."""
+        """Subscribe to every key the dashboard draws, and watch the sequencer's liveliness token (when it
+        appears, also for a sequencer that was up before: the mission and the current phase are fetched).
+        It declares nothing else on the bus."""
         for key, payload_type, kind in SUBSCRIPTIONS:
             self._subscriptions.append(subscribe(session, key, payload_type, self._enqueuer(kind), logger=log))
+        self._watchers.append(LivelinessWatcher(
+            session, keys.process_alive("sequencer"),
+            lambda key, up: up and self.queue.put(("sequencer_up", key), droppable=False), logger=log))
 
     def _enqueuer(self, kind: str) -> Callable[[str, Any], None]:
         droppable = kind not in MUST_KEEP
@@ -136,7 +149,10 @@ class Recorder:
     def detach(self) -> None:
         for sub in self._subscriptions:
             sub.undeclare()
+        for watcher in self._watchers:
+            watcher.undeclare()
         self._subscriptions.clear()
+        self._watchers.clear()
 
     @property
     def malformed(self) -> int:
@@ -149,21 +165,17 @@ class Recorder:
         self.rec.log(scene.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         if self.mission is not None:
             self._log_static_world()
-        elif self.fetch_mission is not None:
-            # a first try; it does not hold back the retry when the sequencer shows up
-            mission = self.fetch_mission()
-            if mission is not None:
-                self._take_mission(mission, send_blueprint=True)
         self._thread = threading.Thread(target=self._run, name="dashboard-logger", daemon=True)
         self._thread.start()
 
     def stop(self, timeout: float = 10.0) -> None:
-        """Stop after logging everything queued so far; flush the stream."""
+        """Stop: log what is queued (for at most STOP_DRAIN_S, then only events, phases and patterns: the
+        frames left are dropped and counted), draw the last frames, flush the stream."""
         self._stopping.set()
         self.queue.close()
         if self._thread is not None:
             self._thread.join(timeout)
-        self.rec.flush(timeout_sec=timeout)
+        self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
 
     def wait_for(self, predicate: Callable[[dict[str, int]], bool], timeout: float) -> bool:
         """Block until predicate(logged counts per kind) holds after a batch was logged, or timeout s pass."""
@@ -171,8 +183,13 @@ class Recorder:
             return self._progress.wait_for(lambda: predicate(dict(self.logged)), timeout)
 
     def _run(self) -> None:
+        drain_until = None
         while True:
             stopping = self._stopping.is_set()
+            if stopping and drain_until is None:
+                drain_until = time.monotonic() + STOP_DRAIN_S
+            if drain_until is not None and time.monotonic() > drain_until:
+                self.queue.discard_droppable()  # detaching must be quick: the backlog's frames go, counted
             items = self.queue.drain(timeout=0.25)
             for kind, payload in items:
                 self._handle(kind, payload)
@@ -214,13 +231,35 @@ class Recorder:
             self.rec.send_blueprint(build_blueprint(self.settings))
             self._log_static_world()
 
-    def _try_fetch_mission(self) -> None:
+    def _catch_up(self) -> None:
+        """Attached in the middle of a phase (nothing on mission/pattern yet): note it, and draw that phase's
+        pattern rebuilt from the mission for the drones alive now (a moving pattern starts where it is
+        drawn from then: approximate until the sequencer's next mission/pattern)."""
+        if self.fetch_status is None or self.mission is None or self.swarm.patterns:
+            return
+        report = self.fetch_status()
+        index = report.phase_index if report is not None else None
+        if index is None or not 0 <= index < len(self.mission.phases) or report.phase != self.mission.phases[index].name:
+            return  # not in a phase (waiting, takeoff, landing, done): the sequencer will say more
+        alive = {d.name for d in report.drones if d.alive}
+        agents = {g: sum(1 for d in self.mission.group_members(g) if d in alive) for g in self.mission.group_names}
+        self._text(scene.LOG_PHASE, rr.TextLog(f'attached during phase {index + 1}/{len(self.mission.phases)} '
+                                               f'"{report.phase}"', level=rr.TextLogLevel.INFO), report.stamp_s)
+        self._guarded("pattern", lambda: self._on_pattern(
+            pattern_update(self.mission, index, agents, start_s=report.stamp_s, stamp_s=report.stamp_s)))
+
+    def _on_sequencer_up(self, key: str) -> None:
+        """The sequencer's token appeared: fetch the mission if still unknown, and catch up with its phase."""
+        self._try_fetch_mission(now=True)
+        self._catch_up()
+
+    def _try_fetch_mission(self, *, now: bool = False) -> None:
         if self.mission is not None or self.fetch_mission is None:
             return
-        now = time.monotonic()
-        if now - self._last_mission_try < MISSION_RETRY_S:
+        wall = time.monotonic()
+        if not now and wall - self._last_mission_try < MISSION_RETRY_S:
             return
-        self._last_mission_try = now
+        self._last_mission_try = wall
         mission = self.fetch_mission()
         if mission is not None:
             self._take_mission(mission, send_blueprint=True)

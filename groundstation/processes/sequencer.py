@@ -31,7 +31,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import zenoh
 
 from groundstation.bus import keys
@@ -49,11 +48,13 @@ from groundstation.runtime.formation import (FormationFigures, formation_figures
                                              pattern_update, region_at)
 from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
 from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
+from groundstation.runtime.worker_core import CLIMB_SPEED_M_S
 
 REQUIRED_PROCESSES = ("radio", "tracker")  # gs/alive/<name> tokens the sequencer waits for before takeoff
 TAKEOFF_SETTLE_S = 0.5  # mission time after the takeoff trajectory before the first phase
-SETTLE_SPEED_M_S = 0.1  # before landing the swarm holds (formation.hold_update) until every drone is this slow...
-SETTLE_MAX_S = 4.0  # ...or this long (mission time): a drone released while moving overshoots, unplanned
+LOW_HOVER_M = 0.05  # the swarm lands by a planned descent (formation.hold_update) to this height above the floor,
+LANDED_BELOW_M = 0.12  # then, once every drone is this low, its motors stop
+DESCENT_SLACK_S = 3.0  # the descent may take this much longer than height / climb speed, then a high-level land
 LAND_SPEED_M_S = 0.5  # landing duration = height / this (at least LAND_MIN_S)
 LAND_MIN_S = 2.0
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for the swarm's states of that tick
@@ -126,7 +127,7 @@ class Sequencer:
         self.advance_requested = False
         self.await_tokens: set[str] = set()
         self.pending: _PendingTick | None = None
-        self.takeoff_end = self.land_end = self.settle_until = 0.0
+        self.takeoff_end = self.land_end = self.settle_until = self.settle_from = 0.0
         self.wait_started = time.monotonic()
         self.last_status = 0.0
         self.status = self._status_report()
@@ -406,9 +407,11 @@ class Sequencer:
             self.advance_requested = False
             if end is not None:
                 self._end_phase(end)
-        elif self.stage == "settling" and (now_s >= self.settle_until or self._swarm_speed() < SETTLE_SPEED_M_S):
-            self.log.info("swarm settled (fastest drone %.2f m/s)", self._swarm_speed())
-            self._land_all(completed=self.completed)
+        elif self.stage == "settling" and (self._all_low() or now_s >= self.settle_until):
+            low = self._all_low()
+            if not low:
+                self.log.warning("the planned descent took over %.1f s: high-level land", now_s - self.settle_from)
+            self._land_all(completed=self.completed, action="stop" if low else "land")
         elif self.stage == "landing" and now_s >= self.land_end:
             self._finish()
         self.status = self._status_report()
@@ -503,24 +506,28 @@ class Sequencer:
             positions = {g: {d: self.states[d].position for d in self.flying
                              if self.mission.robots[d].group == g and d in self.states}
                          for g in self.mission.group_names}
-        return hold_update(positions, self.phase_index or 0, self.now_s)
+        return hold_update(positions, self.phase_index or 0, self.now_s, height=self.mission.arena.floor + LOW_HOVER_M)
 
     def _hold(self, *, completed: bool) -> None:
-        """Bring the swarm to rest where it is, then land (settling stage): see formation.hold_update."""
+        """Land by a planned descent (settling stage): the swarm holds where it is (formation.hold_update)
+        and descends with its planners still keeping the drones apart; the motors stop once all are low."""
         self.completed = completed
         self.pattern = self._hold_pattern()
         self._put(keys.MISSION_PATTERN, self.pattern)
-        self.stage, self.settle_until = "settling", self.now_s + SETTLE_MAX_S
-        self.log.info("holding before landing (%s)", "mission completed" if completed else "mission ended early")
+        descent = (self.mission.takeoff.height - self.mission.arena.floor) / CLIMB_SPEED_M_S
+        self.stage, self.settle_from = "settling", self.now_s
+        self.settle_until = self.now_s + descent + DESCENT_SLACK_S
+        self.log.info("descending (%s)", "mission completed" if completed else "mission ended early")
 
-    def _swarm_speed(self) -> float:
-        """The fastest flying drone's planar speed, m/s (from its state)."""
+    def _all_low(self) -> bool:
+        """Every flying drone is below floor + LANDED_BELOW_M (from its state)."""
+        limit = self.mission.arena.floor + LANDED_BELOW_M
         with self.lock:
-            speeds = [float(np.linalg.norm(self.states[d].velocity[:2])) for d in self.flying if d in self.states]
-        return max(speeds, default=0.0)
+            return all(self.states[d].position[2] < limit for d in self.flying if d in self.states)
 
-    def _land_all(self, *, completed: bool, radio: bool = True) -> None:
-        """Revoke every drone from its worker and land them all (radio: False after an emergency stop)."""
+    def _land_all(self, *, completed: bool, radio: bool = True, action: str = "land") -> None:
+        """Revoke every drone from its worker; land them all (action "stop": motors off, for drones that
+        already descended; radio False: nothing, after an emergency stop)."""
         if self.stage in ("landing", "done"):
             return
         self.completed = completed
@@ -529,7 +536,9 @@ class Sequencer:
                 self._assign(worker, "revoke", list(record.drones))
                 for d in list(record.drones):
                     self.dispatch.release(d)
-        if radio:
+        if radio and action == "stop":
+            self._radio("stop", [])
+        elif radio:
             self._radio("land", [], height=self.mission.arena.floor, duration_s=self._land_duration())
         self.log.info("landing every drone (%s)", "mission completed" if completed else "mission aborted")
         self.stage = "landing"

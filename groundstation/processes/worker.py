@@ -37,7 +37,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission, load_mission_text
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
-from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, payloads,
+from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height, payloads,
                                                planning_problem)
 
 RATE_WINDOW = 20  # planning cycles over which planner_hz is measured
@@ -111,6 +111,7 @@ class Worker:
         self.publishers: dict[str, zenoh.Publisher] = {}
         self.plan_subs: dict[str, Subscription] = {}
         self.cycle = 0
+        self.heights: dict[str, float] = {}  # drone -> z of its last setpoint
         self.cycle_times: deque[float] = deque(maxlen=RATE_WINDOW)
         self.started_s = time.time()
 
@@ -201,6 +202,7 @@ class Worker:
             self.hosted = [d for d in self.hosted if d not in request.drones]
             for d in request.drones:
                 self.plans.pop(d, None)
+                self.heights.pop(d, None)
             return answer(True, "revoked")
         wanted = [d for d in request.drones if d not in self.hosted]
         if len(self.hosted) + len(wanted) > self.options.capacity:
@@ -258,7 +260,7 @@ class Worker:
         self.cycle_times.append(time.perf_counter())
         hz = (len(self.cycle_times) - 1) / (self.cycle_times[-1] - self.cycle_times[0]) if len(self.cycle_times) > 1 else 0.0
         out = payloads(problem, plan, self.info, self.predictor, cycle=self.cycle, tick=None if tick is None else tick.tick,
-                       now_s=now_s, planner_hz=hz)
+                       now_s=now_s, planner_hz=hz, heights=self._heights(drones, view))
         self.cycle += 1
         with self.lock:
             for shared, setpoint in out:
@@ -267,6 +269,16 @@ class Worker:
                 self.plans[shared.drone] = shared
                 self._publisher(keys.plan(shared.group, shared.drone)).put(shared.encode())
                 self._publisher(keys.setpoint(setpoint.drone)).put(setpoint.encode())
+
+    def _heights(self, drones: list[str], view: BusView) -> dict[str, tuple[float, float]]:
+        """Each drone's setpoint (z, vz): from where it is when it starts streaming, towards its group's height."""
+        out = {}
+        for d in drones:
+            target = view.pattern.groups[self.info.group_of[d]].height
+            current = self.heights.get(d, float(view.states[d].position[2]))
+            out[d] = next_height(current, self.info.flight_height if target is None else target, self.cfg.dt)
+            self.heights[d] = out[d][0]
+        return out
 
     def _states_ready(self, tick: ClockTick) -> bool:
         """Every active drone has a state of this tick (stamped at or after t_k). Holds the lock."""

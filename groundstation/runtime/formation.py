@@ -74,15 +74,16 @@ def pattern_update(mission: Mission, phase_index: int, agents: Mapping[str, int]
     )
 
 
-def hold_update(positions: Mapping[str, Mapping[str, Sequence[float]]], phase_index: int, stamp_s: float
-                ) -> PatternUpdate:
-    """mission/pattern that brings the swarm to rest where it is (before landing): each group's region is
-    the union of small discs, one around each of its drones (group -> drone -> position [2+] m).
+def hold_update(positions: Mapping[str, Mapping[str, Sequence[float]]], phase_index: int, stamp_s: float,
+                height: float | None = None) -> PatternUpdate:
+    """mission/pattern that keeps the swarm where it is (before landing): each group's region is the union
+    of small discs, one around each of its drones (group -> drone -> position [2+] m); height: where the
+    drones descend to meanwhile (None: they stay at the flight height).
 
     Every grid point of such a region lies within r_occupy of a drone, so nothing is unoccupied and the
     attraction vanishes; the boundary term keeps each drone in its disc and the collision terms stay on,
-    so the planners stop the drones without letting them run into each other. A drone released to the
-    high-level commander while moving overshoots its release point unplanned, which is what this avoids.
+    so the planners keep the drones apart while they descend. A drone released to the high-level
+    commander while moving overshoots its release point unplanned, which is what this avoids.
     """
     groups = {}
     for group, members in positions.items():
@@ -91,7 +92,7 @@ def hold_update(positions: Mapping[str, Mapping[str, Sequence[float]]], phase_in
         if discs:
             groups[group] = GroupPattern(desc={"union": discs, "scale": 1.0}, centre=(0.0, 0.0), scale=1.0,
                                          agents=len(discs), reference_agents=len(discs), path=np.zeros((0, 2)),
-                                         speed=0.0, start_s=stamp_s)
+                                         speed=0.0, start_s=stamp_s, height=height)
     return PatternUpdate(phase_index=phase_index, phase_name="hold", stamp_s=stamp_s, groups=groups)
 
 

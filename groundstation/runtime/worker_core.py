@@ -39,6 +39,7 @@ from groundstation.runtime.formation import region_at
 PADDING_POSITION = 1.0e4  # m: where padding entities sit (masked by `valid` anyway; far, so no term sees them)
 PADDING_VARIANCE = 1.0e-4  # m^2: a positive-definite covariance for padding entities (Cholesky-safe)
 STATE_COVARIANCE_FLOOR = 1.0e-6  # m^2 / (m/s)^2 added to tracked covariances (Cholesky-safe)
+CLIMB_SPEED_M_S = 0.4  # how fast a worker moves its setpoints' z to a new height (the Crazyflie's landing speed)
 
 
 @dataclass(frozen=True)
@@ -276,11 +277,19 @@ class HostedPlanner:
         self.order = drones
 
 
-def payloads(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predictor: Predictor, *, cycle: int,
-             tick: int | None, now_s: float, planner_hz: float) -> list[tuple[Plan, Setpoint]]:
-    """(Plan, Setpoint) for each planned drone.
+def next_height(current: float, target: float, dt_s: float, speed: float = CLIMB_SPEED_M_S) -> tuple[float, float]:
+    """The setpoint height one cycle of dt_s on, moving from `current` towards `target` at most `speed`:
+    (z m, vz m/s). The planner works in the plane; height changes (a planned descent) are this ramp."""
+    step = max(-speed * dt_s, min(speed * dt_s, target - current))
+    return current + step, step / dt_s
 
-    The plan shares the optimal trajectory [H+1, 3] (z = flight height) with a covariance growing along
+
+def payloads(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predictor: Predictor, *, cycle: int,
+             tick: int | None, now_s: float, planner_hz: float,
+             heights: Mapping[str, tuple[float, float]]) -> list[tuple[Plan, Setpoint]]:
+    """(Plan, Setpoint) for each planned drone; heights: drone -> (z m, vz m/s) of its setpoint (next_height).
+
+    The plan shares the optimal trajectory [H+1, 3] (at the setpoint's height) with a covariance growing along
     the horizon. The setpoint is the plan half a step ahead (position and velocity midway between
     steps 0 and 1, the acceleration of that step): the drone holds one setpoint for a whole cycle,
     and the half-step reference makes its mean tracking error over the cycle zero, so it flies the plan.
@@ -290,9 +299,9 @@ def payloads(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predi
     cov = predictor.own_covariance(len(problem.drones)).cpu().numpy()
     positions = cfg.dynamics.position(states).cpu().numpy()
     velocities = cfg.dynamics.velocity(states).cpu().numpy()
-    z = info.flight_height
     out = []
     for b, drone in enumerate(problem.drones):
+        z, vz = heights[drone]
         traj3 = np.concatenate((positions[b], np.full((positions.shape[1], 1), z)), axis=1)
         cov3 = np.zeros((cov.shape[1], 3, 3))
         cov3[:, :2, :2] = cov[b]
@@ -305,6 +314,6 @@ def payloads(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predi
         accel = (velocities[b, 1] - velocities[b, 0]) / cfg.dt
         setpoint = Setpoint(drone=drone, cycle=cycle, tick=tick, stamp_s=now_s, frame_id=frame_id,
                             frame_stamp_s=frame_stamp, position=[half_p[0], half_p[1], z],
-                            velocity=[half_v[0], half_v[1], 0.0], acceleration=[accel[0], accel[1], 0.0], yaw=0.0)
+                            velocity=[half_v[0], half_v[1], vz], acceleration=[accel[0], accel[1], 0.0], yaw=0.0)
         out.append((shared, setpoint))
     return out
