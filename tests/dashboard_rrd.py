@@ -19,7 +19,8 @@ from groundstation.dashboard import scene
 from groundstation.dashboard.rrd import RrdContents
 
 WORLD_ENTITIES = ("world", scene.ARENA_FLOOR, scene.ARENA_WALLS)
-TELEMETRY_ENTITIES = (scene.MIN_SEPARATION, scene.DRONES_FLYING, scene.DROPPED_FRAMES)
+TELEMETRY_ENTITIES = (scene.MIN_SEPARATION, scene.AGENTS_ALIVE, scene.DROPPED_FRAMES,
+                      *(scene.status_count_path(s) for s in scene.STATE_COLOURS))
 
 
 def _flatten(states: Iterable[Mapping[str, DroneState]] | Iterable[DroneState]) -> list[DroneState]:

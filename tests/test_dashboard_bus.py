@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -110,8 +111,10 @@ def test_gs_dashboard_without_display_records_and_says_how_to_open(tmp_path, hub
         # wait (bounded) until the streamed file holds the first phase: then SIGINT loses nothing that matters
         while time.monotonic() < deadline:
             try:
-                if read_rrd(recordings[0]).texts(scene.LOG_PHASE):
-                    break
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")  # "no footer yet": the file is still being written
+                    if read_rrd(recordings[0]).texts(scene.LOG_PHASE):
+                        break
             except Exception:  # a chunk half written: read again
                 pass
             time.sleep(0.1)

@@ -93,6 +93,8 @@ def screenshot(
     width: int = typer.Option(1400, "--width", min=200),
     height: int = typer.Option(900, "--height", min=200),
     timeout: float = typer.Option(90.0, "--timeout", help="seconds to wait for the viewer to settle"),
+    until: Optional[float] = typer.Option(None, "--until", help="show the recording as it was at this sim_time (s) "
+                                          "instead of at its end"),
 ) -> None:
     """Render a recording to a PNG with the real viewer: rerun's web viewer on loopback, headless Chromium."""
     from groundstation.dashboard.browser import BrowserError
@@ -101,7 +103,7 @@ def screenshot(
     if not recording.is_file():
         raise InputError(f"no such recording: {recording}", where="RECORDING")
     try:
-        shot = screenshot_recording(recording, out, width=width, height=height, timeout_s=timeout)
+        shot = screenshot_recording(recording, out, width=width, height=height, timeout_s=timeout, until_s=until)
     except BrowserError as exc:
         raise InputError(str(exc), where="chromium") from None
     state = "settled" if shot.settled else "did not settle; saved the last frame"

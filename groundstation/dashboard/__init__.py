@@ -15,7 +15,8 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "BusOptions": "app",  # groundstation.processes.common.BusOptions, as every process takes it "Dashboard": "app", "fetch_mission": "app", "run_dashboard": "app",
+    "BusOptions": "app",  # groundstation.processes.common.BusOptions, as every process takes it
+    "Dashboard": "app", "fetch_mission": "app", "fetch_status": "app", "run_dashboard": "app",
     "log_batch_trial": "batch", "build_blueprint": "blueprint", "Recorder": "recorder",
     "RrdContents": "rrd", "read_rrd": "rrd", "screenshot_recording": "screenshot",
 }

@@ -390,7 +390,8 @@ class Recorder:
             self._scalar(scene.MIN_SEPARATION, separation, name="min separation (m)")
         else:
             self.rec.log(scene.LINKS, rr.Clear(recursive=False))
-        self._scalar(scene.DRONES_FLYING, len(flying), name="drones flying")
+        for status, count in self.swarm.status_counts(t_s).items():
+            self._scalar(scene.status_count_path(status), count, name=status)
         pattern = self.swarm.pattern_at(t_s)
         if pattern is not None:
             self._scalar(scene.AGENTS_ALIVE, sum(g.agents for g in pattern.groups.values()), name="agents alive")

@@ -53,7 +53,7 @@ class RrdContents:
             names = batch.schema.names
             if SIM_TIME in names:
                 times = batch.column(SIM_TIME).cast(pa.int64()).to_pylist()
-                times = [None if t is None else t * 1e-9 for t in times]
+                times = [None if t is None else t / 1e9 for t in times]
             else:
                 times = [None] * batch.num_rows
             row_ids = batch.column(ROW_ID).to_pylist()

@@ -30,7 +30,6 @@ DROPPED_FRAMES = "telemetry/dashboard/dropped_frames"
 QUEUE_DEPTH = "telemetry/dashboard/queue_depth"
 MIN_SEPARATION = "telemetry/safety/min_separation_m"
 AGENTS_ALIVE = "telemetry/swarm/agents_alive"
-DRONES_FLYING = "telemetry/swarm/drones_flying"
 FORMATION_METRICS = ("coverage", "uniformity", "pattern_score")
 
 _CHUNK_RE = re.compile(r"[^A-Za-z0-9_-]+")
@@ -55,6 +54,11 @@ def obstacle_path(track_id: str) -> str:
 
 def pattern_path(group: str) -> str:
     return f"world/pattern/{group}"
+
+
+def status_count_path(status: str) -> str:
+    """telemetry/swarm/<status>: how many drones are flying, landed, lost, crashed, killed."""
+    return f"telemetry/swarm/{status}"
 
 
 def formation_path(group: str, metric: str) -> str:

@@ -10,14 +10,20 @@ the PNG, as soon as a screenshot passes it; at the latest at `timeout_s`.
 from __future__ import annotations
 
 import io
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+from rerun.chunk import Chunk, RrdReader
 
+from groundstation.dashboard.blueprint import SIM_TIME, build_blueprint
 from groundstation.dashboard.browser import HeadlessChromium
+from groundstation.dashboard.settings import DrawSettings
 from groundstation.dashboard.urls import web_viewer_url
 from groundstation.dashboard.viewer import free_ports, serve_web
 
@@ -66,14 +72,51 @@ def screenshot_url(url: str, out: str | Path, *, width: int = 1400, height: int 
 
 
 def screenshot_recording(rrd: str | Path, out: str | Path, *, width: int = 1400, height: int = 900,
-                         timeout_s: float = 90.0) -> Screenshot:
-    """Serve `rrd` with rerun's web viewer on free loopback ports and save a screenshot of it to `out`."""
+                         timeout_s: float = 90.0, until_s: float | None = None) -> Screenshot:
+    """Serve `rrd` with rerun's web viewer on free loopback ports and save a screenshot of it to `out`.
+
+    The viewer follows the newest data, so it shows the end of the recording; until_s shows it as it
+    was at that sim_time instead (a copy cut there is served, with the dashboard's blueprint).
+    """
     grpc_port, web_port = free_ports(2)
-    server = serve_web(grpc_port=grpc_port, web_port=web_port, recordings=[Path(rrd)])
-    try:
-        return screenshot_url(web_viewer_url(web_port, grpc_port), out, width=width, height=height, timeout_s=timeout_s)
-    finally:
-        server.stop()
+    with tempfile.TemporaryDirectory(prefix="gs-screenshot-") as tmp:
+        files = [Path(rrd)] if until_s is None else _cut(Path(rrd), until_s, Path(tmp))
+        server = serve_web(grpc_port=grpc_port, web_port=web_port, recordings=files)
+        try:
+            return screenshot_url(web_viewer_url(web_port, grpc_port), out, width=width, height=height,
+                                  timeout_s=timeout_s)
+        finally:
+            server.stop()
+
+
+def _cut(rrd: Path, until_s: float, directory: Path) -> list[Path]:
+    """A copy of the recording without the rows stamped after until_s, and the dashboard's blueprint framed
+    on the recorded arena, as [recording.rrd, blueprint.rbl] in `directory`."""
+    reader = RrdReader(rrd)
+    entry = reader.recordings()[0]
+    limit = int(round(until_s * 1e9))
+
+    def rows_until(chunk: Chunk) -> list[Chunk]:
+        batch = chunk.to_record_batch()
+        if SIM_TIME not in batch.schema.names:
+            return [chunk]  # static, or untimed: kept
+        kept = batch.filter(pc.less_equal(batch.column(SIM_TIME).cast(pa.int64()), limit))
+        return Chunk.from_record_batch(kept) if kept.num_rows else []
+
+    recording, blueprint = directory / "recording.rrd", directory / "blueprint.rbl"
+    reader.stream().flat_map(rows_until).write_rrd(recording, application_id=entry.application_id,
+                                                   recording_id=entry.recording_id)
+    corners = [np.asarray(s, dtype=np.float64).reshape(-1, 3)
+               for c in RrdReader(rrd).stream().filter(content="/world/arena/**")
+               for strips in c.to_record_batch().column("LineStrips3D:strips").to_pylist() if strips
+               for s in strips]
+    settings = DrawSettings()
+    if corners:
+        points = np.concatenate(corners)
+        settings = DrawSettings(arena=(*points[:, :2].min(0), *points[:, :2].max(0)), floor=float(points[:, 2].min()),
+                                ceiling=float(points[:, 2].max()))
+    build_blueprint(settings).save(entry.application_id, blueprint)
+    return [recording, blueprint]
 
 
 def colour_fraction(png: bytes | str | Path, rgb: tuple[int, int, int], tolerance: int = 40) -> float:

@@ -150,11 +150,11 @@ class SwarmState:
         """The newest obstacle tracks stamped at or before t_s."""
         return next((t for t in reversed(self.tracks) if t.stamp_s <= t_s + 1e-9), None)
 
-    def status_counts(self) -> dict[str, int]:
-        """How many drones are in each of DRONE_STATES."""
+    def status_counts(self, t_s: float | None = None) -> dict[str, int]:
+        """How many drones are in each of DRONE_STATES at mission time t_s (now for None)."""
         counts = dict.fromkeys(DRONE_STATES, 0)
         for record in self.drones.values():
-            counts[record.status(self.floor)] += 1
+            counts[record.status(self.floor, t_s)] += 1
         return counts
 
     def flying(self, group: str | None = None, t_s: float | None = None) -> list[DroneRecord]:
