@@ -135,8 +135,11 @@ def test_queue_order_and_counts_exactly():
     queue.put("phase", droppable=False)
     for i in range(5):
         queue.put(f"state{i}")
-    assert queue.dropped == 2 and queue.drain(timeout=0) == ["phase", "state2", "state3", "state4"]
-    assert queue.drain(timeout=0) == [] and len(queue) == 0
+    assert queue.dropped == 2 and queue.drain(timeout=0, limit=3) == ["phase", "state2", "state3"]
+    assert queue.drain(timeout=0) == ["state4"] and queue.drain(timeout=0) == [] and len(queue) == 0
+    queue.put("state5")
+    queue.put("event", droppable=False)
+    assert queue.discard_droppable() == 1 and queue.drain(timeout=0) == ["event"] and queue.dropped == 3
 
 
 # --- recorder ------------------------------------------------------------------------------------

@@ -18,6 +18,7 @@ from groundstation.errors import InputError
 from groundstation.experiments import formation as formation_exp
 from groundstation.experiments import healing as healing_exp
 from groundstation.experiments import cvar_speed, planner_speed
+from groundstation.experiments.allocator import keep_freed_memory
 from groundstation.experiments.results import invoked_command, write_results
 
 app = typer.Typer(help="Benchmarks that reproduce the paper's tables; results go to DIR/NAME.json and DIR/NAME.md.",
@@ -57,8 +58,10 @@ def _progress() -> Progress:
 
 
 def _threads(value: int | None) -> None:
+    """Set the CPU threads, and keep large freed tensors in the heap (see experiments.allocator)."""
     if value is not None:
         torch.set_num_threads(_positive(value, "--threads"))
+    keep_freed_memory()
 
 
 def _gains_note(cfg_mapping: dict) -> str:

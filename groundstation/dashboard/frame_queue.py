@@ -50,13 +50,17 @@ class FrameQueue:
                 self._droppable -= 1
                 return
 
-    def drain(self, timeout: float | None = None) -> list[Any]:
-        """Everything queued, oldest first, waiting up to `timeout` s for at least one item (or close())."""
+    def drain(self, timeout: float | None = None, limit: int | None = None) -> list[Any]:
+        """The oldest `limit` items queued (all for None), oldest first, waiting up to `timeout` s for at
+        least one item (or close())."""
         with self._cond:
             self._cond.wait_for(lambda: self._items or self._closed, timeout)
-            items = [item for _, item in self._items]
-            self._items.clear()
-            self._droppable = 0
+            count = len(self._items) if limit is None else min(limit, len(self._items))
+            items = []
+            for _ in range(count):
+                droppable, item = self._items.popleft()
+                self._droppable -= droppable
+                items.append(item)
             return items
 
     def discard_droppable(self) -> int:

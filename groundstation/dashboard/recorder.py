@@ -69,6 +69,7 @@ DROP_REPORT_PERIOD_S = 1.0  # wall clock between two "dropped frames" notices
 MISSION_RETRY_S = 2.0  # wall clock between two queries of mission/file
 FLUSH_TIMEOUT_S = 2.0
 STOP_DRAIN_S = 3.0  # wall clock a stopping recorder keeps logging its backlog; then it drops the frames left
+DRAIN_BATCH = 256  # items taken from the queue at a time (the stop deadline is checked between batches)
 REDRAW_FRAMES = 32  # frames kept to be drawn again when a pattern stamped before them arrives after them
 
 
@@ -129,18 +130,12 @@ class Recorder:
         appears, also for a sequencer that was up before: the mission and the current phase are fetched).
         It declares nothing else on the bus."""
         for key, payload_type, kind in SUBSCRIPTIONS:
-            self._subscriptions.append(subscribe(session, key, payload_type, self._enqueuer(kind), logger=log))
+            self._subscriptions.append(subscribe(session, key, payload_type,
+                                                 lambda _key, payload, kind=kind: self.enqueue(kind, payload),
+                                                 logger=log))
         self._watchers.append(LivelinessWatcher(
             session, keys.process_alive("sequencer"),
             lambda key, up: up and self.queue.put(("sequencer_up", key), droppable=False), logger=log))
-
-    def _enqueuer(self, kind: str) -> Callable[[str, Any], None]:
-        droppable = kind not in MUST_KEEP
-
-        def enqueue(key: str, payload: Any) -> None:
-            self.queue.put((kind, payload), droppable=droppable)
-
-        return enqueue
 
     def enqueue(self, kind: str, payload: Any) -> None:
         """What a subscription does with a decoded payload (also for feeding the recorder without a bus)."""
@@ -190,7 +185,7 @@ class Recorder:
                 drain_until = time.monotonic() + STOP_DRAIN_S
             if drain_until is not None and time.monotonic() > drain_until:
                 self.queue.discard_droppable()  # detaching must be quick: the backlog's frames go, counted
-            items = self.queue.drain(timeout=0.25)
+            items = self.queue.drain(timeout=0.25, limit=DRAIN_BATCH)
             for kind, payload in items:
                 self._handle(kind, payload)
             if stopping and not items:
@@ -391,7 +386,7 @@ class Recorder:
         else:
             self.rec.log(scene.LINKS, rr.Clear(recursive=False))
         for status, count in self.swarm.status_counts(t_s).items():
-            self._scalar(scene.status_count_path(status), count, name=status)
+            self._scalar(scene.status_count_path(status), count, name=status, colour=scene.STATE_COLOURS[status])
         pattern = self.swarm.pattern_at(t_s)
         if pattern is not None:
             self._scalar(scene.AGENTS_ALIVE, sum(g.agents for g in pattern.groups.values()), name="agents alive")
@@ -440,11 +435,12 @@ class Recorder:
 
     # --- small helpers ------------------------------------------------------------------------------------
 
-    def _scalar(self, path: str, value: float | int | None, *, name: str) -> None:
+    def _scalar(self, path: str, value: float | int | None, *, name: str,
+                colour: tuple[int, int, int] | None = None) -> None:
         if value is None:
             return
         if path not in self._styled:
-            self.rec.log(path, rr.SeriesLines(names=name), static=True)
+            self.rec.log(path, rr.SeriesLines(names=name, colors=colour), static=True)
             self._styled.add(path)
         self.rec.log(path, rr.Scalars(float(value)))
 

@@ -4,7 +4,8 @@ The reference (`reference_cycle`) is the paper's Algorithm 1 written the obvious
 not in the product: every agent plans alone (a Python loop over agents), its K rollouts advance in a
 Python loop over the horizon, and at every rollout state it evaluates the same energy terms as ours:
 the exact pattern SDF, the unoccupied-region attraction summed over ALL unoccupied grid points,
-the distance collision potential against ALL other agents' shared plans, and the control effort.
+the distance collision potential against ALL other agents' shared plans, the control effort and
+the hover (velocity) cost.
 Ours batches every agent and sample, samples the SDF once on a grid, reads the attraction from a
 per-cycle field and keeps the nearest `max_neighbours` neighbours. Given the same noise and the
 settings that make the two compute the same thing (exact SDF and attraction, every neighbour),
@@ -14,7 +15,6 @@ how far the fast approximations move the attraction energy and Phi.
 
 from __future__ import annotations
 
-import math
 import statistics
 import time
 from collections.abc import Callable
@@ -38,7 +38,7 @@ from groundstation.planner import (
 )
 from groundstation.planner.energies import attraction
 from groundstation.planner.sampled_pattern import SampledPattern
-from groundstation.planner.sampler import mppi_weights, sample_perturbations
+from groundstation.planner.sampler import sample_perturbations
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ def reference_cycle(
 
     state [N, nx], occupants [M, 2], plans [N, H+1, 2] (every agent's shared plan, aligned to now),
     candidates U = Ubar + eps [N, H, K, nu] -> the optimal sequences u* [len(agents), H, nu].
-    Terms: the boundary, attraction and control effort of cfg.energies plus cfg.collision (distance).
+    Terms: the boundary, attraction, control effort and velocity of cfg.energies plus cfg.collision (distance).
     """
     dyn, h, dt = cfg.dynamics, cfg.horizon, cfg.dt
     b_g, a_g, e_g, c_g = cfg.boundary, cfg.attraction, cfg.control_effort, cfg.collision
@@ -98,10 +98,12 @@ def reference_cycle(
                 cost += a_g.gain * (w @ unoccupied - p).norm(dim=1)
             if "control_effort" in cfg.energies:
                 cost += e_g.weight * ((u[t] / scale) ** 2).sum(dim=1)
+            if "velocity" in cfg.energies:
+                cost += cfg.velocity.weight * (dyn.velocity(x) ** 2).sum(dim=1) / cfg.velocity.scale**2
             if c_g is not None and others:
                 d = torch.cdist(p, plans[others, t + 1])  # [K, N-1]
                 contact = 2 * cfg.agent_radius
-                cost += (c_g.gain * torch.relu(contact + c_g.margin - d) ** 2 + c_g.crash_penalty * (d < contact)).sum(dim=1)
+                cost += (c_g.gain * torch.relu(contact + c_g.margin - d) ** 2).sum(dim=1) + c_g.crash_penalty * (d < contact).any(dim=1)
         w = torch.softmax(-(cost - cost.min()) / cfg.temperature, dim=0)
         out.append(torch.einsum("k,hku->hu", w, u))
     return torch.stack(out)

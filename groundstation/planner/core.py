@@ -113,10 +113,15 @@ class GrfMppi:
 
     def energy(self, samples: Rollout, context: PlanningContext) -> Tensor:
         """Local Gibbs energy H_i of every sample at steps 1..H: the configured terms summed, [B, N, K, H]."""
-        total = None
+        total, owned = None, False
         for term in self.terms.values():
             e = term(samples, context, self.cfg)
-            total = e if total is None else total + e
+            if total is None:
+                total = e
+            elif owned:
+                total.add_(e)
+            else:  # the first sum is a fresh tensor of ours; later terms are added into it in place
+                total, owned = total + e, True
         if total is None:
             return samples.future_positions.new_zeros(samples.future_positions.shape[:-1])
         return total

@@ -46,14 +46,8 @@ def rollout(dynamics: Dynamics, state: Tensor, controls: Tensor, dt: float) -> R
     the weighted average and the applied control all see the same inputs.
     """
     controls = dynamics.clamp_control(controls)
-    b, n, h, k = controls.shape[:4]
-    x = state.unsqueeze(2).expand(b, n, k, state.shape[-1])
-    states = x.new_empty(b, n, h, k, state.shape[-1])
-    positions = x.new_empty(b, n, h, k, 2)
-    for t in range(h):
-        x = dynamics.advance(x, controls[:, :, t], dt)
-        states[:, :, t] = x
-        positions[:, :, t] = dynamics.position(x)
+    states = dynamics.rollout_states(state, controls, dt)
+    positions = dynamics.position(states).contiguous()
     return Rollout(
         start=state, start_position=dynamics.position(state), states=states, step_positions=positions, controls=controls, dt=dt
     )

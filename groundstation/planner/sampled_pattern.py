@@ -54,11 +54,11 @@ class SampledPattern:
 
     def sdf(self, p: Tensor) -> Tensor:
         gy, gx = self.values.shape[-2:]
-        lo = torch.tensor((self.x0, self.y0), dtype=p.dtype, device=p.device)
-        hi = lo + torch.tensor(((gx - 1) * self.spacing, (gy - 1) * self.spacing), dtype=p.dtype, device=p.device)
-        q = torch.minimum(torch.maximum(p, lo), hi)
-        outside = torch.linalg.vector_norm(p - q, dim=-1)
-        norm = (q - lo) / (hi - lo) * 2 - 1
-        grid = norm.reshape(self.problems, -1, 1, 2)
-        inside = F.grid_sample(self.values.to(p.dtype), grid, mode="bilinear", padding_mode="border", align_corners=True)
-        return inside.reshape(p.shape[:-1]) + outside
+        half = torch.tensor(((gx - 1) * self.spacing / 2, (gy - 1) * self.spacing / 2), dtype=p.dtype, device=p.device)
+        mid = torch.tensor((self.x0, self.y0), dtype=p.dtype, device=p.device) + half
+        # grid_sample's coordinates: -1 and +1 are the first and last node (align_corners=True)
+        norm = torch.addcmul(-mid / half, p, 1 / half)
+        beyond = norm.abs().sub_(1).clamp_min_(0.0).mul_(half)  # distance past the grid on each axis (m)
+        inside = F.grid_sample(self.values.to(p.dtype), norm.reshape(self.problems, -1, 1, 2), mode="bilinear",
+                               padding_mode="border", align_corners=True)
+        return inside.reshape(p.shape[:-1]) + torch.hypot(beyond[..., 0], beyond[..., 1])

@@ -32,6 +32,19 @@ class Dynamics(ABC):
     def advance(self, state: Tensor, control: Tensor, dt: float) -> Tensor:
         """x_{t+1} = f(x_t, u_t) for a control already feasible (rollouts clamp all steps at once)."""
 
+    def rollout_states(self, state: Tensor, controls: Tensor, dt: float) -> Tensor:
+        """States at steps 1..H for feasible controls: state [B, N, nx], controls [B, N, H, K, nu] -> [B, N, H, K, nx].
+
+        A model may override this with a faster batched form; the result must equal repeated `advance`.
+        """
+        b, n, h, k = controls.shape[:4]
+        x = state.unsqueeze(2).expand(b, n, k, state.shape[-1])
+        states = x.new_empty(b, n, h, k, state.shape[-1])
+        for t in range(h):
+            x = self.advance(x, controls[:, :, t], dt)
+            states[:, :, t] = x
+        return states
+
     @abstractmethod
     def clamp_control(self, control: Tensor) -> Tensor:
         """The feasible control nearest to `control` [..., nu] -> [..., nu] (input constraint set C_u)."""

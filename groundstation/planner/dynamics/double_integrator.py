@@ -43,6 +43,21 @@ class DoubleIntegrator(Dynamics):
         v_next = _clamp_norm(v + control * dt, self.max_speed)
         return torch.cat((p + (v + v_next) * (0.5 * dt), v_next), dim=-1)
 
+    def rollout_states(self, state: Tensor, controls: Tensor, dt: float) -> Tensor:
+        """`advance` repeated, written straight into one [B, N, H, K, 4] tensor (no per-step concatenation)."""
+        b, n, h, k = controls.shape[:4]
+        states = controls.new_empty(b, n, h, k, 4)
+        positions, velocities = states[..., :2], states[..., 2:]
+        p = state[..., None, :2].expand(b, n, k, 2)
+        v = state[..., None, 2:].expand(b, n, k, 2)
+        for t in range(h):
+            v_next = torch.add(v, controls[:, :, t], alpha=dt, out=velocities[:, :, t])
+            speed = torch.hypot(v_next[..., 0], v_next[..., 1]).unsqueeze(-1)
+            v_next.mul_(speed.clamp_min_(self.max_speed).reciprocal_().mul_(self.max_speed))
+            p = torch.add(p, v.add(v_next), alpha=0.5 * dt, out=positions[:, :, t])
+            v = v_next
+        return states
+
     def clamp_control(self, control: Tensor) -> Tensor:
         return _clamp_norm(control, self.max_accel)
 

@@ -77,11 +77,12 @@ def pairwise_energy(
         a_idx, e_idx = relevant_pairs(pos, mu, ok, influence.expand(*lead, j, t).reshape(-1, j, t))
     else:
         a_idx, e_idx = ok.nonzero(as_tuple=True)
-    out = torch.zeros(pos.shape[0], t, k, dtype=positions.dtype, device=positions.device)
-    if a_idx.numel():
-        sigma = cov.reshape(-1, j, t, 2, 2)[a_idx, e_idx] if cov is not None else None
-        cost = pair_cost(pos[a_idx], mu[a_idx, e_idx], sigma, r[a_idx, e_idx])
-        out.index_add_(0, a_idx, cost)
+    if a_idx.numel() == 0:
+        return positions.new_zeros(*lead, t, k)
+    sigma = cov.reshape(-1, j, t, 2, 2)[a_idx, e_idx] if cov is not None else None
+    cost = pair_cost(pos[a_idx], mu[a_idx, e_idx], sigma, r[a_idx, e_idx])
+    # pairs come agent by agent (nonzero is row-major): a segment sum, several times faster than index_add_ on CPU
+    out = torch.segment_reduce(cost, "sum", lengths=torch.bincount(a_idx, minlength=pos.shape[0]))
     return out.reshape(*lead, t, k)
 
 

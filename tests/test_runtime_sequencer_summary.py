@@ -1,0 +1,71 @@
+"""The run summary (groundstation.runtime.summary): fixed field names, collisions and separation from sim truth."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from groundstation.bus.payloads import Event, LinkStats, RadioStats, SimTruth
+from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
+
+RADII = {"cf1": 0.2, "cf2": 0.2, "cf3": 0.2}
+FIXED = {"mission", "completed", "phases", "survival", "collisions", "min_separation_m", "kills", "wall_time_s",
+         "sim_time_s"}
+PHASE_FIXED = {"name", "pattern", "start_s", "end_s", "converged", "coverage", "uniformity", "pattern_score",
+               "agents_alive"}
+
+
+def _truth(t: float, positions, crashed=()) -> SimTruth:
+    return SimTruth(tick=int(t * 10), t_s=t, positions=positions, crashed=tuple(crashed))
+
+
+def test_separation_is_the_closest_approach_of_drones_that_have_not_crashed():
+    m = TruthMonitor(RADII)
+    m.add(_truth(0.0, {"cf1": [0, 0, 1], "cf2": [1, 0, 1], "cf3": [0, 0.8, 1]}))
+    m.add(_truth(0.1, {"cf1": [0, 0, 1], "cf2": [0.5, 0, 1], "cf3": [0, 0.8, 1]}))
+    # a landed drone under a flying one is 1 m away in 3-D
+    m.add(_truth(0.2, {"cf1": [0, 0, 0], "cf2": [0.05, 0, 1], "cf3": [2, 2, 1]}))
+    assert m.min_separation_m == pytest.approx(0.5) and m.closest_pair == ("cf1", "cf2")
+    assert m.collided == set()
+
+
+def test_contact_and_the_sims_crashes_count_each_collided_drone_once():
+    m = TruthMonitor(RADII)
+    m.add(_truth(0.0, {"cf1": [0, 0, 1], "cf2": [0.3, 0, 1], "cf3": [3, 0, 1]}))
+    m.add(_truth(0.1, {"cf1": [0, 0, 1], "cf2": [0.3, 0, 1], "cf3": [3, 0, 1]}, crashed=["cf1", "cf2"]))
+    m.add_crash(Event(kind="crash", stamp_s=0.15, source="sim", message="", drone="cf3",
+                      data={"other": "pillar", "kind": "drone-obstacle", "distance_m": 0.3}))
+    assert m.collided == {"cf1", "cf2", "cf3"} and m.min_separation_m == pytest.approx(0.3)
+
+
+def test_a_drone_drone_crash_between_truth_samples_enters_the_minimum_separation():
+    m = TruthMonitor(RADII)
+    m.add(_truth(0.0, {"cf1": [0, 0, 1], "cf2": [0.6, 0, 1]}))
+    m.add_crash(Event(kind="crash", stamp_s=0.05, source="sim", message="", drone="cf1",
+                      data={"other": "cf2", "kind": "drone-drone", "distance_m": 0.398}))
+    assert m.collided == {"cf1", "cf2"} and m.min_separation_m == pytest.approx(0.398)
+
+
+def test_the_summary_has_the_fixed_fields_and_is_json():
+    rates = RateAndLatency()
+    for hz in (9.0, 11.0, 10.0):
+        rates.add_rate("cf1", hz)
+    link = LinkStats(drone="cf1", uri="radio://0/80/2M/E7E7E7E701", sent=10, acked=10, ack_rate=1.0, latency_ms_mean=2.0,
+                     latency_ms_max=3.0, frame_latency_ms_p50=20.0, frame_latency_ms_p95=30.0)
+    rates.add_radio(RadioStats(radio="radio://0/80/2M", stamp_s=1.0, window_s=0.5, packets_per_s=100.0, budget_used=0.1,
+                               links=(link,), run_frame_latency_ms_p50=21.0, run_frame_latency_ms_p95=33.0))
+    truth = TruthMonitor(RADII)
+    truth.add(_truth(0.0, {"cf1": [0, 0, 1], "cf2": [1, 0, 1], "cf3": [0, 1, 1]}))
+    phase = PhaseRecord(name="A", pattern=pattern_label({"name": "A", "area": 4.5}), start_s=0.0, end_s=12.0,
+                        converged=True, coverage=0.95, uniformity=0.8, pattern_score=1.0, agents_alive=3,
+                        ended_by="converged")
+    summary = run_summary(mission="m", completed=True, phases=[phase], drones=3, truth=truth,
+                          kills=[{"drone": "cf3", "at_s": 5.0, "mode": "land"}], wall_time_s=20.0, sim_time_s=15.0,
+                          clock="lockstep", rates=rates)
+    assert FIXED <= set(summary) and PHASE_FIXED <= set(summary["phases"][0])
+    assert summary["survival"] == 1.0 and summary["collisions"] == 0 and summary["min_separation_m"] == 1.0
+    assert summary["phases"][0]["pattern"] == "A"
+    assert summary["planner_hz"]["per_drone_median"] == {"cf1": 10.0} and summary["latency_ms"]["p95"] == 33.0
+    assert rates.latency_ms("cf1") == 30.0 and rates.latency_ms("cf2") is None
+    assert json.loads(json.dumps(summary)) == summary

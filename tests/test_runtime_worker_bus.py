@@ -1,0 +1,107 @@
+"""`gs worker` on a real zenoh bus: announcement, dispatch / revoke / refusals, liveliness, a lockstep tick answered."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+from groundstation.bus import keys
+from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, Plan, Setpoint,
+                                        WorkerAnnouncement)
+from groundstation.bus.qos import qos
+from groundstation.bus.query import call
+from groundstation.bus.session import close_quietly, free_tcp_port, open_session
+from groundstation.bus.subscriber import LivelinessWatcher, subscribe
+from groundstation.mission import load_mission
+from groundstation.runtime.formation import pattern_update
+
+pytestmark = pytest.mark.e2e
+MISSION = "mission_files/demo.yaml"
+START_S = 120.0  # a loaded 2-core machine imports torch slowly
+
+
+@pytest.fixture
+def hub():
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    session = open_session(listen=[endpoint])
+    yield session, endpoint
+    close_quietly(session)
+
+
+def _request(action: str, drones, epoch: int, mission: str = "demo") -> AssignmentRequest:
+    return AssignmentRequest(action=action, drones=tuple(drones), groups={d: "default" for d in drones}, epoch=epoch,
+                             mission=mission)
+
+
+def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
+    session, endpoint = hub
+    workers = LivelinessWatcher(session, keys.ALL_WORKERS)
+    alive = LivelinessWatcher(session, keys.ALL_ALIVE)
+    setpoints: list[Setpoint] = []
+    plans: list[Plan] = []
+    arrived = threading.Condition()
+
+    def keep(store):
+        def on(_key, payload):
+            with arrived:
+                store.append(payload)
+                arrived.notify_all()
+        return on
+
+    subs = [subscribe(session, keys.ALL_SETPOINTS, Setpoint, keep(setpoints)),
+            subscribe(session, keys.ALL_PLANS, Plan, keep(plans))]
+    process = subprocess.Popen([sys.executable, "-m", "groundstation.cli.main", "worker", "--mission", MISSION,
+                                "--worker-id", "wt", "--workers-per-process", "2", "--samples", "16", "--horizon", "5",
+                                "--connect", endpoint], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        assert workers.wait_for(lambda up: keys.worker("wt") in up, START_S), "the worker never announced itself"
+        (answer,) = call(session, keys.worker("wt"), None, WorkerAnnouncement, timeout=5.0)
+        assert answer.reply.capacity == 2 and answer.reply.drones == () and answer.reply.pid == process.pid
+
+        def ask(request: AssignmentRequest) -> AssignmentReply:
+            (a,) = call(session, keys.assignment("wt"), request, AssignmentReply, timeout=5.0)
+            return a.reply
+
+        assert ask(_request("dispatch", ["cf1", "cf2"], 1)).drones == ("cf1", "cf2")
+        assert not ask(_request("dispatch", ["cf3"], 2)).ok  # over capacity
+        assert not ask(_request("dispatch", ["cf3"], 2, mission="aero")).ok  # another mission
+        assert not ask(_request("revoke", ["cf1"], 0)).ok  # stale epoch
+        assert ask(_request("query", [], 0)).drones == ("cf1", "cf2")
+
+        mission = load_mission(MISSION)
+        lockstep = dict(lockstep=True)
+        for r in mission.drones:
+            key = keys.state(r.name)
+            session.put(key, DroneState(drone=r.name, stamp_s=0.5, frame_id=60, position=[*r.initial_position[:2], 1.0],
+                                        velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4, lost=False).encode(),
+                        **qos(key, **lockstep).kwargs())
+        # no token before a phase runs: the drones are still taking off
+        assert not alive.wait_for(lambda up: up, 1.0)
+        session.put(keys.MISSION_PATTERN, pattern_update(mission, 0, {"default": 6}, 0.5, 0.5).encode(),
+                    **qos(keys.MISSION_PATTERN, **lockstep).kwargs())
+        assert alive.wait_for(lambda up: up == {keys.alive("cf1"), keys.alive("cf2")}, 10.0)
+
+        session.put(keys.SIM_CLOCK, ClockTick(tick=5, t_s=0.5, dt_s=0.1).encode(), **qos(keys.SIM_CLOCK, **lockstep).kwargs())
+        with arrived:
+            assert arrived.wait_for(lambda: len(setpoints) == 2 and len(plans) == 2, 30.0)
+        assert {s.drone for s in setpoints} == {"cf1", "cf2"} and {s.tick for s in setpoints} == {5}
+        assert all(s.frame_id == 60 for s in setpoints) and {p.group for p in plans} == {"default"}
+
+        assert ask(_request("revoke", ["cf1"], 3)).drones == ("cf2",)
+        assert alive.wait_for(lambda up: up == {keys.alive("cf2")}, 10.0)
+        process.send_signal(signal.SIGTERM)
+        output = process.communicate(timeout=30)[0].decode()
+        assert process.returncode == 0 and "Traceback" not in output
+        assert workers.wait_for(lambda up: not up, 10.0) and alive.wait_for(lambda up: not up, 10.0)
+    finally:
+        if process.poll() is None:
+            os.kill(process.pid, signal.SIGKILL)
+            process.wait()
+        for sub in subs:
+            sub.undeclare()

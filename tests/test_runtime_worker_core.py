@@ -1,0 +1,145 @@
+"""A worker's pure part (groundstation.runtime.worker_core): bus state -> planner inputs -> Plan and Setpoint."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from groundstation.bus.payloads import DroneState, ObstacleTrack, ObstacleTracks, Plan
+from groundstation.mission import load_mission
+from groundstation.planner import PlannerConfig
+from groundstation.runtime.formation import pattern_update
+from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height, payloads,
+                                               planning_problem)
+
+CROSSING = load_mission("mission_files/crossing.yaml")  # red cf1-cf6, blue cf7-cf12
+INFO = SwarmInfo.of(CROSSING)
+CFG = PlannerConfig.from_mapping({**CROSSING.planner, "samples": 32, "horizon": 6, "collision": {"potential": "distance"}})
+PREDICTOR = Predictor(CFG, torch.device("cpu"), torch.float32)
+PATTERN = pattern_update(CROSSING, 0, {"red": 6, "blue": 6}, start_s=0.0, stamp_s=0.0)
+
+
+def _state(name: str, xyz, v=(0.0, 0.0, 0.0), t: float = 0.0, frame: int = 7) -> DroneState:
+    return DroneState(drone=name, stamp_s=t, frame_id=frame, position=xyz, velocity=v, covariance=np.eye(6) * 1e-4,
+                      lost=False)
+
+
+def _states(t: float = 0.0) -> dict[str, DroneState]:
+    return {r.name: _state(r.name, [r.initial_position[0], r.initial_position[1], 1.0], t=t) for r in CROSSING.drones}
+
+
+def _plan(name: str, group: str, start, velocity, stamp_s: float) -> Plan:
+    steps = np.arange(CFG.horizon + 1)[:, None] * CFG.dt
+    xy = np.asarray(start) + steps * np.asarray(velocity)
+    return Plan(drone=name, group=group, cycle=0, tick=0, stamp_s=stamp_s, dt_s=CFG.dt,
+                trajectory=np.c_[xy, np.ones(len(xy))], covariance=np.tile(np.eye(3) * 1e-4, (len(xy), 1, 1)),
+                planner_hz=10.0)
+
+
+def _view(states=None, plans=None, tracks=None, swarm=None) -> BusView:
+    states = states or _states()
+    return BusView(states=states, plans=plans or {}, tracks=tracks or {}, swarm=frozenset(swarm or states), pattern=PATTERN)
+
+
+def _valid_means(entities, problem: int) -> np.ndarray:
+    """[J, H+1, 2] of the valid entities of one problem (float64)."""
+    return entities.mean[problem, 0][entities.valid[problem, 0]].double().numpy()
+
+
+def _points(xy) -> set[tuple[float, float]]:
+    """Positions [..., 2] as a set of (x, y) rounded to the cm."""
+    return {(round(float(x), 2), round(float(y), 2)) for x, y in np.asarray(xy, dtype=float).reshape(-1, 2)}
+
+
+def test_a_batch_of_two_groups_sees_only_its_own_group_as_neighbours_and_occupants():
+    problem = planning_problem(["cf1", "cf7"], _view(), INFO, 0.0, PREDICTOR)
+    assert problem.state.shape == (2, 1, 4) and problem.drones == ("cf1", "cf7")
+    red_xy = _points([r.initial_position[:2] for r in CROSSING.drones if r.group == "red"])
+    blue_xy = _points([r.initial_position[:2] for r in CROSSING.drones if r.group == "blue"])
+    red_now = _points(_valid_means(problem.context.neighbours, 0)[:, 0])
+    blue_now = _points(_valid_means(problem.context.neighbours, 1)[:, 0])
+    assert red_now <= red_xy and len(red_now) == 5 and blue_now <= blue_xy and len(blue_now) == 5
+    assert _points(problem.context.occupants[0][problem.context.occupant_valid[0]]) == red_xy
+    # each problem is measured against its own group's region
+    phi = problem.context.pattern.sdf(torch.tensor([[[-1.5, -1.5]], [[-1.5, -1.5]]]))
+    assert phi[0, 0] < 0 < phi[1, 0]
+
+
+def test_neighbours_plans_are_rolled_forward_by_their_age_and_stale_or_foreign_ones_are_not_used():
+    states = _states(t=0.2)
+    plans = {"cf2": _plan("cf2", "red", [-1.5, -1.8], [0.5, 0.0], stamp_s=0.0),  # two cycles old
+             "cf3": _plan("cf3", "red", [-0.9, -1.8], [0.5, 0.0], stamp_s=-5.0),  # older than the horizon
+             "cf7": _plan("cf7", "blue", [2.1, 1.8], [-0.5, 0.0], stamp_s=0.1)}  # another group's plan
+    problem = planning_problem(["cf1"], _view(states, plans), INFO, 0.2, PREDICTOR)
+    means = _valid_means(problem.context.neighbours, 0)
+    starts = _points(means[:, 0])
+    assert (-1.4, -1.8) in starts  # cf2's plan point 2 (0.2 s at 0.5 m/s): its plan slid two steps
+    assert (-0.9, -1.8) in starts  # cf3's stale plan is replaced by its motion-capture state
+    assert not any(x > 0 for x, _ in starts)  # nothing from blue
+    cf2 = next(m for m in means if abs(m[0][0] + 1.4) < 1e-2)
+    assert cf2[-1][0] - cf2[0][0] == pytest.approx(0.5 * CFG.dt * CFG.horizon, abs=1e-3)
+
+
+def test_a_group_that_does_not_share_plans_sees_its_members_through_motion_capture():
+    info = dataclasses.replace(INFO, share_plans={"red": False, "blue": False})
+    plans = {"cf2": _plan("cf2", "red", [-1.5, -1.8], [0.5, 0.0], stamp_s=0.0)}
+    states = _states(t=0.1)
+    states["cf2"] = _state("cf2", [-1.5, -1.8, 1.0], v=(0.0, 0.3, 0.0), t=0.1)
+    problem = planning_problem(["cf1"], _view(states, plans), info, 0.1, PREDICTOR)
+    cf2 = next(m for m in _valid_means(problem.context.neighbours, 0) if abs(m[0][0] + 1.5) < 1e-6)
+    assert cf2[1] == pytest.approx([-1.5, -1.8 + 0.3 * CFG.dt], abs=1e-5)  # constant velocity, not the plan
+
+
+def test_obstacles_are_the_groups_tracks_and_members_that_left_the_swarm_near_the_flight_height():
+    states = _states()
+    states["cf2"] = _state("cf2", [-1.5, -1.8, 0.9])  # left the swarm, still up: an obstacle
+    states["cf3"] = _state("cf3", [-0.9, -1.8, 0.0])  # landed: nothing
+    track = ObstacleTrack(id="cf7", position=[0.5, 0.5], velocity=[-1.0, 0.0], covariance=np.eye(4) * 1e-3, radius=0.2)
+    tracks = {"red": ObstacleTracks(stamp_s=0.0, frame_id=7, tracks=(track,))}
+    swarm = set(states) - {"cf2", "cf3"}
+    problem = planning_problem(["cf1"], _view(states, tracks=tracks, swarm=swarm), INFO, 0.0, PREDICTOR)
+    obstacles = _valid_means(problem.context.obstacles, 0)
+    assert len(obstacles) == 2
+    assert obstacles[0][2] == pytest.approx([0.5 - 2 * CFG.dt, 0.5], abs=1e-5)  # the track, predicted
+    assert obstacles[1][0] == pytest.approx([-1.5, -1.8])
+    neighbours = _points(_valid_means(problem.context.neighbours, 0)[:, 0])
+    assert (-1.5, -1.8) not in neighbours and (-0.9, -1.8) not in neighbours
+
+
+def test_height_ramps_at_the_climb_speed():
+    assert next_height(1.0, 0.05, 0.1) == pytest.approx((0.96, -0.4))
+    assert next_height(0.07, 0.05, 0.1) == pytest.approx((0.05, -0.2))
+    assert next_height(1.0, 1.0, 0.1) == (1.0, 0.0)
+
+
+def test_payloads_share_the_plan_and_set_the_half_step_reference():
+    states = _states(t=3.0)
+    states["cf1"] = _state("cf1", [-2.1, -1.8, 1.0], t=3.0, frame=360)
+    view = _view(states)
+    problem = planning_problem(["cf1", "cf4"], view, INFO, 3.0, PREDICTOR)
+    planner = HostedPlanner(CFG, "cpu")
+    plan = planner.plan(problem)
+    out = payloads(problem, plan, INFO, PREDICTOR, cycle=4, tick=30, now_s=3.0, planner_hz=9.5,
+                   heights={"cf1": (0.96, -0.4), "cf4": (1.0, 0.0)})
+    (shared, setpoint), _ = out
+    assert shared.drone == "cf1" and shared.group == "red" and shared.tick == 30 and shared.stamp_s == 3.0
+    assert shared.trajectory.shape == (CFG.horizon + 1, 3) and np.all(shared.trajectory[:, 2] == 0.96)
+    traces = np.trace(shared.covariance[:, :2, :2], axis1=1, axis2=2)
+    assert np.all(np.diff(traces) > 0)  # uncertainty grows along the horizon
+    assert setpoint.frame_id == 360 and setpoint.frame_stamp_s == 3.0 and setpoint.tick == 30
+    assert setpoint.position[:2] == pytest.approx((shared.trajectory[0, :2] + shared.trajectory[1, :2]) / 2)
+    assert setpoint.position[2] == 0.96 and setpoint.velocity[2] == -0.4
+    v = plan.states[0, 0, :, 2:].double().numpy()
+    assert setpoint.acceleration[:2] == pytest.approx((v[1] - v[0]) / CFG.dt, abs=1e-4)
+
+
+def test_a_drone_keeps_its_warm_start_when_the_hosted_set_changes():
+    planner = HostedPlanner(CFG, "cpu")
+    planner.plan(planning_problem(["cf1", "cf2"], _view(), INFO, 0.0, PREDICTOR))
+    cf2_nominal = planner.planner.nominal[1].clone()
+    planner._reorder(("cf2", "cf3"))
+    assert torch.equal(planner.planner.nominal[0], cf2_nominal)
+    assert torch.count_nonzero(planner.planner.nominal[1]) == 0
