@@ -20,6 +20,9 @@ def launch(
     workers: Annotated[Optional[int], typer.Option(
         "--workers", min=0, help="worker processes to start (default: enough for every drone); drones beyond them "
                                  "wait for workers started elsewhere with `gs worker --connect`")] = None,
+    spare_workers: Annotated[int, typer.Option(
+        "--spare-workers", min=0, help="extra worker processes that plan nothing until the redispatch policy (or a "
+                                       "gs kill) hands them a drone")] = 0,
     samples: Annotated[Optional[int], typer.Option("--samples", min=1, help="override the planner's K")] = None,
     horizon: Annotated[Optional[int], typer.Option("--horizon", min=1, help="override the planner's H")] = None,
     listen: Annotated[Optional[str], typer.Option(
@@ -43,6 +46,7 @@ def launch(
     check_log_level(log_level)
     options = process.LaunchOptions(
         mission=mission, summary=summary, headless=headless, lockstep=lockstep, device=check_device(device),
-        workers_per_process=workers_per_process, workers=workers, samples=samples, horizon=horizon, listen=listen,
-        log_dir=log_dir, worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level)
+        workers_per_process=workers_per_process, workers=workers, spare_workers=spare_workers, samples=samples,
+        horizon=horizon, listen=listen, log_dir=log_dir, worker_wait_s=worker_wait_s, timeout_s=timeout,
+        log_level=log_level)
     raise typer.Exit(process.run(options))

@@ -28,13 +28,12 @@ from torch import Tensor
 
 from groundstation.errors import InputError
 from groundstation.experiments.batch_sim import SimResult, simulate
-from groundstation.experiments.collision import NEIGHBOUR_PREDICTION
 from groundstation.mission import Mission, Obstacles, Phase, TimeoutTrigger, WaypointTrigger
 from groundstation.mission.schema import BUILTIN_ROBOT_TYPES
 from groundstation.patterns import Pattern, build_pattern, canonical_name
 from groundstation.patterns.moving import PathMotion, WaypointArrival
 from groundstation.planner import Entities, PlannerConfig
-from groundstation.prediction import CvUkf, TrackerConfig, TrackState, roll_forward_shared_trajectory
+from groundstation.prediction import CvUkf, NeighbourPredictionConfig, TrackerConfig, TrackState, roll_forward_shared_trajectory
 
 MAX_STEPS = 100_000  # a schedule longer than this is a mistake in the file (a very slow path), not a mission
 
@@ -235,10 +234,15 @@ def fly_mission(
     device: str = "cpu",
     process_noise_std: float = 0.1,
     measurement_std: float = 0.1,
+    tracker_acceleration_std: float = 0.6,
+    neighbour_prediction: NeighbourPredictionConfig | None = None,
     on_step: Callable[[int], None] | None = None,
 ) -> MissionRun:
     """Fly the mission `trials` times in one batch: trial b differs by its process and measurement noise.
 
+    measurement_std (m) and tracker_acceleration_std (m/s^2, the UKF's white-noise acceleration) set
+    what the planner sees of the obstacles; neighbour_prediction rolls the neighbours' shared plans
+    forward one UKF step with a covariance (eq:ukf_neighbor; default NeighbourPredictionConfig()).
     The agents' collision radius is their robot type's; the planner's agent_radius must match it
     (the mission file keeps them equal), else InputError.
     """
@@ -257,10 +261,11 @@ def fly_mission(
     world = None
     if mission.obstacles.static or mission.obstacles.dynamic:
         world = MissionObstacles(mission.obstacles, trials, horizon=cfg.horizon, dt=cfg.dt, measurement_std=measurement_std,
-                                 seed=seed, device=cfg.device, dtype=cfg.torch_dtype)
+                                 acceleration_std=tracker_acceleration_std, seed=seed, device=cfg.device, dtype=cfg.torch_dtype)
+    prediction = neighbour_prediction or NeighbourPredictionConfig()
 
     def neighbours(shared: Tensor) -> tuple[Tensor, Tensor]:
-        return roll_forward_shared_trajectory(shared, None, horizon_dt=cfg.dt, age=1, config=NEIGHBOUR_PREDICTION)
+        return roll_forward_shared_trajectory(shared, None, horizon_dt=cfg.dt, age=1, config=prediction)
 
     result = simulate(cfg, schedule, start, schedule.steps, initial_velocities=velocity, process_noise_std=process_noise_std,
                       seed=seed, on_step=on_step, world=world, neighbour_prediction=neighbours)

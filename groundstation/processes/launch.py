@@ -74,6 +74,7 @@ class LaunchOptions:
     device: str = "cpu"
     workers_per_process: int = 1
     workers: int | None = None  # worker processes to spawn; default: enough for every drone
+    spare_workers: int = 0  # extra worker processes with no drone: the redispatch policy hands drones to them
     samples: int | None = None
     horizon: int | None = None
     listen: str | None = None  # hub endpoint, default tcp/127.0.0.1:<free port>
@@ -143,6 +144,7 @@ class Launcher:
                  ("radio", self._gs("radio", path, *bus, *clock)),
                  ("tracker", self._gs("tracker", path, *bus, *clock))]
         slices = worker_slices(self.mission.drone_names, o.workers_per_process, o.workers)
+        slices += [()] * o.spare_workers
         for i, drones in enumerate(slices, start=1):
             argv = self._gs("worker", "--mission", path, "--worker-id", f"w{i}", "--device", o.device,
                             "--workers-per-process", str(o.workers_per_process), *bus, *clock)

@@ -12,8 +12,8 @@ different groups, each with its own pattern, share a batch). For hosted drone i 
   share plans, or a neighbour whose plan is missing or stale, is predicted from its motion-capture
   state with the constant-velocity UKF instead;
 - obstacles: the tracker's tracks for the drone's group (obstacles/<group>/tracks: every obstacle and
-  every airborne drone of the other groups) and the group's own drones near the flight height that
-  have left the swarm (landing, or hovering after their worker was killed), all predicted over the
+  every airborne drone of the other groups) and the group's own drones that have left the swarm
+  (landing, landed, hovering after their worker was killed) within reach of the drone's height, all predicted over the
   horizon with the constant-velocity model (eq:ukf_obstacle). Other groups' plans are never read.
 
 Shapes: B hosted drones, H the horizon, J neighbours and O obstacles per drone (padded, `valid`).
@@ -210,8 +210,10 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         predicted = [rolled[d] if sharing and d in rolled else mocap.get(d) for d in neighbours]
         neighbour_rows.append([(p[0], p[1], info.radius.get(d, cfg.agent_radius))
                                for d, p in zip(neighbours, predicted) if p is not None])
+        # a drone is in reach when its height is within the bodies' reach of this one's (a landed drone is
+        # out of reach of the flying swarm, but not of a drone descending next to it)
         left = [d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap
-                and abs(float(view.states[d].position[2]) - info.flight_height)
+                and abs(float(view.states[d].position[2]) - float(state.position[2]))
                 < info.radius.get(d, cfg.agent_radius) + info.radius.get(drone, cfg.agent_radius)]
         obstacle_rows.append(tracked[group] + [(mocap[d][0], mocap[d][1], info.radius.get(d, cfg.agent_radius))
                                                for d in left])
