@@ -31,7 +31,7 @@ def test_the_centre_runs_along_the_polyline_at_its_speed_and_stops_at_the_end():
     motion = PathMotion(((0.0, 0.0), (3.0, 4.0), (3.0, 10.0)), speed=2.0)
     assert (motion.length, motion.duration) == (11.0, 5.5)
     assert motion.centre(-1.0) == (0.0, 0.0) and motion.centre(1.25) == pytest.approx((1.5, 2.0))
-    assert motion.centre(3.5) == pytest.approx((3.0, 7.0)) and motion.centre(99.0) == (3.0, 10.0)
+    assert motion.centre(3.5) == pytest.approx((3.0, 6.0)) and motion.centre(99.0) == (3.0, 10.0)
     assert not motion.arrived(5.49) and motion.arrived(5.5)
     with pytest.raises(ValueError, match="repeats"):
         PathMotion(((0.0, 0.0), (0.0, 0.0)), speed=1.0)

@@ -70,7 +70,7 @@ def collision_markdown(rows: list[dict], command: str, protocol: collision_exp.C
         "",
         f"Command: `{command}`",
         "",
-        f"{g.agents} agents of radius 0.2 m fly {g.travel:g} m (start centre to goal centre) through the field; "
+        f"{g.agents} agents of radius 0.2 m fly through the field towards a goal beyond x = {g.goal_x:g} m; "
         f"{protocol.trials} trials per cell, K = {protocol.samples}, H = {protocol.horizon}, dt = {protocol.dt} s, "
         f"{protocol.steps} steps, CVaR alpha = 0.9 with N_s = {protocol.cvar_samples}. Paper in brackets. "
         "Margin: mean nearest-neighbour centre distance; energy: integral of |u|^2 dt per agent (docs/collision.md).",
@@ -84,7 +84,7 @@ def collision(
     scenarios: str = typer.Option(",".join(SCENARIOS), help="Comma-separated scenarios (static, mixed, dynamic)."),
     methods: str = typer.Option(",".join(collision_exp.METHODS), help="Comma-separated methods (cvar, cc, baseline)."),
     samples: int = typer.Option(1024, help="K, sampled control sequences per agent and cycle."),
-    steps: int = typer.Option(400, help="Steps of 0.1 s per trial."),
+    steps: int = typer.Option(350, help="Steps of 0.1 s per trial (35 s: the swarm crosses the field)."),
     cvar_samples: int = typer.Option(32, help="N_s, samples of each entity's position for CVaR."),
     alpha: float = typer.Option(0.9, help="CVaR confidence level of the cvar method."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
@@ -122,7 +122,7 @@ def cvar(
     alphas: str = typer.Option(",".join(f"{a:g}" for a in cvar_sweep.ALPHAS), help="Comma-separated CVaR confidence levels."),
     obstacles: str = typer.Option(",".join(map(str, cvar_sweep.OBSTACLES)), help="Comma-separated dynamic obstacle counts."),
     samples: int = typer.Option(1024, help="K, sampled control sequences per agent and cycle."),
-    steps: int = typer.Option(400, help="Steps of 0.1 s per trial."),
+    steps: int = typer.Option(350, help="Steps of 0.1 s per trial (35 s: the swarm crosses the field)."),
     cvar_samples: int = typer.Option(32, help="N_s, samples of each entity's position for CVaR."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     seed: int = typer.Option(0, help="First trial seed; also seeds the sampler and the noise."),

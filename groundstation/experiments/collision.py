@@ -55,7 +55,7 @@ class CollisionProtocol:
     """What one benchmark run fixes (EVALUATION.md Experiment 3 defaults)."""
 
     trials: int = 50
-    steps: int = 400
+    steps: int = 350
     samples: int = 1024
     horizon: int = 15
     dt: float = 0.1
@@ -68,7 +68,7 @@ class CollisionProtocol:
         g = self.geometry
         return {
             "agents": g.agents, "trials": self.trials, "steps": self.steps, "samples": self.samples, "horizon": self.horizon,
-            "dt": self.dt, "seed": self.seed, "cvar_samples": self.cvar_samples, "travel_m": g.travel,
+            "dt": self.dt, "seed": self.seed, "cvar_samples": self.cvar_samples, "goal_x_m": g.goal_x,
             "measurement_std_m": g.measurement_std, "agent_radius_m": 0.2,
         }
 

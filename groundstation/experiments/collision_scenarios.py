@@ -1,7 +1,8 @@
 """Obstacle fields of the collision experiments (paper "Collision Avoidance Performance Evaluation").
 
-A swarm starts as a block at x = 0 and travels `travel` metres along +x to a goal region through a
-field of static and dynamic obstacles. Dynamic obstacles oscillate sinusoidally along a random
+A swarm starts as a block at x = 0 and flies along +x through a field of static and dynamic
+obstacles towards a goal region beyond it; a run lasts until the whole swarm has crossed the field
+(about 50 m), before anyone reaches the goal, so that arriving agents never crowd each other. Dynamic obstacles oscillate sinusoidally along a random
 direction, p(t) = c + A sin(omega t + phase) d, with peak speed A omega drawn in [0.7, 1.0] m/s.
 The planner never sees this law: every step each obstacle's position is measured with Gaussian
 noise and fed to a constant-velocity UKF (groundstation.prediction.CvUkf), whose horizon prediction
@@ -31,10 +32,9 @@ class FieldGeometry:
 
     agents: int = 30
     agent_spacing: float = 1.6  # start block: a grid of this pitch centred on the origin
-    travel: float = 54.0  # start centre to goal centre along +x (the flown paths come out near 50 m)
-    goal_area_per_agent: float = 2.0  # goal disk area = agents x this (m^2)
+    goal_x: float = 56.0  # the goal region's near edge; it spans x in [goal_x, goal_x + 10], |y| <= 30
     field_start: float = 9.0
-    field_end: float = 45.0
+    field_end: float = 43.0
     field_half_width: float = 7.0
     obstacle_radius: tuple[float, float] = (0.35, 0.5)
     speed: tuple[float, float] = (0.7, 1.0)  # peak speed A omega of the dynamic obstacles
@@ -51,8 +51,9 @@ class FieldGeometry:
         return grid.to(device=device, dtype=torch.float32).expand(trials, self.agents, 2).clone()
 
     def goal(self) -> Pattern:
-        """The goal region: a disk of area agents x goal_area_per_agent centred at (travel, 0)."""
-        return build_pattern({"name": "circle", "centre": [self.travel, 0.0], "area": self.agents * self.goal_area_per_agent})
+        """The goal region beyond the field: its straight near edge pulls every agent along +x alike."""
+        x0, x1, w = self.goal_x, self.goal_x + 10.0, 30.0
+        return build_pattern({"polygon": [[x0, -w], [x1, -w], [x1, w], [x0, w]]})
 
 
 def scenario_counts(name: str, dynamic_obstacles: int | None = None) -> tuple[int, int]:

@@ -208,14 +208,18 @@ class Launcher:
             self.console.print("[bold]second stop request: stopping every process now[/]")
 
     # -- supervision ------------------------------------------------------------------------------
-    def _check_children(self) -> int | None:
-        """The sequencer's exit code once it exited; records unexpected deaths of the others."""
+    def _check_children(self, finished: bool) -> int | None:
+        """The sequencer's exit code once it exited; records unexpected deaths (finished: the sequencer
+        announced the end of the mission, so its exit is expected)."""
         for child in self.children:
             rc = child.process.poll() if child.process is not None else None
             if rc is None or child.reported:
                 continue
             child.reported = True
             if child.name == "sequencer":
+                if not finished:
+                    self.failure = f"the sequencer exited with code {rc} before the mission ended (log: {child.log_path})"
+                    self.console.print(f"[bold red]{self.failure}[/]")
                 continue
             if child.is_worker and (child.intended_kill or rc < 0):
                 why = "killed as asked" if child.intended_kill else f"killed by signal {-rc}"
@@ -284,7 +288,7 @@ class Launcher:
         try:
             with progress:
                 while True:
-                    code = self._check_children()
+                    code = self._check_children(progress.finished.is_set())
                     if code is not None:
                         break
                     if progress.finished.is_set():

@@ -98,7 +98,12 @@ class Worker:
         self.device = torch.device(options.device)
         self.predictor = Predictor(cfg, self.device, cfg.torch_dtype)
         self.planner = HostedPlanner(cfg, self.device)
+        # lock guards the data and is never held across a zenoh call: the direct subscribers take it on zenoh's
+        # network thread, and a put that blocks (lockstep QoS) while they wait for it would stall the link.
+        # control serialises what changes who streams (assignments, tokens, subscriptions) with the publishing
+        # of a cycle, so that a revoke's reply means no further setpoint for the drone.
         self.lock = threading.Lock()
+        self.control = threading.Lock()
         self.hosted: list[str] = [d for d in mission.drone_names if d in options.drones]
         self.epoch = 0
         self.states: dict[str, DroneState] = {}
@@ -118,16 +123,18 @@ class Worker:
     # -- bus wiring -------------------------------------------------------------------------------
     def wire(self) -> None:
         s = self.session
+        # direct: the handlers only store, on zenoh's network thread, in arrival order, so that a neighbour's
+        # plan of tick k-1 is in hand when tick k is (it was sent before the setpoint the sim waited for)
         self.subs = [
-            subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log),
-            subscribe(s, keys.ALL_GROUP_OBSTACLE_TRACKS, ObstacleTracks, self._on_tracks, logger=self.log),
-            subscribe(s, keys.MISSION_PATTERN, PatternUpdate, self._on_pattern, logger=self.log),
+            subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log, direct=True),
+            subscribe(s, keys.ALL_GROUP_OBSTACLE_TRACKS, ObstacleTracks, self._on_tracks, logger=self.log, direct=True),
+            subscribe(s, keys.MISSION_PATTERN, PatternUpdate, self._on_pattern, logger=self.log, direct=True),
         ]
         if self.lockstep:
             self.subs.append(subscribe(s, keys.SIM_CLOCK, ClockTick, lambda _k, tick: self.ticks.put(tick),
-                                       logger=self.log))
+                                       logger=self.log, direct=True))
         self.swarm = LivelinessWatcher(s, keys.ALL_ALIVE, logger=self.log)
-        with self.lock:
+        with self.control:
             self._follow_groups()
         self.queryables = [
             serve(s, keys.assignment(self.name), AssignmentRequest, self._on_assignment, logger=self.log),
@@ -140,8 +147,9 @@ class Worker:
                       ", ".join(self.hosted) or "none yet")
 
     def _unwire(self) -> None:
-        with self.lock:
-            self.hosted.clear()
+        with self.control:
+            with self.lock:
+                self.hosted.clear()
             self._sync_tokens()
         self.worker_token.undeclare()
         for q in self.queryables:
@@ -159,7 +167,6 @@ class Worker:
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:
             self.pattern = update
-            self._sync_tokens()  # in lockstep the sequencer holds the tick until these tokens are up
         self.log.info("pattern of phase %s (%s)", update.phase_name,
                       ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
 
@@ -176,8 +183,9 @@ class Worker:
                                   drones=drones)
 
     def _on_assignment(self, _key: str, request: AssignmentRequest) -> AssignmentReply:
-        with self.lock:
-            reply = self._assign(request)
+        with self.control:
+            with self.lock:
+                reply = self._assign(request)
             self._follow_groups()
             self._sync_tokens()
         self.log.info("%s %s (epoch %d): %s", request.action, ", ".join(request.drones) or "-", request.epoch,
@@ -214,11 +222,12 @@ class Worker:
         return answer(True, "dispatched")
 
     def _follow_groups(self) -> None:
-        """Subscribe to the plans of every sharing group a hosted drone belongs to (only those). Holds the lock."""
-        groups = {self.info.group_of[d] for d in self.hosted if self.info.share_plans[self.info.group_of[d]]}
+        """Subscribe to the plans of every sharing group a hosted drone belongs to (only those). Holds control."""
+        with self.lock:
+            groups = {self.info.group_of[d] for d in self.hosted if self.info.share_plans[self.info.group_of[d]]}
         for group in groups - set(self.plan_subs):
             self.plan_subs[group] = subscribe(self.session, keys.group_plans(group), Plan, self._on_plan,
-                                              logger=self.log)
+                                              logger=self.log, direct=True)
         for group in set(self.plan_subs) - groups:
             self.plan_subs.pop(group).undeclare()
 
@@ -230,8 +239,9 @@ class Worker:
         return [d for d in self.hosted if self.info.group_of[d] in self.pattern.groups and d in self.states]
 
     def _sync_tokens(self) -> None:
-        """swarm/alive/<id> held exactly for the hosted drones that stream setpoints. Holds the lock."""
-        active = set(self._active())
+        """swarm/alive/<id> held exactly for the hosted drones that stream setpoints. Holds control."""
+        with self.lock:
+            active = set(self._active())
         for drone in set(self.tokens) - active:
             self.tokens.pop(drone).undeclare()
         for drone in active - set(self.tokens):
@@ -245,8 +255,12 @@ class Worker:
     # -- planning ---------------------------------------------------------------------------------
     def plan_cycle(self, tick: ClockTick | None) -> None:
         """Plan every active drone once and publish plan, then setpoint, for each."""
-        with self.lock:
+        with self.control:
             self._sync_tokens()
+            self._plan_and_publish(tick)
+
+    def _plan_and_publish(self, tick: ClockTick | None) -> None:
+        with self.lock:
             drones = self._active()
             if not drones or self.pattern is None:
                 return
@@ -263,12 +277,10 @@ class Worker:
                        now_s=now_s, planner_hz=hz, heights=self._heights(drones, view))
         self.cycle += 1
         with self.lock:
-            for shared, setpoint in out:
-                if setpoint.drone not in self.hosted:
-                    continue  # revoked while planning: it gets no more setpoints from here
-                self.plans[shared.drone] = shared
-                self._publisher(keys.plan(shared.group, shared.drone)).put(shared.encode())
-                self._publisher(keys.setpoint(setpoint.drone)).put(setpoint.encode())
+            self.plans.update((shared.drone, shared) for shared, _ in out)
+        for shared, setpoint in out:
+            self._publisher(keys.plan(shared.group, shared.drone)).put(shared.encode())
+            self._publisher(keys.setpoint(setpoint.drone)).put(setpoint.encode())
 
     def _heights(self, drones: list[str], view: BusView) -> dict[str, tuple[float, float]]:
         """Each drone's setpoint (z, vz): from where it is when it starts streaming, towards its group's height."""
@@ -287,16 +299,19 @@ class Worker:
     def run_lockstep(self) -> None:
         while not self.rt.stopping:
             try:
-                tick = self.ticks.get(timeout=0.1)
+                tick = self.ticks.get(timeout=0.02)
             except queue.Empty:
+                with self.control:  # a phase started: the sequencer holds its tick until these tokens are up
+                    self._sync_tokens()
                 continue
             while True:  # a worker that fell behind answers the newest tick only
                 try:
                     tick = self.ticks.get_nowait()
                 except queue.Empty:
                     break
-            with self.state_arrived:
+            with self.control:
                 self._sync_tokens()
+            with self.state_arrived:
                 if not self.state_arrived.wait_for(lambda: self._states_ready(tick) or self.rt.stopping, STATE_WAIT_S):
                     self.log.warning("tick %d: no state of tick for %s after %.1f s; planning with the last ones",
                                      tick.tick, ", ".join(d for d in self._active()

@@ -13,8 +13,9 @@ different groups, each with its own pattern, share a batch). For hosted drone i 
   state with the constant-velocity UKF instead;
 - obstacles: the tracker's tracks for the drone's group (obstacles/<group>/tracks: every obstacle and
   every airborne drone of the other groups) and the group's own drones that have left the swarm
-  (landing, landed, hovering after their worker was killed) within reach of the drone's height, all predicted over the
-  horizon with the constant-velocity model (eq:ukf_obstacle). Other groups' plans are never read.
+  (landing, landed, hovering after their worker was killed) within reach of the drone's height, all
+  predicted over the horizon with the constant-velocity model (eq:ukf_obstacle). Other groups' plans
+  are never read.
 
 Shapes: B hosted drones, H the horizon, J neighbours and O obstacles per drone (padded, `valid`).
 """
