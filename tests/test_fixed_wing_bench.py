@@ -23,12 +23,13 @@ def _short_mission():
     # a 12 m radius at 9.8 m/s asks for 0.82 rad/s: the aircraft must saturate at 0.5 rad/s and fall outside
     arc = tuple((20.0 + 12.0 * math.sin(a / 6 * math.pi / 2), 12.0 - 12.0 * math.cos(a / 6 * math.pi / 2)) for a in range(7))
     turn = dataclasses.replace(m.phases[4], path=arc, speed=9.8)
-    return dataclasses.replace(m, phases=(v, turn))
+    # a shorter horizon and no walls keep the test quick; the limits are the model's, whatever the planner does
+    return dataclasses.replace(m, phases=(v, turn), planner={**m.planner, "horizon": 8}, obstacles=type(m.obstacles)())
 
 
 @pytest.fixture(scope="module")
 def flight():
-    return fly_mission(_short_mission(), trials=1, samples=48, seed=0, process_noise_std=0.3)
+    return fly_mission(_short_mission(), trials=1, samples=32, seed=0, process_noise_std=0.3)
 
 
 def test_every_step_of_every_aircraft_keeps_the_stall_and_turn_limits(flight):
@@ -65,8 +66,8 @@ def test_gs_bench_fixedwing_writes_the_results_files(tmp_path):
     mission = tmp_path / "fw.yaml"
     text = open(MISSION).read()
     # the same aircraft, one short phase (the file's schema, not a copy of the code path)
-    head, _, _ = text.partition("\nphases:\n")
-    mission.write_text(head + "\nphases:\n  - {name: V formation, pattern: {name: V, rotation: 90}, path: [[0.0, 0.0], [12.0, 0.0]], "
+    head, _, _ = text.replace("horizon: 20", "horizon: 8").partition("\nphases:\n")
+    mission.write_text(head + "\nphases:\n  - {name: V formation, pattern: {name: V, rotation: 90}, path: [[0.0, 0.0], [6.0, 0.0]], "
                        "speed: 9.8, trigger: {type: waypoint}}\n")
     result = CliRunner().invoke(app, ["bench", "fixedwing", "--mission", str(mission), "--trials", "1", "--samples", "32",
                                       "--no-plots", "--out", str(tmp_path / "out")])

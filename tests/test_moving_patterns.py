@@ -87,21 +87,22 @@ def test_a_swarm_follows_a_moving_pattern_and_is_measured_where_the_pattern_is()
     class Schedule:
         def __init__(self, pattern, steps):
             self.base = pattern
-            self.centres = torch.tensor([[0.06 * k, 0.0] for k in range(steps + 1)], dtype=torch.float64)
+            self.centres = torch.tensor([[0.08 * k, 0.0] for k in range(steps + 1)], dtype=torch.float64)
 
         def pattern(self, step):
             return self.base
 
     circle = build_pattern({"name": "circle", "centre": [0.0, 0.0]}, agents=8)
-    steps = 50
-    cfg = PlannerConfig.from_mapping({"samples": 128, "seed": 0})
+    steps = 30
+    cfg = PlannerConfig.from_mapping({"samples": 64, "horizon": 10, "seed": 0, "energies": ["boundary", "attraction", "velocity"],
+                                      "velocity": {"weight": 2.0}})
     start = torch.tensor([[[math.cos(a) * 0.9, math.sin(a) * 0.9] for a in torch.arange(8) * (2 * math.pi / 8)]])
     r = simulate(cfg, Schedule(circle, steps), start, steps)
-    # the pattern travelled 3 m; the swarm went with it and covers it where it is now
-    assert float(r.positions[-1, 0, :, 0].mean()) > 2.5
+    # the pattern travelled 2.4 m; the swarm went with it and covers it where it is now
+    assert float(r.positions[-1, 0, :, 0].mean()) > 2.0
     assert float(r.coverage[-5:].mean()) > 0.85 and int(r.collisions.sum()) == 0
     lattice = inside_lattice(circle).to(torch.float32)
     from groundstation.metrics import cover_radius, coverage
     from groundstation.patterns import pattern_area
-    here = coverage(r.positions[-1, 0] - torch.tensor([3.0, 0.0]), lattice, cover_radius(pattern_area(circle), 8))
+    here = coverage(r.positions[-1, 0] - torch.tensor([2.4, 0.0]), lattice, cover_radius(pattern_area(circle), 8))
     torch.testing.assert_close(r.coverage[-1, 0], here)

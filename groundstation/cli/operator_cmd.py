@@ -100,6 +100,7 @@ def status(
     _out.print(f"mission {report.mission}, phase {report.phase}: coverage {_fraction(report.coverage)}, "
                f"uniformity {_fraction(report.uniformity)}, pattern score {_fraction(report.pattern_score)}")
     table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "worker")
+    table.columns[2].no_wrap = True
     for d in report.drones:
         table.add_row(d.name, d.state, " ".join(f"{v:+.2f}" for v in d.position), "yes" if d.alive else "no",
                       "-" if d.planner_hz is None else f"{d.planner_hz:.1f}",

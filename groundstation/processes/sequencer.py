@@ -181,6 +181,9 @@ class Sequencer:
         if event.kind == "crash" and event.source == "sim":
             with self.lock:
                 self.truth.add_crash(event)
+            for drone in (event.drone, event.data.get("other")):
+                if drone in self.mission.robots:
+                    self.events.put(("crashed", drone))
 
     def _mission_file(self) -> MissionFile:
         return MissionFile(name=self.mission.name, path=self.options.mission, text=self.text,
@@ -638,6 +641,8 @@ class Sequencer:
             self._worker_up(item)
         elif kind == "worker_down":
             self._worker_down(item)
+        elif kind == "crashed" and item in self.flying:
+            self._leave_swarm(item, reason="it crashed", land=False)
         elif kind == "command":
             item.reply = self._command(item)
             self.status = self._status_report()

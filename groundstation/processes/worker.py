@@ -147,6 +147,8 @@ class Worker:
                       ", ".join(self.hosted) or "none yet")
 
     def _unwire(self) -> None:
+        received = {key: n for sub in self.plan_subs.values() for key, n in sub.received.items()}
+        self.log.info("plans received: %s", ", ".join(f"{key} x{n}" for key, n in sorted(received.items())) or "none")
         with self.control:
             with self.lock:
                 self.hosted.clear()
