@@ -11,13 +11,15 @@ from groundstation.cli.main import app, main
 runner = CliRunner()
 
 
-def test_formation_smoke_writes_results_with_the_evaluation_fields(tmp_path):
+def test_formation_smoke_writes_results_with_the_evaluation_fields(tmp_path, monkeypatch):
     out = tmp_path / "tmp"
-    res = runner.invoke(app, ["bench", "formation", "--trials", "1", "--patterns", "circle", "--steps", "5",
-                              "--samples", "64", "--out", str(out)])
+    args = ["bench", "formation", "--trials", "1", "--patterns", "circle", "--steps", "5", "--samples", "64", "--out", str(out)]
+    # the results record the command line as typed; under CliRunner sys.argv is pytest's own
+    monkeypatch.setattr(sys, "argv", [".venv/bin/gs", *args])
+    res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
     data = json.loads((out / "formation.json").read_text())
-    assert data["experiment"] == "formation" and data["command"].startswith("gs ")
+    assert data["experiment"] == "formation" and data["command"] == "gs " + " ".join(args)
     assert {"agents": 30, "trials": 1, "steps": 5, "samples": 64, "horizon": 15, "seed": 0}.items() <= data["protocol"].items()
     assert [(r["pattern"], r["method"]) for r in data["rows"]] == [("circle", m) for m in ("attraction", "repulsion", "baseline")]
     for row in data["rows"]:
