@@ -30,8 +30,9 @@ drivers:
   udp_base_port: 19850
 
 # Indoors, 0.6 m^2 per drone (the simulation protocol) would not fit the lab:
-# 0.3 m^2 gives a hexagonal spacing of 0.59 m, above the 0.4 m collision distance.
-area_per_agent: 0.3
+# 0.4 m^2 gives a hexagonal spacing of 0.68 m, room for the 0.7 m the collision term keeps
+# (0.3 m^2, 0.59 m, left the planners too little room: drones touched in the runtime).
+area_per_agent: 0.4
 
 takeoff:
   height: 1.0
@@ -64,11 +65,11 @@ planner:                    # groundstation.planner.PlannerConfig (docs/planner.
   dt: 0.1                   # = 1 / clock.planner_hz
   agent_radius: 0.2
   dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
-  collision: {potential: distance}
+  collision: {potential: distance, margin: 0.3, gain: 1000.0}   # keep 0.3 m clear of the 0.4 m contact
 
 phases:
   - name: A
-    pattern: A              # sized to 15 x 0.3 = 4.5 m^2
+    pattern: A              # sized to 15 x 0.4 = 6 m^2
     trigger: {type: converged, coverage: 0.9, hold_s: 2.0}
     timeout_s: 60
   - name: E

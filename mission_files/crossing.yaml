@@ -21,7 +21,8 @@ drivers:
       - {id: 1, channel: 90, datarate: 2M}
   mocap: {source: sim, rate_hz: 120, noise_std_m: 0.001, dropout: 0.005}
 
-area_per_agent: 0.3         # a circle of 1.8 m^2 (1.51 m across) per group
+area_per_agent: 0.4         # a circle of 2.4 m^2 (1.75 m across) per group: room for the 0.7 m the
+                            # collision term keeps (0.3 m^2 squeezed six drones closer than that)
 
 takeoff: {height: 1.0, duration_s: 2.5}
 
@@ -49,7 +50,8 @@ planner:                    # groundstation.planner.PlannerConfig (docs/planner.
   dt: 0.1
   agent_radius: 0.2
   dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
-  collision: {potential: cvar, alpha: 0.9}   # uncertainty-aware avoidance of what mocap tracks
+  collision: {potential: cvar, alpha: 0.9, margin: 0.3, kappa_1: 50.0, kappa_2: 1000.0}   # uncertainty-aware
+                            # avoidance of what mocap tracks, keeping 0.3 m clear of contact
 
 phases:
   - name: form

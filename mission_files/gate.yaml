@@ -30,7 +30,8 @@ planner:                    # groundstation.planner.PlannerConfig (docs/planner.
   dt: 0.1
   agent_radius: 0.2
   dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
-  collision: {potential: cvar, alpha: 0.9}   # uncertainty-aware avoidance of what mocap tracks
+  collision: {potential: cvar, alpha: 0.9, margin: 0.3, kappa_1: 50.0, kappa_2: 1000.0}   # uncertainty-aware
+                            # avoidance of what mocap tracks, keeping 0.3 m clear of contact
 
 # The triangle has a 3.5 m side and points along +x: 4 drones spread in it about 2 m apart.
 phases:

@@ -20,7 +20,7 @@ drivers:
       - {id: 2, channel: 100, datarate: 2M}
   mocap: {source: sim, rate_hz: 120, noise_std_m: 0.001, dropout: 0.005}
 
-area_per_agent: 0.3         # 4.5 m^2 of A for 15 drones, 3.3 m^2 after the loss
+area_per_agent: 0.4         # 6 m^2 of A for 15 drones, 4.4 m^2 after the loss (0.3 left too little room: see aero.yaml)
 
 takeoff: {height: 1.0, duration_s: 2.5}
 
@@ -49,7 +49,7 @@ planner:                    # groundstation.planner.PlannerConfig (docs/planner.
   dt: 0.1                   # = 1 / clock.planner_hz
   agent_radius: 0.2
   dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
-  collision: {potential: distance}
+  collision: {potential: distance, margin: 0.3, gain: 1000.0}   # keep 0.3 m clear of the 0.4 m contact
 
 phases:
   - name: A

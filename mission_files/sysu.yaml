@@ -108,13 +108,13 @@ obstacles:
     - {centre: [26.0, -4.5], radius: 0.4, name: post_3}
     - {centre: [40.0, 2.2], radius: 0.4, name: post_4}
     - {centre: [35.0, -4.0], radius: 0.5, name: post_5}
-    - {centre: [48.0, 7.6], radius: 0.4, name: post_6}
-    - {centre: [52.0, -1.5], radius: 0.5, name: post_7}
+    - {centre: [48.0, 7.9], radius: 0.4, name: post_6}
+    - {centre: [52.0, -1.9], radius: 0.5, name: post_7}
     - {centre: [66.0, -0.2], radius: 0.4, name: post_8}
     - {centre: [61.0, 7.2], radius: 0.4, name: post_9}
-    - {centre: [74.0, 2.2], radius: 0.5, name: post_10}
-    - {centre: [78.0, -6.2], radius: 0.4, name: post_11}
+    - {centre: [74.0, 2.6], radius: 0.5, name: post_10}
+    - {centre: [78.0, -6.5], radius: 0.4, name: post_11}
     - {centre: [91.0, -0.8], radius: 0.4, name: post_12}
-    - {centre: [87.0, 3.0], radius: 0.4, name: post_13}
-    - {centre: [100.0, -4.3], radius: 0.5, name: post_14}
-    - {centre: [104.0, 4.2], radius: 0.4, name: post_15}
+    - {centre: [87.0, 3.3], radius: 0.4, name: post_13}
+    - {centre: [100.0, -4.5], radius: 0.5, name: post_14}
+    - {centre: [104.0, 4.4], radius: 0.4, name: post_15}

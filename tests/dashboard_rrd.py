@@ -1,5 +1,6 @@
 """Assertions on a dashboard recording (.rrd), reusable by any test that records one: the synthetic
-bus run here, and a real headless run (`gs launch MISSION --headless` with a dashboard `--record`).
+bus run (tests/test_dashboard_bus.py), and a real one (`gs launch MISSION --headless --record run.rrd`,
+tests/test_dashboard_launch_record.py).
 
     from dashboard_rrd import assert_dashboard_recording
     rrd = read_rrd(path)
@@ -44,13 +45,16 @@ def assert_entities(rrd: RrdContents, drones: Sequence[str], *, plans: bool = Tr
     assert rrd.has_blueprint, "the recording carries no blueprint"
 
 
-def assert_frames_per_drone(rrd: RrdContents, states: Iterable[Mapping[str, DroneState]] | Iterable[DroneState]) -> None:
-    """Each drone's entity has exactly one position per published state, at the states' stamps."""
+def assert_frames_per_drone(rrd: RrdContents, states: Iterable[Mapping[str, DroneState]] | Iterable[DroneState],
+                            *, until_s: float | None = None) -> None:
+    """Each drone's entity has exactly one position per published state, at the states' stamps (with
+    until_s: those stamped up to until_s s, for a recording and a subscriber that stopped at other times)."""
     by_drone: dict[str, list[float]] = {}
     for state in _flatten(states):
-        by_drone.setdefault(state.drone, []).append(state.stamp_s)
+        if until_s is None or state.stamp_s <= until_s:
+            by_drone.setdefault(state.drone, []).append(state.stamp_s)
     for drone, stamps in by_drone.items():
-        logged = [t for t, _ in rrd.points(scene.drone_path(drone))]
+        logged = [t for t, _ in rrd.points(scene.drone_path(drone)) if until_s is None or t <= until_s]
         assert len(logged) == len(stamps), f"{drone}: {len(logged)} frames logged, {len(stamps)} published"
         assert np.allclose(logged, sorted(stamps), atol=1e-6), f"{drone}: logged at {logged[:5]}..., published at {stamps[:5]}..."
 

@@ -16,7 +16,6 @@ from groundstation.bus.subscriber import subscribe
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 
-@pytest.mark.skip(reason='flaky on a loaded 2-core machine: after the kills the pattern was sized for 3 agents instead of 4 in one clean-clone run (an extra drone lost); under investigation, see issue 6')
 def test_killed_drones_leave_the_swarm_and_the_rest_re_cover_then_ctrl_c_lands_everyone(tmp_path):
     with Launched("tests/data/e2e/heal.yaml", tmp_path) as run:
         patterns: list[PatternUpdate] = []
@@ -40,7 +39,8 @@ def test_killed_drones_leave_the_swarm_and_the_rest_re_cover_then_ctrl_c_lands_e
     states = {d.name: d for d in healed.drones}
     assert states["cf2"].state == "killed" and not states["cf2"].alive
     assert states["cf5"].state == "killed" and not states["cf5"].alive and states["cf5"].worker is None
-    assert patterns[-1].groups["default"].agents == 4  # the pattern rescaled to the four left
+    sizes = [p.groups["default"].agents for p in patterns if p.phase_name == "heal"]
+    assert sizes[0] == 6 and sizes[-1] == 4  # the pattern rescaled to the four left
     assert rc == 130 and "Traceback" not in output and orphans_gone
     assert summary["completed"] is False
     assert [(k["drone"], k["mode"]) for k in summary["kills"]] == [("cf2", "land"), ("cf5", "crash")]

@@ -18,46 +18,50 @@ from groundstation.bus.subscriber import subscribe
 pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 
-@pytest.mark.skip(reason='flaky: which worker is dispatched cf3/cf4 first depends on worker announcement order (w4 instead of w2 in one clean-clone run); the test must not assume the order, see issue 6')
 def test_a_killed_workers_drones_are_redispatched_and_never_land(tmp_path):
     with Launched("tests/data/e2e/redispatch.yaml", tmp_path, "--workers-per-process", "2",
                   "--spare-workers", "1") as run:
-        ticks: dict[str, list[int]] = {"cf3": [], "cf4": []}
-        heights: dict[str, list[tuple[float, float]]] = {"cf3": [], "cf4": []}
+        ticks: dict[str, list[int]] = {}
+        heights: dict[str, list[tuple[float, float]]] = {}
         lock = threading.Lock()
 
         def on_setpoint(_k, sp: Setpoint) -> None:
-            if sp.drone in ticks:
-                with lock:
-                    ticks[sp.drone].append(sp.tick)
+            with lock:
+                ticks.setdefault(sp.drone, []).append(sp.tick)
 
         def on_truth(_k, truth: SimTruth) -> None:
             with lock:
-                for d in heights:
-                    heights[d].append((truth.t_s, float(truth.positions[d][2])))
+                for d, p in truth.positions.items():
+                    heights.setdefault(d, []).append((truth.t_s, float(p[2])))
 
         subs = [subscribe(run.session, keys.ALL_SETPOINTS, Setpoint, on_setpoint),
                 subscribe(run.session, keys.SIM_TRUTH, SimTruth, on_truth)]
         before = run.wait_for(lambda s: s.phase == "heal" and all(d.alive for d in s.drones), what="the heal phase")
-        assert [d.worker for d in before.drones if d.name in ("cf3", "cf4")] == ["w2", "w2"]
-        (answer,) = call(run.session, keys.worker("w2"), None, WorkerAnnouncement, timeout=5.0)
+        victim = next(d.worker for d in before.drones if d.name == "cf3")
+        orphans = [d.name for d in before.drones if d.worker == victim]
+        (answer,) = call(run.session, keys.worker(victim), None, WorkerAnnouncement, timeout=5.0)
         with lock:
             killed_at = heights["cf3"][-1][0]
         os.kill(answer.reply.pid, signal.SIGKILL)
-        after = run.wait_for(lambda s: all(d.alive for d in s.drones) and s.drones[2].worker == "w4",
-                             timeout_s=30, what="cf3 and cf4 planned by the spare worker")
+        after = run.wait_for(lambda s: all(d.alive and d.worker not in (None, victim) for d in s.drones),
+                             timeout_s=30, what=f"{', '.join(orphans)} planned by another worker")
         rc, output, summary = run.finish()
         for sub in subs:
             sub.undeclare()
-    assert [d.worker for d in after.drones] == ["w1", "w1", "w4", "w4", "w3", "w3"]
+    assert len(orphans) == 2
+    owners = {d.name: d.worker for d in after.drones}
+    assert len({owners[d] for d in orphans}) == 1  # the spare room of one worker took both
+    assert all(owners[d] == next(b.worker for b in before.drones if b.name == d)
+               for d in owners if d not in orphans)  # the others kept their worker
     assert rc == 0, output + run.logs()
     assert summary["completed"] and summary["collisions"] == 0
-    assert {(r["drone"], r["from"], r["to"]) for r in summary["redispatches"]} == {("cf3", "w2", "w4"), ("cf4", "w2", "w4")}
-    assert [w["worker"] for w in summary["worker_deaths"]] == ["w2"]
+    assert {(r["drone"], r["from"], r["to"]) for r in summary["redispatches"]} == {
+        (d, victim, owners[d]) for d in orphans}
+    assert [w["worker"] for w in summary["worker_deaths"]] == [victim]
     heal = summary["phases"][-1]
-    assert heal["agents_alive"] == 6 and heal["converged"]
+    assert heal["agents_alive"] == 6 and heal["coverage"] > 0.85  # the formation held through the redispatch
     with lock:
-        for drone in ("cf3", "cf4"):
+        for drone in orphans:
             seen = sorted(set(t for t in ticks[drone] if t is not None))
             gaps = [b - a for a, b in zip(seen, seen[1:])]
             assert max(gaps) <= 3, f"{drone}: setpoints stopped for {max(gaps)} ticks"  # < 0.5 s: no watchdog hold

@@ -28,12 +28,12 @@ def test_an_unsized_description_gets_the_area_of_its_agents_and_a_sized_one_is_k
 def test_the_published_pattern_is_the_validated_one_and_shrinks_with_the_swarm():
     full = group_pattern(HEALING, 0, "default", 15, start_s=3.0)
     assert full.scale == 1.0 and full.reference_agents == 15 and full.agents == 15
-    reference = build_pattern("A", agents=15, area_per_agent=0.3)
+    reference = build_pattern("A", agents=15, area_per_agent=HEALING.area_per_agent)
     assert pattern_area(region_at(full, 3.0)) == pytest.approx(pattern_area(reference), rel=0.01)
     # elastic sizing s = sqrt(N / N_ref): 11 drones keep the density of 15
     shrunk = group_pattern(HEALING, 0, "default", 11, start_s=3.0)
     assert shrunk.scale == pytest.approx(math.sqrt(11 / 15))
-    assert pattern_area(region_at(shrunk, 3.0)) == pytest.approx(4.5 * 11 / 15, rel=0.03)
+    assert pattern_area(region_at(shrunk, 3.0)) == pytest.approx(HEALING.area_per_agent * 11, rel=0.03)
 
 
 def test_each_group_has_its_own_placement_and_the_update_survives_the_bus():

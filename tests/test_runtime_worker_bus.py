@@ -76,11 +76,15 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
 
         mission = load_mission(MISSION)
         lockstep = dict(lockstep=True)
-        for r in mission.drones:
-            key = keys.state(r.name)
-            session.put(key, DroneState(drone=r.name, stamp_s=0.5, frame_id=60, position=[*r.initial_position[:2], 1.0],
-                                        velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4, lost=False).encode(),
-                        **qos(key, **lockstep).kwargs())
+
+        def put_states(t: float) -> None:
+            for r in mission.drones:
+                key = keys.state(r.name)
+                state = DroneState(drone=r.name, stamp_s=t, frame_id=int(t * 120), position=[*r.initial_position[:2], 1.0],
+                                   velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4, lost=False)
+                session.put(key, state.encode(), **qos(key, **lockstep).kwargs())
+
+        put_states(0.5)
         # no token before a phase runs: the drones are still taking off
         assert not alive.wait_for(lambda up: up, 1.0)
         session.put(keys.MISSION_PATTERN, pattern_update(mission, 0, {"default": 6}, 0.5, 0.5).encode(),
@@ -95,6 +99,15 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
 
         assert ask(_request("revoke", ["cf1"], 3)).drones == ("cf2",)
         assert alive.wait_for(lambda up: up == {keys.alive("cf2")}, 10.0)
+        # land: cf2 keeps its planner (and token) and descends
+        assert not ask(_request("land", ["cf1"], 4)).ok  # not planned here any more
+        assert ask(_request("land", ["cf2"], 4)).ok
+        put_states(0.6)
+        session.put(keys.SIM_CLOCK, ClockTick(tick=6, t_s=0.6, dt_s=0.1).encode(), **qos(keys.SIM_CLOCK, **lockstep).kwargs())
+        with arrived:
+            assert arrived.wait_for(lambda: any(s.tick == 6 for s in setpoints), 30.0)
+        (landing,) = [s for s in setpoints if s.tick == 6]
+        assert landing.drone == "cf2" and landing.position[2] < 1.0 and landing.velocity[2] < 0
         process.send_signal(signal.SIGTERM)
         output = process.communicate(timeout=30)[0].decode()
         assert process.returncode == 0 and "Traceback" not in output

@@ -154,13 +154,15 @@ class AssignmentRequest(Payload):
     """The query payload on gs/assign/<worker>, from the sequencer.
 
     dispatch: plan these drones too; revoke: stop planning them (and drop their
-    swarm/alive tokens); query: change nothing, report. groups maps each named
+    swarm/alive tokens); land: keep planning them (they have left the swarm)
+    holding where they are while they descend, so that they still avoid the
+    others; query: change nothing, report. groups maps each named
     drone to its group (dispatch only). epoch increases with every assignment the
     sequencer makes, so a worker can refuse a stale one. mission: the mission
     name, which the worker checks against the mission it loaded.
     """
 
-    action: Literal["dispatch", "revoke", "query"]
+    action: Literal["dispatch", "revoke", "land", "query"]
     drones: tuple[str, ...]
     groups: dict[str, str]
     epoch: int

@@ -93,13 +93,17 @@ def formation(
     out: Path = typer.Option(Path("results"), help="Directory for formation.json, formation.md and the PNGs."),
     plots: bool = typer.Option(True, help="Write the PNGs."),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
+    hover: float | None = typer.Option(None, help="Override the hover (velocity) weight of every method (sensitivity runs)."),
 ) -> None:
     """Experiment 1: 30 agents form circle, square, star, A and 8 (paper Table "Density Field Formation Control")."""
     _threads(threads)
     pats = _names(patterns, formation_exp.PATTERNS, "--patterns")
     meths = _names(methods, formation_exp.METHODS, "--methods")
+    if hover is not None and not hover >= 0:
+        raise InputError(f"expected a number >= 0, found {hover}", where="--hover")
     protocol = formation_exp.FormationProtocol(trials=_positive(trials, "--trials"), steps=_positive(steps, "--steps"),
-                                               samples=_positive(samples, "--samples"), seed=seed, device=_device(device))
+                                               samples=_positive(samples, "--samples"), seed=seed, device=_device(device),
+                                               hover_weight=hover)
     began = time.perf_counter()
     with _progress() as progress:
         task = progress.add_task("formation", total=len(pats) * len(meths) * protocol.steps)

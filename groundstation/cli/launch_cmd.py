@@ -10,11 +10,15 @@ from groundstation.processes.common import LockstepOpt, LogLevelOpt, check_log_l
 
 
 def launch(
-    mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file (validated first: exit 2 if bad)")],
-    summary: Annotated[Optional[str], typer.Option("--summary", metavar="PATH", help="write the run summary JSON here")] = None,
-    headless: Annotated[bool, typer.Option("--headless", help="no dashboard")] = False,
+    mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file (validated first: exit 2)")],
+    summary: Annotated[Optional[str], typer.Option("--summary", metavar="PATH", help="write the summary here")] = None,
+    headless: Annotated[bool, typer.Option(
+        "--headless", help="no dashboard (with --record: one that only records)")] = False,
+    record: Annotated[Optional[str], typer.Option(
+        "--record", metavar="PATH", help="the dashboard records the whole mission to this .rrd (also with "
+                                         "--headless)")] = None,
     lockstep: LockstepOpt = None,
-    device: Annotated[str, typer.Option("--device", help="torch device of the planners: cpu, cuda, cuda:1, ...")] = "cpu",
+    device: Annotated[str, typer.Option("--device", help="torch device of the planners: cpu, cuda, cuda:1")] = "cpu",
     workers_per_process: Annotated[int, typer.Option(
         "--workers-per-process", min=1, help="drones each worker process plans, batched in one planner call")] = 1,
     workers: Annotated[Optional[int], typer.Option(
@@ -35,7 +39,8 @@ def launch(
         "--timeout", min=1, help="wall-clock limit: then every drone lands and the launch exits 1")] = None,
     log_level: LogLevelOpt = "info",
 ) -> None:
-    """Run a mission: sim, radio, tracker, planner workers, sequencer (and the dashboard unless --headless).
+    """Run a mission: sim, radio, tracker, planner workers, sequencer (and the dashboard unless --headless
+    without --record).
 
     Exit 0 when the mission completed, 1 when it did not or a process died unexpectedly, 2 when the
     mission (or an option) is invalid, 130 after Ctrl-C (every drone lands first).
@@ -45,8 +50,8 @@ def launch(
 
     check_log_level(log_level)
     options = process.LaunchOptions(
-        mission=mission, summary=summary, headless=headless, lockstep=lockstep, device=check_device(device),
-        workers_per_process=workers_per_process, workers=workers, spare_workers=spare_workers, samples=samples,
-        horizon=horizon, listen=listen, log_dir=log_dir, worker_wait_s=worker_wait_s, timeout_s=timeout,
-        log_level=log_level)
+        mission=mission, summary=summary, headless=headless, record=record, lockstep=lockstep,
+        device=check_device(device), workers_per_process=workers_per_process, workers=workers,
+        spare_workers=spare_workers, samples=samples, horizon=horizon, listen=listen, log_dir=log_dir,
+        worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level)
     raise typer.Exit(process.run(options))

@@ -117,8 +117,8 @@ def kill(
     timeout: TimeoutOpt = 5.0,
 ) -> None:
     """Remove a drone from the swarm: it lands (or, with --crash, its planner dies); the rest re-cover."""
-    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_KILL, KillCommand(drones=(agent,), mode="crash" if crash else "land"),
-                CommandReply, timeout))
+    request = KillCommand(drones=(agent,), mode="crash" if crash else "land")
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_KILL, request, CommandReply, timeout))
 
 
 def land(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,

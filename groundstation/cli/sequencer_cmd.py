@@ -12,9 +12,9 @@ from groundstation.processes.common import (BusOptions, ConnectOpt, ListenOpt, L
 
 def sequencer(
     mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file")],
-    summary: Annotated[Optional[str], typer.Option("--summary", metavar="PATH", help="write the run summary JSON here")] = None,
+    summary: Annotated[Optional[str], typer.Option("--summary", metavar="PATH", help="write the summary here")] = None,
     worker_wait_s: Annotated[float, typer.Option(
-        "--worker-wait-s", min=0, help="wall time to wait for workers for every drone before flying those that have one")] = 60.0,
+        "--worker-wait-s", min=0, help="wall time to wait for a worker per drone, then fly those with one")] = 60.0,
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,

@@ -12,7 +12,7 @@ from groundstation.processes.common import (BusOptions, ConnectOpt, ListenOpt, L
 
 def worker(
     drone: Annotated[Optional[list[str]], typer.Option(
-        "--drone", metavar="NAME", help="a drone to plan from the start (repeatable); none: wait to be dispatched")] = None,
+        "--drone", metavar="NAME", help="a drone to plan from the start (repeatable); none: wait for dispatch")] = None,
     workers_per_process: Annotated[Optional[int], typer.Option(
         "--workers-per-process", min=1, help="how many drones this process plans at most, batched in one planner "
                                              "call (default: the number of --drone, at least 1)")] = None,
@@ -20,9 +20,9 @@ def worker(
         "--mission", metavar="FILE", help="mission file (default: fetched from the running sequencer)")] = None,
     worker_id: Annotated[Optional[str], typer.Option(
         "--worker-id", help="its name on the bus, gs/workers/<id> (default w-<first drone> or w-<host>-<pid>)")] = None,
-    device: Annotated[str, typer.Option("--device", help="torch device of the planner: cpu, cuda, cuda:1, ...")] = "cpu",
-    samples: Annotated[Optional[int], typer.Option("--samples", min=1, help="override the mission's planner.samples (K)")] = None,
-    horizon: Annotated[Optional[int], typer.Option("--horizon", min=1, help="override the mission's planner.horizon (H)")] = None,
+    device: Annotated[str, typer.Option("--device", help="torch device of the planner: cpu, cuda, cuda:1")] = "cpu",
+    samples: Annotated[Optional[int], typer.Option("--samples", min=1, help="override planner.samples (K)")] = None,
+    horizon: Annotated[Optional[int], typer.Option("--horizon", min=1, help="override planner.horizon (H)")] = None,
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,

@@ -8,7 +8,9 @@ or, to hold it in a `with` block (tests, or a launcher that runs it on a thread)
     with Dashboard(BusOptions(connect=...), mission="mission_files/aero.yaml", record=path) as dash:
         dash.recorder.wait_for(lambda logged: logged.get("state", 0) >= 30, timeout=10)
 
-It only subscribes: attaching to a running mission and detaching (Ctrl-C) never disturbs it.
+It only subscribes (and, once subscribed, holds the token gs/alive/dashboard: a sim started by
+`gs launch` waits for it before its first tick): attaching to a running mission and detaching (Ctrl-C)
+never disturbs it.
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from groundstation.processes.common import BusOptions
 log = logging.getLogger("groundstation.dashboard")
 
 APPLICATION_ID = "groundstation"
+PROCESS_NAME = "dashboard"  # its liveliness token gs/alive/dashboard (keys.process_alive)
 MISSION_QUERY_TIMEOUT_S = 1.0
 
 
@@ -86,6 +89,7 @@ class Dashboard:
         self.rec: rr.RecordingStream | None = None
         self.outputs: Outputs | None = None
         self.recorder: Recorder | None = None
+        self._token: zenoh.LivelinessToken | None = None
         self._own_session = False
         self.logged: dict[str, int] = {}   # payloads logged per kind, and frames dropped, once stopped
         self.dropped = 0
@@ -119,9 +123,14 @@ class Dashboard:
                                  fetch_status=lambda: fetch_status(session))
         self.recorder.attach(session)
         self.recorder.start()
+        # after the subscriptions: whoever waits for the token (gs launch's sim) then loses no payload
+        self._token = session.liveliness().declare_token(keys.process_alive(PROCESS_NAME))
 
     def stop(self) -> None:
         """Unsubscribe, log what is queued, close the recording (the .rrd is complete after this), stop servers."""
+        if self._token is not None:
+            self._token.undeclare()
+            self._token = None
         if self.recorder is not None:
             self.recorder.detach()
             self.recorder.stop()

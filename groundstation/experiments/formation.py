@@ -89,14 +89,17 @@ class FormationProtocol:
     final_steps: int = 5
     process_noise_std: float = 0.1  # m/s^2 on each acceleration channel of the true dynamics
     device: str = "cpu"
+    hover_weight: float | None = None  # overrides FORMATION_PLANNER's velocity.weight (sensitivity runs)
 
 
 def method_config(method: str, protocol: FormationProtocol, base: dict[str, Any] | None = None) -> PlannerConfig:
-    """The planner settings of one method under a protocol (samples, horizon, seed and device from it)."""
+    """The planner settings of one method under a protocol (samples, horizon, seed, device, hover weight from it)."""
     if method not in METHOD_ENERGIES:
         raise InputError(f"expected some of {', '.join(METHODS)}, found {method!r}", where="methods")
     data = {**(base or FORMATION_PLANNER), "energies": list(METHOD_ENERGIES[method])}
     data.update(samples=protocol.samples, horizon=protocol.horizon, seed=protocol.seed, device=protocol.device)
+    if protocol.hover_weight is not None:
+        data["velocity"] = {**data["velocity"], "weight": protocol.hover_weight}
     return PlannerConfig.from_mapping(data, where="planner")
 
 

@@ -2,9 +2,11 @@
 
 The launcher validates the mission (exit 2 before anything starts), picks a free 127.0.0.1 port for
 the hub, spawns sim, radio, tracker, the planner workers (one per drone, or --workers-per-process
-drones each), the sequencer and, unless --headless, the dashboard, each with --connect to the hub;
-then opens the hub session (listening on that port), serves gs/launch/kill/<worker> (SIGKILL of a
-worker process: a crash kill the sequencer asked for) and shows the mission's progress.
+drones each), the sequencer and the dashboard (not with --headless, unless --record: then it only
+records), each with --connect to the hub; with a dashboard the sim also waits for its token
+gs/alive/dashboard before its first tick, so that the recording holds the whole mission. Then it opens
+the hub session (listening on that port), serves gs/launch/kill/<worker> (SIGKILL of a worker process:
+a crash kill the sequencer asked for) and shows the mission's progress.
 
 It ends when the sequencer does (its exit code is the mission's: 0 completed). Ctrl-C (or SIGTERM)
 asks the sequencer to land every drone, waits for it, then stops the other processes (SIGTERM, then
@@ -44,7 +46,7 @@ from groundstation.processes.common import setup_logging
 
 log = logging.getLogger("gs.launch")
 
-STOP_GRACE_S = 8.0  # SIGTERM -> SIGKILL
+STOP_GRACE_S = 15.0  # SIGTERM -> SIGKILL (a loaded 2-core machine takes its time)
 LAND_WAIT_S = 60.0  # wall time Ctrl-C waits for the sequencer to land everyone
 POLL_S = 0.1
 CORE_PROCESSES = ("sim", "radio", "tracker", "sequencer")
@@ -69,7 +71,8 @@ def default_connect() -> tuple[str, ...]:
 class LaunchOptions:
     mission: str
     summary: str | None = None
-    headless: bool = False
+    headless: bool = False  # no dashboard window; with record, the dashboard still runs and only records
+    record: str | None = None  # the dashboard's .rrd (--record PATH)
     lockstep: bool | None = None
     device: str = "cpu"
     workers_per_process: int = 1
@@ -140,7 +143,10 @@ class Launcher:
         o, path = self.options, self.options.mission
         bus = ["--connect", self.endpoint, "--log-level", o.log_level]
         clock = [] if o.lockstep is None else ["--lockstep" if o.lockstep else "--realtime"]
-        specs = [("sim", self._gs("sim", path, *bus, *clock)),
+        dashboard = o.record is not None or not o.headless
+        # the sim's default start set, plus the dashboard: its recording then starts before the first tick
+        waits = ["--wait-for", "radio,tracker,sequencer,dashboard"] if dashboard else []
+        specs = [("sim", self._gs("sim", path, *bus, *clock, *waits)),
                  ("radio", self._gs("radio", path, *bus, *clock)),
                  ("tracker", self._gs("tracker", path, *bus, *clock))]
         slices = worker_slices(self.mission.drone_names, o.workers_per_process, o.workers)
@@ -159,8 +165,9 @@ class Launcher:
         if o.summary:
             seq += ["--summary", o.summary]
         specs.append(("sequencer", seq))
-        if not o.headless:
-            specs.append(("dashboard", self._gs("dashboard", "--mission", path, "--connect", self.endpoint)))
+        if dashboard:
+            record = [] if o.record is None else ["--record", o.record]
+            specs.append(("dashboard", self._gs("dashboard", "--mission", path, "--connect", self.endpoint, *record)))
         self.children = [Child(name, argv, self.log_dir / f"{name}.log") for name, argv in specs]
 
     def spawn(self) -> None:
@@ -218,7 +225,8 @@ class Launcher:
             child.reported = True
             if child.name == "sequencer":
                 if not finished:
-                    self.failure = f"the sequencer exited with code {rc} before the mission ended (log: {child.log_path})"
+                    self.failure = (f"the sequencer exited with code {rc} before the mission ended "
+                                    f"(log: {child.log_path})")
                     self.console.print(f"[bold red]{self.failure}[/]")
                 continue
             if child.is_worker and (child.intended_kill or rc < 0):
@@ -234,15 +242,15 @@ class Launcher:
         seq = self.child_named("sequencer")
         return None if seq.process.poll() is None else seq.process.returncode
 
-    def _sequencer_exit(self) -> int:
-        """The sequencer finished the mission: its exit code (it exits within moments; SIGTERM if it hangs)."""
+    def _sequencer_exit(self) -> None:
+        """The sequencer finished the mission: let it exit (within moments; SIGTERM if it hangs)."""
         process = self.child_named("sequencer").process
         try:
-            return process.wait(STOP_GRACE_S)
+            process.wait(STOP_GRACE_S)
         except subprocess.TimeoutExpired:
             log.warning("the sequencer finished but did not exit: SIGTERM")
             process.terminate()
-            return process.wait()
+            process.wait()
 
     def _land_everyone(self, session) -> None:
         answers = call(session, keys.CMD_LAND, DronesCommand(drones=()), CommandReply, timeout=5.0)
@@ -260,7 +268,7 @@ class Launcher:
             hub.parent.mkdir(parents=True, exist_ok=True)
             hub.write_text(self.endpoint + "\n", encoding="utf-8")
             self.console.print(f"{self.mission.name}: {len(self.mission.drone_names)} drones, "
-                               f"{len([c for c in self.children if c.is_worker])} worker processes; hub {self.endpoint}; "
+                               f"{sum(c.is_worker for c in self.children)} worker processes; hub {self.endpoint}; "
                                f"logs in {self.log_dir}")
             qbl = serve(session, "gs/launch/kill/*", None, self._kill_worker, logger=log)
             code = self._supervise(session)
@@ -292,7 +300,8 @@ class Launcher:
                     if code is not None:
                         break
                     if progress.finished.is_set():
-                        code = self._sequencer_exit()
+                        self._sequencer_exit()
+                        code = 0 if progress.completed else 1  # the mission's result, whatever the exit took
                         break
                     if self.stop_requests > 1 or (landing_since is not None
                                                   and time.monotonic() - landing_since > LAND_WAIT_S):
@@ -328,6 +337,7 @@ class MissionProgress:
                       for p in mission.phases]
         self.current: int | None = None
         self.finished = threading.Event()  # the sequencer published mission_completed
+        self.completed = False  # ... and said the mission completed
 
     def __enter__(self) -> MissionProgress:
         self.progress.start()
@@ -351,6 +361,7 @@ class MissionProgress:
 
     def on_event(self, _key: str, event: Event) -> None:
         if event.kind == "mission_completed":
+            self.completed = event.data.get("completed") is True
             self.finished.set()
         if event.kind == "phase_ended" and isinstance(event.data.get("index"), int):
             index = event.data["index"]

@@ -44,22 +44,22 @@ from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.runtime.dispatch import Dispatch
-from groundstation.runtime.formation import (FormationFigures, formation_figures, hold_update, path_end_s,
-                                             pattern_update, region_at)
+from groundstation.runtime.formation import (LOW_HOVER_M, FormationFigures, formation_figures, hold_update,
+                                             path_end_s, pattern_update, region_at)
 from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
 from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
 from groundstation.runtime.worker_core import CLIMB_SPEED_M_S
 
 REQUIRED_PROCESSES = ("radio", "tracker")  # gs/alive/<name> tokens the sequencer waits for before takeoff
 TAKEOFF_SETTLE_S = 0.5  # mission time after the takeoff trajectory before the first phase
-LOW_HOVER_M = 0.05  # the swarm lands by a planned descent (formation.hold_update) to this height above the floor,
-LANDED_BELOW_M = 0.12  # then, once every drone is this low, its motors stop
+LANDED_BELOW_M = 0.12  # a planned descent (to formation.LOW_HOVER_M) ends with the motors off once this low
 DESCENT_SLACK_S = 3.0  # the descent may take this much longer than height / climb speed, then a high-level land
 LAND_SPEED_M_S = 0.5  # landing duration = height / this (at least LAND_MIN_S)
 LAND_MIN_S = 2.0
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for the swarm's states of that tick
 TOKEN_WAIT_S = 10.0  # lockstep: wall time a tick answer waits for swarm/alive tokens after a start or redispatch
 CALL_TIMEOUT_S = 2.0
+JOIN_QUIET_S = 2.0  # waiting stage: drones nobody claims are placed once no worker joined for this long (wall)
 COMMAND_TIMEOUT_S = 10.0  # an operator query waits this long for the main loop
 STATUS_PERIOD_S = 1.0
 
@@ -126,9 +126,10 @@ class Sequencer:
         self.completed = False
         self.advance_requested = False
         self.await_tokens: set[str] = set()
+        self.descending: dict[str, tuple[str, float]] = {}  # drone -> (its worker, deadline s): a planned descent
         self.pending: _PendingTick | None = None
         self.takeoff_end = self.land_end = self.settle_until = self.settle_from = 0.0
-        self.wait_started = time.monotonic()
+        self.wait_started = self.last_join = time.monotonic()
         self.last_status = 0.0
         self.status = self._status_report()
 
@@ -139,7 +140,8 @@ class Sequencer:
             keys.MISSION_PATTERN, keys.MISSION_PHASE, keys.RADIO_CMD, keys.EVENTS, keys.STATUS, keys.SEQUENCER_ACK)}
         self.subs = [
             subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log),
-            subscribe(s, keys.ALL_PLANS, Plan, lambda _k, p: self.rates.add_rate(p.drone, p.planner_hz), logger=self.log),
+            subscribe(s, keys.ALL_PLANS, Plan, lambda _k, p: self.rates.add_rate(p.drone, p.planner_hz),
+                      logger=self.log),
             subscribe(s, keys.SIM_TRUTH, SimTruth, self._on_truth, logger=self.log),
             subscribe(s, keys.EVENTS, Event, self._on_event, logger=self.log),
             subscribe(s, keys.RADIO_STATS, RadioStats, lambda _k, r: self.rates.add_radio(r), logger=self.log),
@@ -242,8 +244,7 @@ class Sequencer:
         self._event("worker_joined", f"worker {worker} ({announcement.device}, capacity {announcement.capacity}) "
                                      f"on {announcement.host} pid {announcement.pid}",
                     worker=worker, drones=list(self.dispatch.workers[worker].drones))
-        if self.stage == "waiting":
-            self._place(self.dispatch.unplaced())
+        self.last_join = time.monotonic()
 
     def _place(self, drones: list[str]) -> list[str]:
         """Dispatch `drones` to live workers; returns those now placed."""
@@ -277,16 +278,43 @@ class Sequencer:
             self._leave_swarm(drone, reason="its worker died")
 
     def _leave_swarm(self, drone: str, reason: str, *, land: bool = True) -> None:
-        """The drone leaves the swarm for good: revoked, landed (unless a crash), the pattern rescales."""
+        """The drone leaves the swarm for good and the pattern rescales. land: its worker, if alive, lowers it
+        by a planned descent (still avoiding the others; see _finish_descents), else a high-level land;
+        land False (a crash, an emergency stop): it is only revoked."""
         worker = self.dispatch.retire(drone)
-        if worker is not None and worker in self.dispatch.workers:
-            self._assign(worker, "revoke", [drone])
+        alive = worker is not None and worker in self.dispatch.workers
         if drone in self.flying:
             self.flying.remove(drone)
-        if land:
-            self._radio("land", [drone], height=self.mission.arena.floor, duration_s=self._land_duration())
+        if land and alive and (reply := self._assign(worker, "land", [drone])) is not None and reply.ok:
+            self.descending[drone] = (worker, self.now_s + self._descent_s())
+        else:
+            if alive:
+                self._assign(worker, "revoke", [drone])
+            if land:
+                self._radio("land", [drone], height=self.mission.arena.floor, duration_s=self._land_duration())
         self._event("drone_lost", f"{drone} left the swarm ({reason})", drone)
         self._rescale()
+
+    def _finish_descents(self, *, everyone: bool = False) -> None:
+        """Drones that left the swarm and descend under their worker: once low, revoke them and stop their
+        motors; after the descent's time (or everyone: the mission lands), a high-level land."""
+        floor = self.mission.arena.floor
+        for drone, (worker, deadline) in list(self.descending.items()):
+            with self.lock:
+                low = drone in self.states and self.states[drone].position[2] < floor + LANDED_BELOW_M
+            if not (low or everyone or self.now_s >= deadline):
+                continue
+            del self.descending[drone]
+            if worker in self.dispatch.workers:
+                self._assign(worker, "revoke", [drone])
+            if low:
+                self._radio("stop", [drone])
+            else:
+                self._radio("land", [drone], height=floor, duration_s=self._land_duration())
+
+    def _descent_s(self) -> float:
+        """How long a planned descent from the flight height may take (then a high-level land), s."""
+        return (self.mission.takeoff.height - self.mission.arena.floor) / CLIMB_SPEED_M_S + DESCENT_SLACK_S
 
     def _rescale(self) -> None:
         """Publish the current phase's pattern sized for the drones in the swarm now (s = sqrt(N / N_ref))."""
@@ -382,6 +410,10 @@ class Sequencer:
 
     # -- the mission ------------------------------------------------------------------------------
     def _ready_to_fly(self) -> bool:
+        if self.dispatch.unplaced() and time.monotonic() - self.last_join >= JOIN_QUIET_S:
+            # workers started with --drone claim their drones when they announce: place the others only once
+            # announcements have stopped coming, so that a spare worker does not take a claimed drone
+            self._place(self.dispatch.unplaced())
         unplaced = self.dispatch.unplaced()
         placed = [d for d in self.mission.drone_names if d in self.dispatch.owner]
         waited = time.monotonic() - self.wait_started
@@ -398,6 +430,7 @@ class Sequencer:
         self.now_s = now_s
         if self.first_clock_s is None:
             self.first_clock_s = now_s
+        self._finish_descents()
         if self.stage == "waiting" and self._ready_to_fly():
             self._take_off()
         elif self.stage == "takeoff" and now_s >= self.takeoff_end:
@@ -517,9 +550,8 @@ class Sequencer:
         self.completed = completed
         self.pattern = self._hold_pattern()
         self._put(keys.MISSION_PATTERN, self.pattern)
-        descent = (self.mission.takeoff.height - self.mission.arena.floor) / CLIMB_SPEED_M_S
         self.stage, self.settle_from = "settling", self.now_s
-        self.settle_until = self.now_s + descent + DESCENT_SLACK_S
+        self.settle_until = self.now_s + self._descent_s()
         self.log.info("descending (%s)", "mission completed" if completed else "mission ended early")
 
     def _all_low(self) -> bool:
@@ -534,6 +566,7 @@ class Sequencer:
         if self.stage in ("landing", "done"):
             return
         self.completed = completed
+        self._finish_descents(everyone=True)
         for worker, record in list(self.dispatch.workers.items()):
             if record.drones:
                 self._assign(worker, "revoke", list(record.drones))

@@ -20,7 +20,7 @@ import socket
 import threading
 import time
 import zlib
-from collections import deque
+from collections import Counter, deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -29,7 +29,7 @@ import zenoh
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, MissionFile,
-                                        ObstacleTracks, PatternUpdate, Plan, WorkerAnnouncement)
+                                        GroupPattern, ObstacleTracks, PatternUpdate, Plan, WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscribe
@@ -37,6 +37,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission, load_mission_text
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
+from groundstation.runtime.formation import LOW_HOVER_M, hold_update
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height, payloads,
                                                planning_problem)
 
@@ -108,6 +109,7 @@ class Worker:
         self.epoch = 0
         self.states: dict[str, DroneState] = {}
         self.plans: dict[str, Plan] = {}
+        self.plans_received: Counter[str] = Counter()  # plan key -> plans heard on it (its own included)
         self.tracks: dict[str, ObstacleTracks] = {}  # group -> obstacles/<group>/tracks
         self.pattern: PatternUpdate | None = None
         self.ticks: queue.SimpleQueue[ClockTick] = queue.SimpleQueue()
@@ -117,6 +119,7 @@ class Worker:
         self.plan_subs: dict[str, Subscription] = {}
         self.cycle = 0
         self.heights: dict[str, float] = {}  # drone -> z of its last setpoint
+        self.landing: dict[str, GroupPattern] = {}  # drone told to land -> the disc it holds while it descends
         self.cycle_times: deque[float] = deque(maxlen=RATE_WINDOW)
         self.started_s = time.time()
 
@@ -147,15 +150,18 @@ class Worker:
                       ", ".join(self.hosted) or "none yet")
 
     def _unwire(self) -> None:
-        received = {key: n for sub in self.plan_subs.values() for key, n in sub.received.items()}
-        self.log.info("plans received: %s", ", ".join(f"{key} x{n}" for key, n in sorted(received.items())) or "none")
+        with self.lock:
+            received = sorted(self.plans_received.items())
+        self.log.info("plans received: %s", ", ".join(f"{key} x{n}" for key, n in received) or "none")
         with self.control:
             with self.lock:
                 self.hosted.clear()
             self._sync_tokens()
-        self.worker_token.undeclare()
-        for q in self.queryables:
-            q.undeclare()
+        # everything undeclared before the session closes: zenoh objects left to the garbage collector at
+        # interpreter exit can hang it
+        for entity in (self.worker_token, *self.queryables, *self.subs, *self.plan_subs.values(), self.swarm,
+                       *self.publishers.values()):
+            entity.undeclare()
 
     def _on_state(self, _key: str, state: DroneState) -> None:
         with self.state_arrived:
@@ -163,8 +169,9 @@ class Worker:
             self.state_arrived.notify_all()
 
     def _on_tracks(self, key: str, tracks: ObstacleTracks) -> None:
-        with self.lock:
+        with self.state_arrived:
             self.tracks[keys.group_of_obstacle_tracks(key)] = tracks
+            self.state_arrived.notify_all()
 
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:
@@ -172,8 +179,9 @@ class Worker:
         self.log.info("pattern of phase %s (%s)", update.phase_name,
                       ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
 
-    def _on_plan(self, _key: str, plan: Plan) -> None:
+    def _on_plan(self, key: str, plan: Plan) -> None:
         with self.lock:
+            self.plans_received[key] += 1
             if plan.drone not in self.hosted:
                 self.plans[plan.drone] = plan
 
@@ -196,7 +204,8 @@ class Worker:
 
     def _assign(self, request: AssignmentRequest) -> AssignmentReply:
         def answer(ok: bool, message: str) -> AssignmentReply:
-            return AssignmentReply(worker=self.name, ok=ok, drones=tuple(self.hosted), epoch=self.epoch, message=message)
+            return AssignmentReply(worker=self.name, ok=ok, drones=tuple(self.hosted), epoch=self.epoch,
+                                   message=message)
 
         if request.action == "query":
             return answer(True, "no change")
@@ -213,7 +222,19 @@ class Worker:
             for d in request.drones:
                 self.plans.pop(d, None)
                 self.heights.pop(d, None)
+                self.landing.pop(d, None)
             return answer(True, "revoked")
+        if request.action == "land":
+            missing = [d for d in request.drones if d not in self.hosted or d not in self.states]
+            if missing:
+                return answer(False, f"cannot land what it does not plan: {', '.join(missing)}")
+            self.epoch = request.epoch
+            floor = self.mission.arena.floor + LOW_HOVER_M
+            for d in request.drones:
+                group = self.info.group_of[d]
+                hold = hold_update({group: {d: self.states[d].position}}, 0, self.states[d].stamp_s, height=floor)
+                self.landing[d] = hold.groups[group]
+            return answer(True, "landing")
         wanted = [d for d in request.drones if d not in self.hosted]
         if len(self.hosted) + len(wanted) > self.options.capacity:
             return answer(False, f"over capacity: plans {len(self.hosted)} of {self.options.capacity}, "
@@ -235,10 +256,10 @@ class Worker:
 
     # -- which drones stream ----------------------------------------------------------------------
     def _active(self) -> list[str]:
-        """Hosted drones whose group has a pattern now (a phase runs) and whose state is known. Holds the lock."""
-        if self.pattern is None:
-            return []
-        return [d for d in self.hosted if self.info.group_of[d] in self.pattern.groups and d in self.states]
+        """Hosted drones with a state and something to form: their group's pattern (a phase runs) or their
+        landing disc. Holds the lock."""
+        groups = self.pattern.groups if self.pattern is not None else {}
+        return [d for d in self.hosted if d in self.states and (d in self.landing or self.info.group_of[d] in groups)]
 
     def _sync_tokens(self) -> None:
         """swarm/alive/<id> held exactly for the hosted drones that stream setpoints. Holds control."""
@@ -264,19 +285,21 @@ class Worker:
     def _plan_and_publish(self, tick: ClockTick | None) -> None:
         with self.lock:
             drones = self._active()
-            if not drones or self.pattern is None:
+            if not drones:
                 return
             now_s = max([tick.t_s if tick is not None else time.time()]
                         + ([self.states[d].stamp_s for d in drones] if tick is not None else []))
             view = BusView(states=dict(self.states), plans=dict(self.plans), tracks=dict(self.tracks),
                            swarm=frozenset(keys.drone_of_alive(k) for k in self.swarm.alive) | set(drones),
-                           pattern=self.pattern)
+                           pattern=self.pattern, landing=dict(self.landing))
         problem = planning_problem(drones, view, self.info, now_s, self.predictor)
         plan = self.planner.plan(problem)
         self.cycle_times.append(time.perf_counter())
-        hz = (len(self.cycle_times) - 1) / (self.cycle_times[-1] - self.cycle_times[0]) if len(self.cycle_times) > 1 else 0.0
-        out = payloads(problem, plan, self.info, self.predictor, cycle=self.cycle, tick=None if tick is None else tick.tick,
-                       now_s=now_s, planner_hz=hz, heights=self._heights(drones, view))
+        times = self.cycle_times
+        hz = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
+        out = payloads(problem, plan, self.info, self.predictor, cycle=self.cycle,
+                       tick=None if tick is None else tick.tick, now_s=now_s, planner_hz=hz,
+                       heights=self._heights(drones, view))
         self.cycle += 1
         with self.lock:
             self.plans.update((shared.drone, shared) for shared, _ in out)
@@ -288,15 +311,19 @@ class Worker:
         """Each drone's setpoint (z, vz): from where it is when it starts streaming, towards its group's height."""
         out = {}
         for d in drones:
-            target = view.pattern.groups[self.info.group_of[d]].height
+            target = view.target(d, self.info.group_of[d]).height
             current = self.heights.get(d, float(view.states[d].position[2]))
             out[d] = next_height(current, self.info.flight_height if target is None else target, self.cfg.dt)
             self.heights[d] = out[d][0]
         return out
 
     def _states_ready(self, tick: ClockTick) -> bool:
-        """Every active drone has a state of this tick (stamped at or after t_k). Holds the lock."""
-        return all(self.states[d].stamp_s >= tick.t_s - 1e-9 for d in self._active())
+        """Every active drone has a state of this tick (stamped at or after t_k), and its group's obstacle tracks
+        too once the tracker publishes them (it does once per tick, with the states). Holds the lock."""
+        active = self._active()
+        groups = {self.info.group_of[d] for d in active}
+        return (all(self.states[d].stamp_s >= tick.t_s - 1e-9 for d in active)
+                and all(self.tracks[g].stamp_s >= tick.t_s - 1e-9 for g in groups if g in self.tracks))
 
     def run_lockstep(self) -> None:
         while not self.rt.stopping:

@@ -31,6 +31,7 @@ from groundstation.patterns import Pattern, build_pattern
 METRIC_SPACING = 0.05  # m, the coverage lattice of EVALUATION.md
 SIZING_KEYS = ("size", "area", "scale")
 HOLD_DIAMETER_M = 0.3  # the disc each drone holds in before landing
+LOW_HOVER_M = 0.05  # a planned descent goes down to this height above the floor; then the motors stop
 
 
 def sized_description(desc: Mapping[str, Any] | str, agents: int, area_per_agent: float) -> dict[str, Any]:

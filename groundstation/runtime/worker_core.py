@@ -23,13 +23,13 @@ Shapes: B hosted drones, H the horizon, J neighbours and O obstacles per drone (
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from torch import Tensor
 
-from groundstation.bus.payloads import DroneState, ObstacleTracks, Plan, PatternUpdate, Setpoint
+from groundstation.bus.payloads import DroneState, GroupPattern, ObstacleTracks, Plan, PatternUpdate, Setpoint
 from groundstation.mission import Mission
 from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningContext, pattern_batch
 from groundstation.planner import Plan as PlannerPlan
@@ -68,14 +68,20 @@ class BusView:
 
     states: drone -> DroneState (every drone); plans: drone -> the last Plan received from its group
     (or made here); tracks: group -> the tracker's obstacles/<group>/tracks; swarm: drones whose swarm/alive token is
-    up (planned by a living worker), the hosted ones included; pattern: the current mission/pattern.
+    up (planned by a living worker), the hosted ones included; pattern: the current mission/pattern (None
+    before the first phase); landing: hosted drones told to land -> the disc each holds while it descends.
     """
 
     states: Mapping[str, DroneState]
     plans: Mapping[str, Plan]
     tracks: Mapping[str, ObstacleTracks]
     swarm: frozenset[str]
-    pattern: PatternUpdate
+    pattern: PatternUpdate | None
+    landing: Mapping[str, GroupPattern] = field(default_factory=dict)
+
+    def target(self, drone: str, group: str) -> GroupPattern:
+        """What the drone forms now: its landing disc, else its group's pattern."""
+        return self.landing[drone] if drone in self.landing else self.pattern.groups[group]
 
 
 @dataclass(frozen=True)
@@ -122,7 +128,8 @@ class Predictor:
             f[:, 0, 2] = f[:, 1, 3] = age
             q = torch.stack([cv_process_noise(float(a), self.tracker_config.acceleration_std, **dd) for a in elapsed_s])
             mean, p = (f @ mean.unsqueeze(-1)).squeeze(-1), f @ p @ f.mT + q
-        f, q = cv_transition(self.cfg.dt, **dd), cv_process_noise(self.cfg.dt, self.tracker_config.acceleration_std, **dd)
+        f = cv_transition(self.cfg.dt, **dd)
+        q = cv_process_noise(self.cfg.dt, self.tracker_config.acceleration_std, **dd)
         means, covs = [mean], [p]
         for _ in range(self.cfg.horizon):
             mean, p = mean @ f.T, f @ p @ f.T + q
@@ -198,7 +205,8 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     for drone in drones:
         state = view.states[drone]
         group = info.group_of[drone]
-        regions.append(region_at(view.pattern.groups[group], now_s))
+        target = view.target(drone, group)
+        regions.append(region_at(target, now_s))
         x, _ = _planar_state(state)
         own.append(x)
         frames.append((state.frame_id, state.stamp_s))
@@ -211,11 +219,13 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         predicted = [rolled[d] if sharing and d in rolled else mocap.get(d) for d in neighbours]
         neighbour_rows.append([(p[0], p[1], info.radius.get(d, cfg.agent_radius))
                                for d, p in zip(neighbours, predicted) if p is not None])
-        # a drone is in reach when its height is within the bodies' reach of this one's (a landed drone is
-        # out of reach of the flying swarm, but not of a drone descending next to it)
+        # a drone is in reach when its height is within the bodies' reach of the heights this one passes through
+        # (a landed drone is out of reach of the flying swarm, not of a drone descending next to it)
+        z = float(state.position[2])
+        goal_z = info.flight_height if target.height is None else target.height
+        low, high = min(z, goal_z), max(z, goal_z)  # the heights it will pass through
         left = [d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap
-                and abs(float(view.states[d].position[2]) - float(state.position[2]))
-                < info.radius.get(d, cfg.agent_radius) + info.radius.get(drone, cfg.agent_radius)]
+                and low - _reach(info, cfg, d, drone) < view.states[d].position[2] < high + _reach(info, cfg, d, drone)]
         obstacle_rows.append(tracked[group] + [(mocap[d][0], mocap[d][1], info.radius.get(d, cfg.agent_radius))
                                                for d in left])
     m = max(len(o) for o in occupants)
@@ -235,7 +245,13 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     return PlanningProblem(drones=tuple(drones), state=state, context=context, frames=tuple(frames))
 
 
-def _track_entities(tracks: ObstacleTracks | None, now_s: float, predictor: Predictor) -> list[tuple[Tensor, Tensor, float]]:
+def _reach(info: SwarmInfo, cfg: PlannerConfig, a: str, b: str) -> float:
+    """How close two drones' centres may come before their bodies touch, m."""
+    return info.radius.get(a, cfg.agent_radius) + info.radius.get(b, cfg.agent_radius)
+
+
+def _track_entities(tracks: ObstacleTracks | None, now_s: float, predictor: Predictor
+                    ) -> list[tuple[Tensor, Tensor, float]]:
     if tracks is None or not tracks.tracks:
         return []
     x = np.stack([np.concatenate((t.position, t.velocity)) for t in tracks.tracks])

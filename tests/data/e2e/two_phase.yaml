@@ -26,7 +26,7 @@ planner:
   horizon: 10
   dt: 0.1
   dynamics: {model: double_integrator, max_speed: 1.0, max_accel: 2.0}
-  collision: {potential: distance, margin: 0.3}
+  collision: {potential: distance, margin: 0.3, gain: 1000.0}
 
 phases:
   - name: circle
