@@ -21,8 +21,9 @@ drivers:
       - {id: 1, channel: 90, datarate: 2M}
   mocap: {source: sim, rate_hz: 120, noise_std_m: 0.001, dropout: 0.005}
 
-area_per_agent: 0.4         # a circle of 2.4 m^2 (1.75 m across) per group: room for the 0.7 m the
-                            # collision term keeps (0.3 m^2 squeezed six drones closer than that)
+area_per_agent: 0.6         # a circle of 3.6 m^2 (2.14 m across) per group: six drones fit with the 0.7 m
+                            # the collision term keeps plus the CVaR term's growing uncertainty (0.4 m^2
+                            # left two of six outside the circle)
 
 takeoff: {height: 1.0, duration_s: 2.5}
 
@@ -57,14 +58,14 @@ phases:
   - name: form
     pattern: circle
     groups:
-      red:  {centre: [-1.5, -1.5]}
-      blue: {centre: [1.5, 1.5]}
+      red:  {centre: [-1.3, -1.3]}
+      blue: {centre: [1.3, 1.3]}
     trigger: {type: converged, coverage: 0.9, hold_s: 1.0}
     timeout_s: 30
   - name: cross
     pattern: circle
     groups:
-      red:  {centre: [1.5, 1.5]}
-      blue: {centre: [-1.5, -1.5]}
+      red:  {centre: [1.3, 1.3]}
+      blue: {centre: [-1.3, -1.3]}
     trigger: {type: converged, coverage: 0.9, hold_s: 2.0}
     timeout_s: 40

@@ -60,6 +60,9 @@ def check_clock(m: Mission) -> None:
     if m.drivers.mocap.source == "sim" and not m.drivers.sim:
         raise SchemaError(("drivers", "mocap", "source"), "mocap source 'sim' needs drivers.sim: true "
                                                           "(with real drones use source: external)")
+    if m.clock.mode == "lockstep" and not m.drivers.sim:
+        raise SchemaError(("clock", "mode"), "lockstep needs the sim to hold the clock (drivers.sim: true); "
+                                             "real drones fly in wall-clock time: use mode: realtime")
 
 
 def check_names(m: Mission) -> None:

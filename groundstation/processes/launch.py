@@ -146,9 +146,10 @@ class Launcher:
         dashboard = o.record is not None or not o.headless
         # the sim's default start set, plus the dashboard: its recording then starts before the first tick
         waits = ["--wait-for", "radio,tracker,sequencer,dashboard"] if dashboard else []
-        specs = [("sim", self._gs("sim", path, *bus, *clock, *waits)),
-                 ("radio", self._gs("radio", path, *bus, *clock)),
-                 ("tracker", self._gs("tracker", path, *bus, *clock))]
+        # real drones (drivers.sim: false): the room is real and a mocap bridge publishes mocap/frame
+        specs = [("sim", self._gs("sim", path, *bus, *clock, *waits))] if self.mission.drivers.sim else []
+        specs += [("radio", self._gs("radio", path, *bus, *clock)),
+                  ("tracker", self._gs("tracker", path, *bus, *clock))]
         slices = worker_slices(self.mission.drone_names, o.workers_per_process, o.workers)
         slices += [()] * o.spare_workers
         for i, drones in enumerate(slices, start=1):

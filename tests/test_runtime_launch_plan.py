@@ -1,0 +1,25 @@
+"""Which processes `gs launch` starts for a mission (groundstation.processes.launch.Launcher.plan_children)."""
+
+from __future__ import annotations
+
+from groundstation.mission import load_mission
+from groundstation.processes.launch import LaunchOptions, Launcher
+
+
+def _children(mission: str, **options) -> dict[str, list[str]]:
+    launcher = Launcher(load_mission(mission), LaunchOptions(mission=mission, headless=True, **options))
+    launcher.plan_children()
+    return {child.name: child.argv for child in launcher.children}
+
+
+def test_a_simulated_mission_gets_the_sim_and_one_worker_per_drone():
+    children = _children("mission_files/demo.yaml")
+    assert list(children) == ["sim", "radio", "tracker", "w1", "w2", "w3", "w4", "w5", "w6", "sequencer"]
+    assert [children[f"w{i}"][children[f"w{i}"].index("--drone") + 1] for i in range(1, 7)] == [
+        f"cf{i}" for i in range(1, 7)]
+
+
+def test_real_drones_get_no_sim_and_workers_batch_as_asked():
+    children = _children("mission_files/hardware_demo.yaml", workers_per_process=3)
+    assert list(children) == ["radio", "tracker", "w1", "w2", "sequencer"]
+    assert [a for a in children["w2"] if a.startswith("cf")] == ["cf4", "cf5", "cf6"]
