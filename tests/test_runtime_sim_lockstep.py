@@ -124,8 +124,8 @@ def test_gs_sim_refuses_a_mission_without_a_sim_and_bad_process_names(tmp_path):
     from groundstation.processes.common import BusOptions
     from groundstation.processes.sim import SimOptions, run
 
-    text = open("mission_files/demo.yaml").read().replace("sim: true", "sim: false").replace("source: sim",
-                                                                                              "source: external")
+    text = (open("mission_files/demo.yaml").read().replace("sim: true", "sim: false")
+            .replace("source: sim", "source: external").replace("mode: lockstep", "mode: realtime"))
     hardware = tmp_path / "hardware.yaml"
     hardware.write_text(text)
     with pytest.raises(InputError, match="drivers.sim: this mission flies real drones"):
