@@ -143,3 +143,17 @@ def test_a_drone_keeps_its_warm_start_when_the_hosted_set_changes():
     planner._reorder(("cf2", "cf3"))
     assert torch.equal(planner.planner.nominal[0], cf2_nominal)
     assert torch.count_nonzero(planner.planner.nominal[1]) == 0
+
+
+def test_a_moving_pattern_is_given_where_it_will_be_over_the_horizon_and_a_static_one_is_not():
+    assert planning_problem(["cf1"], _view(), INFO, 0.0, PREDICTOR).context.pattern_shift is None
+    sysu = load_mission("mission_files/sysu.yaml")  # phase S1: the centre travels +x at 0.9 m/s from t = 0
+    moving = pattern_update(sysu, 0, {"default": len(sysu.drones)}, start_s=0.0, stamp_s=0.0)
+    states = {r.name: _state(r.name, [r.initial_position[0], r.initial_position[1], 1.0], t=2.0) for r in sysu.drones}
+    view = BusView(states=states, plans={}, tracks={}, swarm=frozenset(states), pattern=moving)
+    cfg = PlannerConfig.from_mapping({**sysu.planner, "samples": 32, "horizon": 6})
+    problem = planning_problem(["cf1", "cf2"], view, SwarmInfo.of(sysu), 2.0, Predictor(cfg, torch.device("cpu"),
+                                                                                           torch.float32))
+    expected = np.stack([[0.9 * cfg.dt * k, 0.0] for k in range(1, 7)])
+    shift = problem.context.pattern_shift.double().numpy()
+    assert shift.shape == (2, 6, 2) and np.allclose(shift, expected, atol=1e-5)

@@ -35,7 +35,7 @@ from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningCont
 from groundstation.planner import Plan as PlannerPlan
 from groundstation.prediction import NeighbourPredictionConfig, TrackerConfig, roll_forward_shared_trajectory
 from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
-from groundstation.runtime.formation import region_at
+from groundstation.runtime.formation import centre_at, region_at
 
 PADDING_POSITION = 1.0e4  # m: where padding entities sit (masked by `valid` anyway; far, so no term sees them)
 PADDING_VARIANCE = 1.0e-4  # m^2: a positive-definite covariance for padding entities (Cholesky-safe)
@@ -194,7 +194,7 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
                      ) -> PlanningProblem:
     """The batched GRF-MPPI call for the hosted `drones` (each must have a state and its group a pattern)."""
     cfg, device, dtype = predictor.cfg, predictor.device, predictor.dtype
-    regions, occupants, own, frames = [], [], [], []
+    regions, shifts, occupants, own, frames = [], [], [], [], []
     neighbour_rows: list[list[tuple[Tensor, Tensor, float]]] = []
     obstacle_rows: list[list[tuple[Tensor, Tensor, float]]] = []
     tracked = {g: _track_entities(view.tracks.get(g), now_s, predictor) for g in {info.group_of[d] for d in drones}}
@@ -207,6 +207,7 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         group = info.group_of[drone]
         target = view.target(drone, group)
         regions.append(region_at(target, now_s))
+        shifts.append(_centre_shift(target, now_s, cfg))
         x, _ = _planar_state(state)
         own.append(x)
         frames.append((state.frame_id, state.stamp_s))
@@ -240,9 +241,17 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         occupant_valid=occ_valid,
         neighbours=_pad(neighbour_rows, cfg.horizon, device, dtype),
         obstacles=_pad(obstacle_rows, cfg.horizon, device, dtype),
+        # a moving pattern is scored where it will be at each rollout step, as in the batch simulator
+        pattern_shift=torch.as_tensor(np.stack(shifts), device=device, dtype=dtype) if np.any(shifts) else None,
     )
     state = torch.as_tensor(np.stack(own), device=device, dtype=dtype).unsqueeze(1)
     return PlanningProblem(drones=tuple(drones), state=state, context=context, frames=tuple(frames))
+
+
+def _centre_shift(target: GroupPattern, now_s: float, cfg: PlannerConfig) -> np.ndarray:
+    """c(now + k dt) - c(now) for k = 1..H, m: [H, 2] (zeros for a pattern that stays put)."""
+    here = np.asarray(centre_at(target, now_s))
+    return np.stack([np.asarray(centre_at(target, now_s + k * cfg.dt)) - here for k in range(1, cfg.horizon + 1)])
 
 
 def _reach(info: SwarmInfo, cfg: PlannerConfig, a: str, b: str) -> float:
