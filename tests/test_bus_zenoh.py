@@ -9,6 +9,7 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -53,6 +54,12 @@ def _wait_until_served(session: zenoh.Session, key: str) -> None:
         assert served.wait(TIMEOUT), "the queryable's declaration never reached the querying session"
     listener.undeclare()
     querier.undeclare()
+    # the querier matching first does not mean the session's own get is routed yet (zenoh 1.10 sometimes
+    # answers a get issued right then with no reply at once): wait until a payload-less get gets an answer
+    # (the queryable refuses it without calling its handler)
+    deadline = time.monotonic() + TIMEOUT
+    while not list(session.get(key, timeout=TIMEOUT)):
+        assert time.monotonic() < deadline, "the querying session's get never reached the queryable"
 
 
 def _state(i: int) -> DroneState:
