@@ -9,7 +9,6 @@ from __future__ import annotations
 import subprocess
 import sys
 import threading
-import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -41,7 +40,7 @@ def two_sessions() -> Iterator[tuple[zenoh.Session, zenoh.Session]]:
 def _wait_until_matched(publisher: zenoh.Publisher) -> None:
     matched = threading.Event()
     listener = publisher.declare_matching_listener(lambda status: status.matching and matched.set())
-    if not publisher.matching_status:
+    if not publisher.matching_status.matching:
         assert matched.wait(TIMEOUT), "the subscriber's declaration never reached the publisher"
     listener.undeclare()
 
@@ -50,16 +49,10 @@ def _wait_until_served(session: zenoh.Session, key: str) -> None:
     querier = session.declare_querier(key)
     served = threading.Event()
     listener = querier.declare_matching_listener(lambda status: status.matching and served.set())
-    if not querier.matching_status:
+    if not querier.matching_status.matching:
         assert served.wait(TIMEOUT), "the queryable's declaration never reached the querying session"
     listener.undeclare()
     querier.undeclare()
-    # the querier matching first does not mean the session's own get is routed yet (zenoh 1.10 sometimes
-    # answers a get issued right then with no reply at once): wait until a payload-less get gets an answer
-    # (the queryable refuses it without calling its handler)
-    deadline = time.monotonic() + TIMEOUT
-    while not list(session.get(key, timeout=TIMEOUT)):
-        assert time.monotonic() < deadline, "the querying session's get never reached the queryable"
 
 
 def _state(i: int) -> DroneState:
