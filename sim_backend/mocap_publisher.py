@@ -32,7 +32,7 @@ class MocapPublisher:
     @property
     def has_subscribers(self) -> bool:
         """Whether any subscriber on the network matches the key."""
-        return bool(self._publisher.matching_status)
+        return self._publisher.matching_status.matching
 
     def wait_for_subscribers(self, timeout: float) -> bool:
         """Block until a matching subscriber is known (True) or `timeout` seconds pass (False)."""

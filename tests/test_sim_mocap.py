@@ -140,8 +140,9 @@ def test_frames_arrive_over_a_real_zenoh_session_on_loopback():
     tracker_side = open_session(connect=[f"tcp/127.0.0.1:{port}"])
     try:
         received: queue.Queue[bytes] = queue.Queue()
-        tracker_side.declare_subscriber(MOCAP_KEY, lambda sample: received.put(sample.payload.to_bytes()))
         publisher = MocapPublisher(sim_side, block=True)
+        assert not publisher.has_subscribers  # nobody listens yet
+        tracker_side.declare_subscriber(MOCAP_KEY, lambda sample: received.put(sample.payload.to_bytes()))
         assert publisher.wait_for_subscribers(10.0), "the subscriber never became visible to the publisher"
         world = _world()
         emitter = MocapEmitter(MocapConfig(seed=2))

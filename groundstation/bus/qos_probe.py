@@ -53,7 +53,7 @@ def _plan(i: int, rng: np.random.Generator) -> bytes:
 def _wait_matched(publisher: zenoh.Publisher) -> None:
     matched = threading.Event()
     listener = publisher.declare_matching_listener(lambda status: status.matching and matched.set())
-    if not publisher.matching_status and not matched.wait(10.0):
+    if not publisher.matching_status.matching and not matched.wait(10.0):
         raise RuntimeError("the probe's subscriber never matched")
     listener.undeclare()
 
