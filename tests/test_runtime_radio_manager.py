@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from drivers.crtp import (EmergencyStop, ExternalPosePacked, FullStateSetpoint, GoTo, Land, NotifySetpointsStop,
-                          Takeoff, decode)
+                          PositionSetpoint, Takeoff, decode)
 from drivers.mocap_frame import MocapFrame, RigidBody
 from drivers.mock_radio import AirPacket
 from groundstation.bus import keys
@@ -203,9 +203,22 @@ def test_wrong_or_unencodable_setpoints_are_counted():
     assert not impostor.messages  # not the key's drone: not trusted, not acknowledged
     stranger = loop.manager.on_setpoint("cf9", _setpoint("cf9", 0, [0, 0, 1]))
     assert not stranger.messages
-    far = loop.manager.on_setpoint("cf1", _setpoint("cf1", 0, [40.0, 0, 1]))  # beyond int16 millimetres
-    assert not _air(far) and _of(far, keys.RADIO_ACK, TickAck)
-    assert loop.manager.bad == 3
+    assert loop.manager.bad == 2
+
+
+def test_beyond_the_int16_range_setpoints_and_poses_go_out_as_floats():
+    """|x| > 32.767 m does not fit the full-state setpoint or the packed pose: the float packets carry it."""
+    loop = Loop(require_takeoff=False, pose_hz=25.0)
+    far = RigidBody("cf1", (40.0, 0.5, 1.0), (0.0, 0.0, 0.0, 1.0))
+    near = RigidBody("cf2", (1.0, 0.5, 1.0), (0.0, 0.0, 0.0, 1.0))
+    loop.manager.on_frame(MocapFrame(0, 0.0, (far, near)))
+    poses = [decode(a.raw) for a in _air(loop.open_tick())]
+    assert {(type(p).__name__, round(getattr(p, "x", 0.0), 3)) for p in poses} == {
+        ("ExternalPose", 40.0), ("ExternalPosePacked", 0.0)}
+    out = loop.manager.on_setpoint("cf1", _setpoint("cf1", 0, [40.0, 0.5, 1.0]))
+    (packet,) = {decode(a.raw) for a in _air(out)}
+    assert isinstance(packet, PositionSetpoint) and (packet.x, packet.y, packet.z) == (40.0, 0.5, 1.0)
+    assert loop.manager.bad == 0
 
 
 def test_latency_and_link_statistics():

@@ -55,8 +55,8 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from drivers.crtp import (CrtpPacket, EmergencyStop, FullStateSetpoint, GoTo, HighLevelStop, Land, NotifySetpointsStop,
-                          PackedPose, Takeoff, pack_poses)
+from drivers.crtp import (CrtpPacket, EmergencyStop, ExternalPose, FullStateSetpoint, GoTo, HighLevelStop, Land,
+                          NotifySetpointsStop, PackedPose, PositionSetpoint, Takeoff, pack_poses)
 from drivers.link import Link, LinkError, RadioDriver
 from drivers.mocap_frame import MocapFrame
 from drivers.mock_radio import AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
@@ -454,10 +454,11 @@ class RadioManager:
         try:
             packet = FullStateSetpoint(tuple(sp.position), tuple(sp.velocity), tuple(sp.acceleration),
                                        _yaw_quaternion(sp.yaw), 0.0, 0.0, 0.0).encode()
-        except ValueError as exc:  # |value| beyond what an int16 mm field holds
-            self.bad += 1
-            self._warn_once(f"encode-{drone.name}", "%s: setpoint cannot be encoded: %s", drone.name, exc)
-            return
+        except ValueError as exc:
+            # beyond what the full-state setpoint's int16 fields hold (|p| > 32.767 m, a large outdoor-sized
+            # arena): the position setpoint carries floats, at the price of the velocity/acceleration feedforward
+            self._warn_once(f"encode-{drone.name}", "%s: %s; sending position setpoints instead", drone.name, exc)
+            packet = PositionSetpoint(*map(float, sp.position), yaw_deg=math.degrees(sp.yaw)).encode()
         relayed = self._unicast(drone, packet, t, out)
         drone.window.setpoints += 1
         drone.gate.forwarded(t)
@@ -558,7 +559,9 @@ class RadioManager:
                 try:
                     pose_packets = pack_poses([pose])[0].encode()  # check the pose fits int16 mm before batching it
                 except ValueError as exc:
-                    self._warn_once(f"pose-{name}", "%s: pose not forwarded: %s", name, exc)
+                    # out of the packed pose's int16 millimetres: the drone's own float pose instead
+                    self._warn_once(f"pose-{name}", "%s: %s; forwarding its pose unpacked", name, exc)
+                    self._unicast(self.drones[name], ExternalPose(*body.position, *body.quaternion).encode(), t, out)
                     continue
                 if radio.broadcast is None:
                     self._unicast(self.drones[name], pose_packets, t, out)
