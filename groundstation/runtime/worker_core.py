@@ -35,6 +35,7 @@ from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningCont
 from groundstation.planner import Plan as PlannerPlan
 from groundstation.prediction import NeighbourPredictionConfig, TrackerConfig, roll_forward_shared_trajectory
 from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
+from groundstation.patterns.moving import horizon_shift
 from groundstation.runtime.formation import centre_at, region_at
 
 PADDING_POSITION = 1.0e4  # m: where padding entities sit (masked by `valid` anyway; far, so no term sees them)
@@ -242,16 +243,16 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         neighbours=_pad(neighbour_rows, cfg.horizon, device, dtype),
         obstacles=_pad(obstacle_rows, cfg.horizon, device, dtype),
         # a moving pattern is scored where it will be at each rollout step, as in the batch simulator
-        pattern_shift=torch.as_tensor(np.stack(shifts), device=device, dtype=dtype) if np.any(shifts) else None,
+        pattern_shift=torch.stack(shifts).to(device=device, dtype=dtype) if any(sh.any() for sh in shifts) else None,
     )
     state = torch.as_tensor(np.stack(own), device=device, dtype=dtype).unsqueeze(1)
     return PlanningProblem(drones=tuple(drones), state=state, context=context, frames=tuple(frames))
 
 
-def _centre_shift(target: GroupPattern, now_s: float, cfg: PlannerConfig) -> np.ndarray:
-    """c(now + k dt) - c(now) for k = 1..H, m: [H, 2] (zeros for a pattern that stays put)."""
-    here = np.asarray(centre_at(target, now_s))
-    return np.stack([np.asarray(centre_at(target, now_s + k * cfg.dt)) - here for k in range(1, cfg.horizon + 1)])
+def _centre_shift(target: GroupPattern, now_s: float, cfg: PlannerConfig) -> Tensor:
+    """c(now + k dt) - c(now) for k = 1..H, m: [H, 2] float64 (zeros for a pattern that stays put)."""
+    centres = torch.tensor([centre_at(target, now_s + k * cfg.dt) for k in range(cfg.horizon + 1)], dtype=torch.float64)
+    return horizon_shift(centres, 0, cfg.horizon)
 
 
 def _reach(info: SwarmInfo, cfg: PlannerConfig, a: str, b: str) -> float:
