@@ -18,19 +18,18 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import torch
 from torch import Tensor
 
-from groundstation.experiments.mission_sim import MissionRun, fly_mission
+from groundstation.experiments.mission_sim import MissionProtocol, MissionRun
 from groundstation.experiments.results import markdown_table, number
 from groundstation.metrics import composite
-from groundstation.mission import Mission, load_mission
+from groundstation.mission import Mission
 from groundstation.planner.dynamics.unicycle import Unicycle
-from groundstation.prediction import NeighbourPredictionConfig
 
 DEFAULT_MISSION = Path("mission_files/fixed_wing.yaml")
 SAFETY_DISTANCE_M = 3.0  # EVALUATION.md Experiment 6
@@ -42,24 +41,15 @@ PAPER: dict[str, Any] = {"phase": "all", "mean_spacing_m": 6.90, "min_spacing_m"
 
 
 @dataclass(frozen=True)
-class FixedWingProtocol:
+class FixedWingProtocol(MissionProtocol):
     mission: Path = DEFAULT_MISSION
-    trials: int = 3
-    samples: int | None = None
-    seed: int = 0
-    device: str = "cpu"
     process_noise_std: float = 0.05  # on both channels: m/s^2 and rad/s (clamped by the model afterwards)
-    measurement_std: float = 0.1  # m, per axis, of every obstacle fix
     tracker_acceleration_std: float = 1.0  # m/s^2: the crossers turn round at A omega^2 = 1.1 m/s^2
-    neighbour_prediction: NeighbourPredictionConfig = field(default_factory=NeighbourPredictionConfig)
 
 
 def run_fixed_wing(protocol: FixedWingProtocol, *, on_step: Callable[[int], None] | None = None) -> tuple[Mission, MissionRun]:
-    mission = load_mission(protocol.mission)
-    run = fly_mission(mission, trials=protocol.trials, samples=protocol.samples, seed=protocol.seed, device=protocol.device,
-                      process_noise_std=protocol.process_noise_std, measurement_std=protocol.measurement_std,
-                      tracker_acceleration_std=protocol.tracker_acceleration_std,
-                      neighbour_prediction=protocol.neighbour_prediction, on_step=on_step)
+    """The mission flown, refused unless its robots fly the unicycle model."""
+    mission, run = protocol.fly(on_step=on_step)
     if not isinstance(run.cfg.dynamics, Unicycle):
         raise ValueError(f"{protocol.mission}: expected fixed-wing robots (unicycle dynamics), found {type(run.cfg.dynamics).__name__}")
     return mission, run
@@ -221,12 +211,7 @@ def bench(protocol: FixedWingProtocol, out: Path, *, plots: bool, command: str, 
     payload: dict[str, Any] = {
         "experiment": "fixedwing",
         "command": command,
-        "protocol": {"mission": str(protocol.mission), "agents": len(mission.drones), "trials": protocol.trials,
-                     "steps": summary["steps"], "samples": run.cfg.samples, "horizon": run.cfg.horizon, "seed": protocol.seed,
-                     "dt": run.cfg.dt, "process_noise_std": protocol.process_noise_std, "measurement_std_m": protocol.measurement_std,
-                     "tracker_acceleration_std": protocol.tracker_acceleration_std,
-                     "neighbour_prediction": asdict(protocol.neighbour_prediction),
-                     "device": protocol.device, "threads": torch.get_num_threads(),
+        "protocol": {**protocol.describe(mission, run, summary["steps"]),
                      "mean_spacing": "mean over living agents, steps and trials of the nearest-neighbour centre distance"},
         "planner": cfg,
         "rows": rows,

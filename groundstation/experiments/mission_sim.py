@@ -20,7 +20,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -28,7 +29,7 @@ from torch import Tensor
 
 from groundstation.errors import InputError
 from groundstation.experiments.batch_sim import SimResult, simulate
-from groundstation.mission import Mission, Obstacles, Phase, TimeoutTrigger, WaypointTrigger
+from groundstation.mission import Mission, Obstacles, Phase, TimeoutTrigger, WaypointTrigger, load_mission
 from groundstation.mission.schema import BUILTIN_ROBOT_TYPES
 from groundstation.patterns import Pattern, build_pattern, canonical_name
 from groundstation.patterns.moving import PathMotion, WaypointArrival
@@ -270,3 +271,37 @@ def fly_mission(
     result = simulate(cfg, schedule, start, schedule.steps, initial_velocities=velocity, process_noise_std=process_noise_std,
                       seed=seed, on_step=on_step, world=world, neighbour_prediction=neighbours)
     return MissionRun(result=result, schedule=schedule, world=world, cfg=cfg, agent_radius=radius)
+
+
+@dataclass(frozen=True)
+class MissionProtocol:
+    """What one batch run of a mission file fixes beyond the file: the bench's flags and the noise model
+    (the mission fixes agents, obstacles, phases and planner gains). Each bench subclasses it with its defaults."""
+
+    mission: Path
+    trials: int = 3
+    samples: int | None = None  # K; None: the mission's planner.samples
+    seed: int = 0
+    device: str = "cpu"
+    process_noise_std: float = 0.1  # on each control channel of the true dynamics
+    measurement_std: float = 0.1  # m, per axis, of every obstacle fix
+    tracker_acceleration_std: float = 0.6  # m/s^2: the obstacle UKF's white-noise acceleration
+    neighbour_prediction: NeighbourPredictionConfig = field(default_factory=NeighbourPredictionConfig)
+
+    def fly(self, *, on_step: Callable[[int], None] | None = None) -> tuple[Mission, MissionRun]:
+        """Load the mission and fly it `trials` times in one batch."""
+        mission = load_mission(self.mission)
+        run = fly_mission(mission, trials=self.trials, samples=self.samples, seed=self.seed, device=self.device,
+                          process_noise_std=self.process_noise_std, measurement_std=self.measurement_std,
+                          tracker_acceleration_std=self.tracker_acceleration_std,
+                          neighbour_prediction=self.neighbour_prediction, on_step=on_step)
+        return mission, run
+
+    def describe(self, mission: Mission, run: MissionRun, steps: int) -> dict[str, Any]:
+        """The results file's `protocol` fields every mission bench shares."""
+        return {"mission": str(self.mission), "agents": len(mission.drones), "trials": self.trials, "steps": steps,
+                "samples": run.cfg.samples, "horizon": run.cfg.horizon, "seed": self.seed, "dt": run.cfg.dt,
+                "process_noise_std": self.process_noise_std, "measurement_std_m": self.measurement_std,
+                "tracker_acceleration_std": self.tracker_acceleration_std,
+                "neighbour_prediction": asdict(self.neighbour_prediction),
+                "device": self.device, "threads": torch.get_num_threads()}

@@ -16,15 +16,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import torch
 
-from groundstation.experiments.mission_sim import MissionRun, fly_mission
+from groundstation.experiments.mission_sim import MissionProtocol, MissionRun
 from groundstation.experiments.results import markdown_table, number, percent
-from groundstation.mission import Mission, load_mission
 from groundstation.prediction import NeighbourPredictionConfig
 
 DEFAULT_MISSION = Path("mission_files/sysu.yaml")
@@ -36,31 +35,16 @@ PAPER_STEPS = 1050
 
 
 @dataclass(frozen=True)
-class SysuProtocol:
+class SysuProtocol(MissionProtocol):
     """What one run fixes; the mission file fixes the rest (agents, obstacles, phases, planner gains)."""
 
     mission: Path = DEFAULT_MISSION
-    trials: int = 3
-    samples: int | None = None  # K; None: the mission's planner.samples
-    seed: int = 0
-    device: str = "cpu"
     final_steps: int = 10
     process_noise_std: float = 0.1  # m/s^2 on each acceleration channel of the true dynamics
-    measurement_std: float = 0.1  # m, per axis, of every obstacle fix
     tracker_acceleration_std: float = 0.1  # m/s^2: the UKF's model noise; the posts stand still
     # a neighbour re-plans every 0.1 s from where it is: its new plan strays little from the one it shared
     neighbour_prediction: NeighbourPredictionConfig = field(
         default_factory=lambda: NeighbourPredictionConfig(acceleration_std=0.1, position_std=0.02, velocity_std=0.02))
-
-
-def run_sysu(protocol: SysuProtocol, *, on_step: Callable[[int], None] | None = None) -> tuple[Mission, MissionRun]:
-    """Load the mission and fly it protocol.trials times in one batch."""
-    mission = load_mission(protocol.mission)
-    run = fly_mission(mission, trials=protocol.trials, samples=protocol.samples, seed=protocol.seed, device=protocol.device,
-                      process_noise_std=protocol.process_noise_std, measurement_std=protocol.measurement_std,
-                      tracker_acceleration_std=protocol.tracker_acceleration_std,
-                      neighbour_prediction=protocol.neighbour_prediction, on_step=on_step)
-    return mission, run
 
 
 def phase_rows(run: MissionRun, final_steps: int) -> list[dict[str, Any]]:
@@ -189,19 +173,14 @@ def bench(protocol: SysuProtocol, out: Path, *, plots: bool, command: str, on_st
     from groundstation.experiments.results import write_results
 
     began = time.perf_counter()
-    mission, run = run_sysu(protocol, on_step=on_step)
+    mission, run = protocol.fly(on_step=on_step)
     rows = phase_rows(run, protocol.final_steps)
     summary = run_summary(run)
     cfg = run.cfg.to_mapping()
     payload: dict[str, Any] = {
         "experiment": "sysu",
         "command": command,
-        "protocol": {"mission": str(protocol.mission), "agents": len(mission.drones), "trials": protocol.trials,
-                     "steps": summary["steps"], "samples": run.cfg.samples, "horizon": run.cfg.horizon, "seed": protocol.seed,
-                     "dt": run.cfg.dt, "final_steps": protocol.final_steps, "process_noise_std": protocol.process_noise_std,
-                     "measurement_std_m": protocol.measurement_std, "tracker_acceleration_std": protocol.tracker_acceleration_std,
-                     "neighbour_prediction": asdict(protocol.neighbour_prediction),
-                     "device": protocol.device, "threads": torch.get_num_threads(),
+        "protocol": {**protocol.describe(mission, run, summary["steps"]), "final_steps": protocol.final_steps,
                      "coverage": "against the moving pattern at its current centre, elastically sized to the living agents; "
                                  "coverage_mean: mean of each phase's final final_steps steps"},
         "planner": cfg,
