@@ -15,6 +15,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 from groundstation.experiments.mission_sim import MissionRun, PhaseSpan  # noqa: E402
+from groundstation.experiments.plots import save_figure  # noqa: E402
 from groundstation.mission import Mission  # noqa: E402
 from groundstation.patterns import Pattern, elastic_scale  # noqa: E402
 
@@ -107,7 +108,7 @@ def panorama(run: MissionRun, mission: Mission, labels: Sequence[str], path: Pat
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(title, fontsize=10)
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=130)
 
 
 def phase_closeups(run: MissionRun, mission: Mission, labels: Sequence[str], path: Path, *, trial: int = 0, half_width: float = 25.0,
@@ -136,7 +137,7 @@ def phase_closeups(run: MissionRun, mission: Mission, labels: Sequence[str], pat
         ax.tick_params(labelsize=7)
     for k in range(len(spans), rows * columns):
         axes[k // columns][k % columns].axis("off")
-    return _save(fig, path)
+    return save_figure(fig, path, dpi=130)
 
 
 def series(run: MissionRun, panels: Sequence[tuple[str, dict[str, torch.Tensor], dict[str, float]]], path: Path, dt: float) -> Path:
@@ -155,12 +156,4 @@ def series(run: MissionRun, panels: Sequence[tuple[str, dict[str, torch.Tensor],
         ax.legend(fontsize=7, loc="lower right")
         ax.tick_params(labelsize=7)
     axes[-1, 0].set_xlabel("time (s)")
-    return _save(fig, path)
-
-
-def _save(fig: plt.Figure, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=130)

@@ -53,7 +53,7 @@ def formation_figure(result: SimResult, pattern: Pattern, trial: int, title: str
     right.grid(alpha=0.3)
     right.legend(loc="lower right")
     right.set_title("coverage over time (grey: other trials)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def formation_overview(runs: dict[tuple[str, str], SimResult], patterns: dict[str, Pattern], methods: Sequence[str],
@@ -70,7 +70,7 @@ def formation_overview(runs: dict[tuple[str, str], SimResult], patterns: dict[st
             ax.set_title(f"{name} / {method}: {100 * float(res.coverage[-1, trial]):.1f}%", fontsize=10)
             ax.set_xticks([])
             ax.set_yticks([])
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def coverage_overview(runs: dict[tuple[str, str], SimResult], patterns: Sequence[str], methods: Sequence[str], path: Path) -> Path:
@@ -87,7 +87,7 @@ def coverage_overview(runs: dict[tuple[str, str], SimResult], patterns: Sequence
         ax.set_ylim(0, 1.02)
     axes[0][0].set_ylabel("coverage (mean of trials)")
     axes[0][-1].legend(loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def healing_figure(result: SimResult, pattern: Pattern, losses: Sequence[float], trials: int, loss_step: int,
@@ -127,12 +127,13 @@ def healing_figure(result: SimResult, pattern: Pattern, losses: Sequence[float],
     curve.set_xlabel("step (0.1 s)")
     curve.set_title(f"{method}: mean coverage")
     curve.legend(loc="lower right")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
+def save_figure(fig: plt.Figure, path: Path, dpi: int = 110) -> Path:
+    """Lay out, write and close `fig` as the PNG `path` (its folder made if needed); returns path."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
