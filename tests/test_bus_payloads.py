@@ -20,6 +20,7 @@ def _examples() -> dict[type[Payload], Payload]:
                        latency_ms_mean=2.1, latency_ms_max=5.0)
     return {
         P.DroneState: state,
+        P.DroneStates: P.DroneStates(stamp_s=12.5, frame_id=1500, states=[state]),
         P.Plan: P.Plan(drone="cf1", group="red", cycle=7, tick=70, stamp_s=7.0, dt_s=0.1,
                        trajectory=rng.normal(size=(16, 3)), covariance=np.tile(np.eye(3) * 0.01, (16, 1, 1)),
                        planner_hz=9.8),

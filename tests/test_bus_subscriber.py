@@ -9,7 +9,7 @@ import numpy as np
 import zenoh
 
 from groundstation.bus.payloads import ClockTick, DroneState
-from groundstation.bus.subscriber import DecodingSubscriber
+from groundstation.bus.subscriber import DecodingSubscriber, LatestSubscriber
 
 
 @dataclass
@@ -76,3 +76,36 @@ def test_wait_for_returns_once_the_predicate_holds():
                        covariance=np.eye(6), lost=False)
     sub(_sample("swarm/cf1/state", state.encode()))
     assert sub.wait_for(lambda c: c["received"].get("swarm/cf1/state") == 1, timeout=0.01)
+
+
+def test_latest_keeps_the_newest_sample_per_key_and_decodes_only_what_is_asked_for(monkeypatch):
+    arrivals, decoded = [], []
+    real_decode = ClockTick.decode.__func__
+    monkeypatch.setattr(ClockTick, "decode", classmethod(lambda cls, data: decoded.append(data) or real_decode(cls, data)))
+    sub = LatestSubscriber(ClockTick, arrivals.append)
+    assert sub.latest() == {}
+    for k in range(5):
+        sub(_sample("sim/clock", ClockTick(tick=k, t_s=0.1 * k, dt_s=0.1).encode()))
+    sub(_sample("other/clock", GOOD))
+    assert arrivals == ["sim/clock"] * 5 + ["other/clock"] and decoded == []  # nothing decoded on arrival
+    newest = sub.latest()
+    assert {key: tick.tick for key, tick in newest.items()} == {"sim/clock": 4, "other/clock": 3}
+    assert len(decoded) == 2  # the newest of each key, not the four it superseded
+    assert sub.latest()["sim/clock"].tick == 4 and len(decoded) == 2  # nothing new: nothing decoded again
+    assert sub.received == {"sim/clock": 5, "other/clock": 1}
+
+
+def test_latest_counts_a_malformed_newest_sample_and_keeps_the_last_good_value(caplog):
+    sub = LatestSubscriber(ClockTick)
+    sub(_sample("sim/clock", GOOD))
+    assert sub.latest()["sim/clock"].tick == 3
+    with caplog.at_level(logging.WARNING, logger="groundstation.bus"):
+        sub(_sample("sim/clock", b'{"v": 1, "tick": "x", "t_s": 0, "dt_s": 0.1}'))
+        assert sub.latest()["sim/clock"].tick == 3
+        sub(_sample("sim/clock", b"{"))
+        sub(_sample("sim/clock", GOOD, kind=zenoh.SampleKind.DELETE))
+        assert sub.latest()["sim/clock"].tick == 3
+    assert sub.dropped == {"sim/clock": 2}
+    assert len([r for r in caplog.records if "dropping malformed" in r.getMessage()]) == 1
+    sub(object())  # a broken sample never raises into zenoh's thread
+    assert sub.handler_errors == {"?": 1}

@@ -119,6 +119,21 @@ def test_decimated_states():
     assert published == [0, 4, 8, 12, 16, 20]
 
 
+def test_every_publication_carries_the_snapshot_of_every_drone_at_that_frame():
+    mission, tracker = _demo_tracker(state_hz=30.0)
+    start = {d.name: d.initial_position for d in mission.drones}
+    first = tracker.on_frame(_frame(0, start))
+    assert [s.drone for s in first.snapshot.states] == [d.name for d in mission.drones]
+    assert list(first.snapshot.states) == first.states and first.snapshot.frame_id == 0
+    assert tracker.on_frame(_frame(1, start)).snapshot is None  # nothing published: no snapshot either
+    hidden = dict(start, cf3=None)
+    loss = next(out for out in (tracker.on_frame(_frame(k, hidden)) for k in range(2, 60)) if out.events)
+    # a loss publishes only the drone that changed; the snapshot still holds all six, at that frame
+    assert [s.drone for s in loss.states] == ["cf3"] and len(loss.snapshot.states) == 6
+    assert {s.frame_id for s in loss.snapshot.states} == {loss.snapshot.frame_id}
+    assert [s.lost for s in loss.snapshot.states] == [d.name == "cf3" for d in mission.drones]
+
+
 def test_obstacles_come_from_moving_bodies_and_the_static_map():
     mission = load_mission(f"{MISSIONS}/gate.yaml")
     tracker = Tracker(RoomCatalog.from_mission(mission))

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from groundstation.bus import keys
-from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, Plan, Setpoint,
-                                        WorkerAnnouncement)
+from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, DroneStates, Plan,
+                                        Setpoint, WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
@@ -78,11 +78,10 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
         lockstep = dict(lockstep=True)
 
         def put_states(t: float) -> None:
-            for r in mission.drones:
-                key = keys.state(r.name)
-                state = DroneState(drone=r.name, stamp_s=t, frame_id=int(t * 120), position=[*r.initial_position[:2], 1.0],
-                                   velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4, lost=False)
-                session.put(key, state.encode(), **qos(key, **lockstep).kwargs())
+            snapshot = DroneStates(stamp_s=t, frame_id=int(t * 120), states=[
+                DroneState(drone=r.name, stamp_s=t, frame_id=int(t * 120), position=[*r.initial_position[:2], 1.0],
+                           velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4, lost=False) for r in mission.drones])
+            session.put(keys.STATES, snapshot.encode(), **qos(keys.STATES, **lockstep).kwargs())
 
         put_states(0.5)
         # no token before a phase runs: the drones are still taking off

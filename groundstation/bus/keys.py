@@ -19,6 +19,7 @@ _NAME_RE = re.compile(NAME_PATTERN)
 
 # Data path (docs/bus.md "The data path").
 MOCAP_FRAME = "mocap/frame"          # sim mocap emitter / real mocap bridge -> tracker; codec: sim_backend/mocap.py
+STATES = "swarm/states"               # tracker -> workers, sequencer, dashboard: every drone's state of a frame
 ALL_STATES = "swarm/*/state"
 ALL_PLANS = "swarm/*/*/plan"
 ALL_SETPOINTS = "swarm/*/setpoint"

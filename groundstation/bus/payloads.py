@@ -24,7 +24,7 @@ from groundstation.bus.codec import Payload, PayloadError, Record, array
 
 __all__ = [
     "Payload", "PayloadError", "Record",
-    "DroneState", "Plan", "Setpoint", "ObstacleTrack", "ObstacleTracks",
+    "DroneState", "DroneStates", "Plan", "Setpoint", "ObstacleTrack", "ObstacleTracks",
     "WorkerAnnouncement", "AssignmentRequest", "AssignmentReply",
     "GroupPattern", "PatternUpdate", "PhaseUpdate", "MissionFile",
     "ClockTick", "TickAck", "SimTruth",
@@ -55,6 +55,21 @@ class DroneState(Payload):
     velocity: array(3)
     covariance: array(6, 6)
     lost: bool
+
+
+@dataclass(**_PAYLOAD)
+class DroneStates(Payload):
+    """swarm/states, by the tracker: every drone's DroneState at one mocap frame, in one message
+    (Crazyswarm2's `poses` beside its per-drone topics).
+
+    The ground station's own processes read this key: one message per frame instead of one per drone
+    and frame, and a reader that plans at 10 Hz decodes only the newest. Each message holds every
+    drone the tracker tracks, so the newest one alone is the whole picture.
+    """
+
+    stamp_s: float
+    frame_id: int
+    states: tuple[DroneState, ...]
 
 
 @dataclass(**_PAYLOAD)
@@ -421,7 +436,7 @@ class StatusReport(Payload):
 
 
 PAYLOAD_TYPES: tuple[type[Payload], ...] = (
-    DroneState, Plan, Setpoint, ObstacleTracks, WorkerAnnouncement, AssignmentRequest, AssignmentReply,
+    DroneState, DroneStates, Plan, Setpoint, ObstacleTracks, WorkerAnnouncement, AssignmentRequest, AssignmentReply,
     PatternUpdate, PhaseUpdate, MissionFile, ClockTick, TickAck, SimTruth, RadioStats, RadioCommand,
     Event, KillCommand, DronesCommand, CommandReply, StatusReport,
 )

@@ -46,6 +46,7 @@ class Qos:
 # key template -> (realtime congestion control, lockstep congestion control, priority, express)
 TABLE: dict[str, tuple[CongestionControl, CongestionControl, Priority, bool]] = {
     keys.MOCAP_FRAME: (DROP, BLOCK, Priority.DATA, True),
+    keys.STATES: (DROP, BLOCK, Priority.DATA, True),
     keys.ALL_STATES: (DROP, BLOCK, Priority.DATA, True),
     keys.OBSTACLE_TRACKS: (DROP, BLOCK, Priority.DATA, True),
     keys.ALL_GROUP_OBSTACLE_TRACKS: (DROP, BLOCK, Priority.DATA, True),

@@ -5,6 +5,9 @@
     sub.dropped          # {"swarm/cf3/state": 2}: malformed or wrong-version payloads, per key
     sub.undeclare()
 
+    sub, newest = subscribe_latest(session, keys.STATES, DroneStates)   # keeps bytes, decodes when asked
+    snapshot = newest.latest().get(keys.STATES)                           # None until one arrived
+
 The first bad payload on each key is logged once (logging, "groundstation.bus");
 later ones are only counted. An exception raised by the handler is caught,
 counted in `handler_errors` and logged once per key with its traceback, because
@@ -57,12 +60,8 @@ class DecodingSubscriber(Generic[P]):
             key = str(sample.key_expr)
             if sample.kind != zenoh.SampleKind.PUT:
                 return  # a DELETE carries no payload
-            try:
-                payload = self.payload_type.decode(sample.payload.to_bytes())
-            except PayloadError as exc:
-                if self._count(self.dropped, key) == 1:
-                    self.logger.warning("dropping malformed %s on %s: %s (further ones on this key are only counted)",
-                                        self.payload_type.__name__, key, exc.reason)
+            payload = self._decode(key, sample.payload.to_bytes())
+            if payload is None:
                 return
             self._count(self.received, key)
             self.on_payload(key, payload)
@@ -70,6 +69,16 @@ class DecodingSubscriber(Generic[P]):
             if self._count(self.handler_errors, key) == 1:
                 self.logger.exception("handler for %s on %s failed (further failures on this key are only counted)",
                                       self.payload_type.__name__, key)
+
+    def _decode(self, key: str, data: bytes) -> P | None:
+        """The payload, or None after counting (and, the first time on this key, logging) why it is malformed."""
+        try:
+            return self.payload_type.decode(data)
+        except PayloadError as exc:
+            if self._count(self.dropped, key) == 1:
+                self.logger.warning("dropping malformed %s on %s: %s (further ones on this key are only counted)",
+                                    self.payload_type.__name__, key, exc.reason)
+            return None
 
     def _count(self, table: dict[str, int], key: str) -> int:
         with self._lock:
@@ -89,6 +98,51 @@ class DecodingSubscriber(Generic[P]):
         """Block until predicate(counts()) holds after a sample was fully handled, or `timeout` s pass."""
         with self._processed:
             return self._processed.wait_for(lambda: predicate(self._snapshot()), timeout)
+
+
+class LatestSubscriber(DecodingSubscriber[P]):
+    """Keeps only the newest sample's bytes per key and decodes on demand (`latest()`), once per sample.
+
+    For a reader that needs the newest value at its own pace (a planner at 10 Hz reading 120 Hz
+    snapshots): decoding every sample on arrival would spend its time on values it never uses.
+    on_arrival(key) runs on zenoh's thread for every sample (to wake a waiting reader). A malformed
+    payload is counted and logged when `latest()` meets it; the key keeps its last good value.
+    `received` counts samples that arrived.
+    """
+
+    def __init__(self, payload_type: type[P], on_arrival: Callable[[str], None] | None = None, *,
+                 logger: logging.Logger = log) -> None:
+        super().__init__(payload_type, lambda key, payload: None, logger=logger)
+        self.on_arrival = on_arrival
+        self._unread: dict[str, bytes] = {}
+        self._decoded: dict[str, P] = {}
+
+    def _handle(self, sample: zenoh.Sample) -> None:
+        key = "?"
+        try:
+            key = str(sample.key_expr)
+            if sample.kind != zenoh.SampleKind.PUT:
+                return
+            data = sample.payload.to_bytes()
+            with self._lock:
+                self._unread[key] = data
+                self.received[key] = self.received.get(key, 0) + 1
+            if self.on_arrival is not None:
+                self.on_arrival(key)
+        except Exception:  # nothing may escape into zenoh's thread
+            if self._count(self.handler_errors, key) == 1:
+                self.logger.exception("arrival handler for %s on %s failed (further failures are only counted)",
+                                      self.payload_type.__name__, key)
+
+    def latest(self) -> dict[str, P]:
+        """key -> the newest well-formed payload heard on it (decoding what arrived since the last call)."""
+        with self._lock:
+            unread, self._unread = self._unread, {}
+        for key, data in unread.items():
+            payload = self._decode(key, data)
+            if payload is not None:
+                self._decoded[key] = payload
+        return dict(self._decoded)
 
 
 class Subscription(Generic[P]):
@@ -115,6 +169,16 @@ class Subscription(Generic[P]):
 
     def undeclare(self) -> None:
         self.subscriber.undeclare()
+
+
+def subscribe_latest(session: zenoh.Session, key_expr: str, payload_type: type[P],
+                     on_arrival: Callable[[str], None] | None = None, *, logger: logging.Logger = log,
+                     direct: bool = False) -> tuple[Subscription[P], LatestSubscriber[P]]:
+    """A subscriber keeping the newest sample per key, decoded when asked: (subscription, its LatestSubscriber).
+    direct as for `subscribe` (the order of arrival across direct subscribers)."""
+    decoder = LatestSubscriber(payload_type, on_arrival, logger=logger)
+    handler = zenoh.handlers.Callback(decoder, indirect=False) if direct else decoder
+    return Subscription(session.declare_subscriber(key_expr, handler), decoder), decoder
 
 
 def subscribe(session: zenoh.Session, key_expr: str, payload_type: type[P], on_payload: Callable[[str, P], None], *,

@@ -181,7 +181,7 @@ class Publishers:
         self._publishers: dict[str, zenoh.Publisher] = {}
         self._lock = threading.Lock()
 
-    def put(self, key: str, data: bytes) -> None:
+    def _publisher(self, key: str) -> zenoh.Publisher:
         publisher = self._publishers.get(key)
         if publisher is None:
             with self._lock:
@@ -189,10 +189,20 @@ class Publishers:
                 if publisher is None:
                     publisher = self.session.declare_publisher(key, **qos(key, lockstep=self.lockstep).kwargs())
                     self._publishers[key] = publisher
-        publisher.put(data)
+        return publisher
+
+    def put(self, key: str, data: bytes) -> None:
+        self._publisher(key).put(data)
 
     def publish(self, key: str, payload: Payload) -> None:
         self.put(key, payload.encode())
+
+    def publish_if_heard(self, key: str, payload: Payload) -> None:
+        """Publish only while a subscriber matches `key`: for keys kept for outside tools (a put nobody
+        hears goes nowhere anyway, and encoding it would cost as much as the data everyone reads)."""
+        publisher = self._publisher(key)
+        if publisher.matching_status.matching:
+            publisher.put(payload.encode())
 
 
 def dropped_total(*subscriptions: object) -> int:

@@ -31,16 +31,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import torch
 import zenoh
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, CommandReply, DronesCommand,
-                                        DroneState, DroneStatus, Event, KillCommand, MissionFile, PatternUpdate,
+                                        DroneState, DroneStates, DroneStatus, Event, KillCommand, MissionFile, PatternUpdate,
                                         PhaseUpdate, Plan, RadioCommand, RadioStats, SimTruth, StatusReport,
                                         TickAck, WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
-from groundstation.bus.subscriber import LivelinessWatcher, subscribe
+from groundstation.bus.subscriber import LivelinessWatcher, subscribe, subscribe_latest
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.runtime.dispatch import Dispatch
@@ -138,8 +139,10 @@ class Sequencer:
         s = self.session
         self.publishers = {key: s.declare_publisher(key, **qos(key, lockstep=self.lockstep).kwargs()) for key in (
             keys.MISSION_PATTERN, keys.MISSION_PHASE, keys.RADIO_CMD, keys.EVENTS, keys.STATUS, keys.SEQUENCER_ACK)}
+        # the tracker's snapshots come at the mocap rate; the sequencer reads the newest when it steps
+        states, self.newest_states = subscribe_latest(s, keys.STATES, DroneStates, logger=self.log)
         self.subs = [
-            subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log),
+            states,
             subscribe(s, keys.ALL_PLANS, Plan, lambda _k, p: self.rates.add_rate(p.drone, p.planner_hz),
                       logger=self.log),
             subscribe(s, keys.SIM_TRUTH, SimTruth, self._on_truth, logger=self.log),
@@ -171,9 +174,11 @@ class Sequencer:
                        *self.publishers.values()):
             entity.undeclare()
 
-    def _on_state(self, _key: str, state: DroneState) -> None:
-        with self.lock:
-            self.states[state.drone] = state
+    def _refresh_states(self) -> None:
+        snapshot = self.newest_states.latest().get(keys.STATES)
+        if snapshot is not None:
+            with self.lock:
+                self.states.update((state.drone, state) for state in snapshot.states)
 
     def _on_truth(self, _key: str, truth: SimTruth) -> None:
         with self.lock:
@@ -428,6 +433,7 @@ class Sequencer:
     def step(self, now_s: float) -> None:
         """Advance the mission to clock time now_s (sim time in lockstep, Unix time in realtime)."""
         self.now_s = now_s
+        self._refresh_states()
         if self.first_clock_s is None:
             self.first_clock_s = now_s
         self._finish_descents()
@@ -642,6 +648,7 @@ class Sequencer:
         return all(d in alive for d in self.await_tokens if d in self.flying)
 
     def _states_of(self, tick: ClockTick) -> bool:
+        self._refresh_states()
         with self.lock:
             return all(self.states[d].stamp_s >= tick.t_s - 1e-9 for d in self.flying if d in self.states)
 
@@ -720,6 +727,7 @@ def run(options: SequencerOptions) -> int:
     """The sequencer process; exit code 0 when the mission completed, 1 when it did not."""
     mission = load_mission(options.mission)
     text = Path(options.mission).read_text(encoding="utf-8")
+    torch.set_num_threads(1)  # its tensors are small: a pool of threads only adds wake-ups on a shared machine
     with ProcessRuntime("sequencer", options.bus, log_level=options.log_level) as rt:
         sequencer = Sequencer(rt, mission, options, text)
         sequencer.wire()

@@ -1,7 +1,8 @@
 """`gs tracker MISSION`: motion-capture frames -> drone states, obstacle tracks and tracking-loss events.
 
 Subscribes mocap/frame (and sim/clock in lockstep); the pure core is
-groundstation.tracking.Tracker. Publishes swarm/<id>/state (DroneState),
+groundstation.tracking.Tracker. Publishes swarm/states (DroneStates: every drone, what the ground
+station's processes read), swarm/<id>/state (DroneState, one topic per drone for other tools),
 obstacles/tracks and obstacles/<group>/tracks (ObstacleTracks), gs/events
 (tracking_lost / tracking_regained). Publication: every frame in realtime (or
 decimated with --state-hz), and in lockstep once per tick at the frame of t_k
@@ -77,7 +78,9 @@ def run(options: TrackerOptions) -> int:
 def _publish(out: Publishers, result: TrackerOutput) -> None:
     for event in result.events:
         out.publish(keys.EVENTS, event)
+    if result.snapshot is not None:
+        out.publish(keys.STATES, result.snapshot)
     for state in result.states:
-        out.publish(keys.state(state.drone), state)
+        out.publish_if_heard(keys.state(state.drone), state)
     for key, tracks in result.tracks.items():
         out.publish(key, tracks)

@@ -5,8 +5,10 @@ assignments on gs/assign/<worker> (dispatch / revoke / query). Drones given with
 from the start; without --drone it announces itself and waits to be dispatched. A drone it plans is
 active while a phase runs (mission/pattern names its group): then the worker holds swarm/alive/<id>
 and streams setpoints for it, planned with GRF-MPPI (groundstation.runtime.worker_core) at the
-mission's rate: on a timer in realtime, once per sim/clock tick in lockstep (when the drone's state
-for that tick has arrived). Every cycle publishes, per drone, the plan (swarm/<group>/<id>/plan)
+mission's rate: in realtime on a timer, each cycle on the first motion-capture snapshot after it is due
+(so the state is as young as the mocap rate allows); once per sim/clock tick in lockstep (when the
+drone's state for that tick has arrived). States (swarm/states) and obstacle tracks arrive at the mocap
+rate and are decoded only when a cycle reads them (groundstation.bus.subscriber.LatestSubscriber). Every cycle publishes, per drone, the plan (swarm/<group>/<id>/plan)
 and then the setpoint (swarm/<id>/setpoint): neighbours read the plan before the radio sends the
 setpoint, and in lockstep the sim waits for that setpoint.
 """
@@ -28,11 +30,12 @@ import torch
 import zenoh
 
 from groundstation.bus import keys
-from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, MissionFile,
-                                        GroupPattern, ObstacleTracks, PatternUpdate, Plan, WorkerAnnouncement)
+from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, DroneStates,
+                                        GroupPattern, MissionFile, ObstacleTracks, PatternUpdate, Plan,
+                                        WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
-from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscribe
+from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscribe, subscribe_latest
 from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission, load_mission_text
 from groundstation.planner import PlannerConfig
@@ -114,6 +117,7 @@ class Worker:
         self.pattern: PatternUpdate | None = None
         self.ticks: queue.SimpleQueue[ClockTick] = queue.SimpleQueue()
         self.state_arrived = threading.Condition(self.lock)
+        self.snapshots = 0  # swarm/states messages arrived (realtime: a cycle waits for the next one)
         self.tokens: dict[str, zenoh.LivelinessToken] = {}
         self.publishers: dict[str, zenoh.Publisher] = {}
         self.plan_subs: dict[str, Subscription] = {}
@@ -128,11 +132,12 @@ class Worker:
         s = self.session
         # direct: the handlers only store, on zenoh's network thread, in arrival order, so that a neighbour's
         # plan of tick k-1 is in hand when tick k is (it was sent before the setpoint the sim waited for)
-        self.subs = [
-            subscribe(s, keys.ALL_STATES, DroneState, self._on_state, logger=self.log, direct=True),
-            subscribe(s, keys.ALL_GROUP_OBSTACLE_TRACKS, ObstacleTracks, self._on_tracks, logger=self.log, direct=True),
-            subscribe(s, keys.MISSION_PATTERN, PatternUpdate, self._on_pattern, logger=self.log, direct=True),
-        ]
+        states, self.newest_states = subscribe_latest(s, keys.STATES, DroneStates, self._on_snapshot,
+                                                      logger=self.log, direct=True)
+        tracks, self.newest_tracks = subscribe_latest(s, keys.ALL_GROUP_OBSTACLE_TRACKS, ObstacleTracks,
+                                                      lambda _k: self._wake(), logger=self.log, direct=True)
+        self.subs = [states, tracks,
+                     subscribe(s, keys.MISSION_PATTERN, PatternUpdate, self._on_pattern, logger=self.log, direct=True)]
         if self.lockstep:
             self.subs.append(subscribe(s, keys.SIM_CLOCK, ClockTick, lambda _k, tick: self.ticks.put(tick),
                                        logger=self.log, direct=True))
@@ -163,15 +168,22 @@ class Worker:
                        *self.publishers.values()):
             entity.undeclare()
 
-    def _on_state(self, _key: str, state: DroneState) -> None:
+    def _on_snapshot(self, _key: str) -> None:
         with self.state_arrived:
-            self.states[state.drone] = state
+            self.snapshots += 1
             self.state_arrived.notify_all()
 
-    def _on_tracks(self, key: str, tracks: ObstacleTracks) -> None:
+    def _wake(self) -> None:
         with self.state_arrived:
-            self.tracks[keys.group_of_obstacle_tracks(key)] = tracks
             self.state_arrived.notify_all()
+
+    def _refresh(self) -> None:
+        """Take in the newest snapshot and tracks (decoding them only now). Holds the lock."""
+        snapshot = self.newest_states.latest().get(keys.STATES)
+        if snapshot is not None:
+            self.states.update((state.drone, state) for state in snapshot.states)
+        for key, tracks in self.newest_tracks.latest().items():
+            self.tracks[keys.group_of_obstacle_tracks(key)] = tracks
 
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:
@@ -225,6 +237,7 @@ class Worker:
                 self.landing.pop(d, None)
             return answer(True, "revoked")
         if request.action == "land":
+            self._refresh()
             missing = [d for d in request.drones if d not in self.hosted or d not in self.states]
             if missing:
                 return answer(False, f"cannot land what it does not plan: {', '.join(missing)}")
@@ -258,6 +271,7 @@ class Worker:
     def _active(self) -> list[str]:
         """Hosted drones with a state and something to form: their group's pattern (a phase runs) or their
         landing disc. Holds the lock."""
+        self._refresh()
         groups = self.pattern.groups if self.pattern is not None else {}
         return [d for d in self.hosted if d in self.states and (d in self.landing or self.info.group_of[d] in groups)]
 
@@ -351,6 +365,9 @@ class Worker:
         period = self.mission.clock.dt_s
         next_t = time.monotonic()
         while not self.rt.stopping:
+            with self.state_arrived:  # the cycle is due: plan on the next motion-capture snapshot (at most a period)
+                seen = self.snapshots
+                self.state_arrived.wait_for(lambda: self.snapshots > seen or self.rt.stopping, period)
             self.plan_cycle(None)
             next_t += period
             delay = next_t - time.monotonic()

@@ -1,7 +1,7 @@
 """The tracker's core: motion-capture frames in, drone states, obstacle tracks and loss events out.
 
     tracker = Tracker(RoomCatalog.from_mission(mission), TrackingConfig(state_hz=None))
-    out = tracker.on_frame(frame)        # TrackerOutput: states, tracks, events to publish now
+    out = tracker.on_frame(frame)        # TrackerOutput: states, snapshot, tracks, events to publish now
     out = tracker.on_tick(t_k)           # lockstep: every drone's state and the tracks at the frame of t_k
 
 - Drones (the mission's robots): one DroneEstimator each -> DroneState
@@ -20,7 +20,9 @@ When: `state_hz` None publishes every drone on every frame; a rate decimates
 on mocap time; 0 publishes only on ticks. A drone whose lost flag changes is
 published at once with a tracking_lost / tracking_regained event. `on_tick(t)`
 publishes, at the first frame at or after t, whatever that frame has not
-published yet, so a lockstep worker always finds states stamped t_k.
+published yet, so a lockstep worker always finds states stamped t_k. Whenever
+any state is published, so is the snapshot (swarm/states): every drone at that
+frame, so that a reader keeping only the newest snapshot misses nothing.
 """
 
 from __future__ import annotations
@@ -32,7 +34,7 @@ import numpy as np
 
 from drivers.mocap_frame import MocapFrame
 from groundstation.bus import keys
-from groundstation.bus.payloads import DroneState, Event, ObstacleTrack, ObstacleTracks
+from groundstation.bus.payloads import DroneState, DroneStates, Event, ObstacleTrack, ObstacleTracks
 from groundstation.errors import InputError
 from groundstation.prediction import ObstacleTracker, TrackerConfig
 from groundstation.tracking.catalog import RoomCatalog
@@ -63,9 +65,11 @@ class TrackingConfig:
 
 @dataclass
 class TrackerOutput:
-    """What to publish now: states per drone, ObstacleTracks per key (obstacles/tracks, obstacles/<g>/tracks), events."""
+    """What to publish now: states per drone, the snapshot of every drone (with any state), ObstacleTracks per key
+    (obstacles/tracks, obstacles/<g>/tracks), events."""
 
     states: list[DroneState] = field(default_factory=list)
+    snapshot: DroneStates | None = None
     tracks: dict[str, ObstacleTracks] = field(default_factory=dict)
     events: list[Event] = field(default_factory=list)
 
@@ -122,7 +126,7 @@ class Tracker:
         if self._pending_tick_t is not None and t >= self._pending_tick_t - _EPS_S:
             self._pending_tick_t = None
             self._publish_all(out)
-        return out
+        return self._with_snapshot(out)
 
     def on_tick(self, t_s: float) -> TrackerOutput:
         """Lockstep tick at t_s: everything at the frame of t_s, now if it has arrived, else with that frame."""
@@ -131,7 +135,7 @@ class Tracker:
             self._publish_all(out)
         else:
             self._pending_tick_t = t_s
-        return out
+        return self._with_snapshot(out)
 
     # -- publishing ---------------------------------------------------------------------------------
     def _decimation_due(self, t: float) -> bool:
@@ -158,6 +162,14 @@ class Tracker:
         if self._published.get(keys.OBSTACLE_TRACKS) != fid:
             out.tracks.update(self.tracks())
             self._published[keys.OBSTACLE_TRACKS] = fid
+
+    def _with_snapshot(self, out: TrackerOutput) -> TrackerOutput:
+        if out.states:
+            assert self.frame is not None
+            fresh = {state.drone: state for state in out.states}
+            out.snapshot = DroneStates(stamp_s=self.frame.timestamp, frame_id=self.frame.frame,
+                                       states=tuple(fresh.get(name) or self._state(name) for name in self.drones))
+        return out
 
     def _state(self, name: str) -> DroneState:
         assert self.frame is not None
