@@ -23,3 +23,5 @@ def test_real_drones_get_no_sim_and_workers_batch_as_asked():
     children = _children("mission_files/hardware_demo.yaml", workers_per_process=3)
     assert list(children) == ["radio", "tracker", "w1", "w2", "sequencer"]
     assert [a for a in children["w2"] if a.startswith("cf")] == ["cf4", "cf5", "cf6"]
+    # realtime: the worker processes take turns over the planning period
+    assert [children[w][children[w].index("--phase") + 1] for w in ("w1", "w2")] == ["0.0000", "0.5000"]

@@ -11,8 +11,9 @@ import torch
 from groundstation.bus.payloads import PatternUpdate
 from groundstation.mission import load_mission
 from groundstation.patterns import build_pattern, pattern_area
-from groundstation.runtime.formation import (centre_at, formation_figures, group_pattern, hold_update, path_end_s,
-                                             pattern_update, region_at, sized_description)
+from groundstation.patterns.lattice import _inside_points
+from groundstation.runtime.formation import (centre_at, formation_figures, group_figures, group_pattern, hold_update,
+                                             path_end_s, pattern_update, region_at, sized_description)
 
 HEALING = load_mission("mission_files/self_healing.yaml")  # 15 drones in A (aero.yaml takes long to validate)
 CROSSING = load_mission("mission_files/crossing.yaml")
@@ -72,6 +73,18 @@ def test_figures_of_a_formation_against_its_region():
     assert huddled.coverage == 0.0 and huddled.pattern_score == 0.0
     empty = formation_figures(np.zeros((0, 3)), region)
     assert empty.agents == 0 and empty.uniformity is None
+
+
+def test_a_formation_carried_along_a_moving_pattern_measures_the_same_and_builds_one_lattice():
+    moving = group_pattern(GATE, 1, "default", 4, start_s=10.0)
+    offsets = np.array([[0.0, 0.6], [-0.5, -0.3], [0.5, -0.3], [0.0, 0.0]])
+    static = region_at(moving, 10.0)
+    expected = formation_figures(offsets + centre_at(moving, 10.0), static)
+    _inside_points.cache_clear()
+    for t in (10.0, 13.7, 21.1, 29.9):
+        got = group_figures(np.c_[offsets + centre_at(moving, t), np.ones(4)], moving, t)
+        assert got == pytest.approx(expected)
+    assert _inside_points.cache_info().currsize == 1  # one metric lattice for the whole path
 
 
 def test_the_hold_pattern_is_a_disc_around_each_drone_at_the_landing_height():

@@ -23,6 +23,9 @@ def worker(
     device: Annotated[str, typer.Option("--device", help="torch device of the planner: cpu, cuda, cuda:1")] = "cpu",
     samples: Annotated[Optional[int], typer.Option("--samples", min=1, help="override planner.samples (K)")] = None,
     horizon: Annotated[Optional[int], typer.Option("--horizon", min=1, help="override planner.horizon (H)")] = None,
+    phase: Annotated[float, typer.Option(
+        "--phase", min=0.0, max=1.0, help="realtime: start each cycle at this fraction of the planning period "
+                                          "(workers sharing cores plan in turn; gs launch spreads its workers)")] = 0.0,
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,
@@ -38,5 +41,5 @@ def worker(
         mission=mission, drones=drones, capacity=workers_per_process or max(1, len(drones)), worker_id=worker_id,
         device=process.check_device(device), bus=BusOptions.from_cli(connect or launch.default_connect(), listen,
                                                                      zenoh_config),
-        lockstep=lockstep, samples=samples, horizon=horizon, log_level=log_level)
+        lockstep=lockstep, samples=samples, horizon=horizon, phase=phase % 1.0, log_level=log_level)
     raise typer.Exit(process.run(options))

@@ -161,6 +161,8 @@ class Launcher:
                 argv += ["--samples", str(o.samples)]
             if o.horizon is not None:
                 argv += ["--horizon", str(o.horizon)]
+            # realtime: the workers take turns over the planning period rather than all planning at once
+            argv += ["--phase", f"{(i - 1) / len(slices):.4f}"]
             specs.append((f"w{i}", argv))
         seq = self._gs("sequencer", path, *bus, *clock, "--worker-wait-s", str(o.worker_wait_s))
         if o.summary:

@@ -45,8 +45,8 @@ from groundstation.bus.subscriber import LivelinessWatcher, subscribe, subscribe
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.runtime.dispatch import Dispatch
-from groundstation.runtime.formation import (LOW_HOVER_M, FormationFigures, formation_figures, hold_update,
-                                             path_end_s, pattern_update, region_at)
+from groundstation.runtime.formation import (LOW_HOVER_M, FormationFigures, group_figures, hold_update, path_end_s,
+                                             pattern_update, warm_metrics)
 from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
 from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
 from groundstation.runtime.worker_core import CLIMB_SPEED_M_S
@@ -504,8 +504,7 @@ class Sequencer:
         for group, pattern in self.pattern.groups.items():
             members = [d for d in self.flying if self.mission.robots[d].group == group and d in states]
             if members:
-                per_group.append(formation_figures([states[d].position for d in members],
-                                                   region_at(pattern, self.now_s)))
+                per_group.append(group_figures([states[d].position for d in members], pattern, self.now_s))
         if not per_group:
             self.figures = None
             return
@@ -728,6 +727,7 @@ def run(options: SequencerOptions) -> int:
     mission = load_mission(options.mission)
     text = Path(options.mission).read_text(encoding="utf-8")
     torch.set_num_threads(1)  # its tensors are small: a pool of threads only adds wake-ups on a shared machine
+    warm_metrics(mission)
     with ProcessRuntime("sequencer", options.bus, log_level=options.log_level) as rt:
         sequencer = Sequencer(rt, mission, options, text)
         sequencer.wire()

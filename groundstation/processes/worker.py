@@ -16,6 +16,7 @@ setpoint, and in lockstep the sim waits for that setpoint.
 from __future__ import annotations
 
 import logging
+import math
 import os
 import queue
 import socket
@@ -63,6 +64,7 @@ class WorkerOptions:
     lockstep: bool | None = None
     samples: int | None = None  # overrides of the mission's planner.samples / planner.horizon
     horizon: int | None = None
+    phase: float = 0.0  # realtime: cycles start at this fraction of the period on the wall clock's grid
     log_level: str = "info"
 
 
@@ -362,18 +364,20 @@ class Worker:
             self.plan_cycle(tick)
 
     def run_realtime(self) -> None:
+        # cycles are due at (k + phase) periods of Unix time: workers of one machine given different phases
+        # (gs launch spreads them over the period) plan one after another instead of all on the same snapshot
         period = self.mission.clock.dt_s
-        next_t = time.monotonic()
+        offset = self.options.phase * period
+        next_t = math.ceil((time.time() - offset) / period) * period + offset
         while not self.rt.stopping:
+            self.rt.wait(max(0.0, next_t - time.time()))
             with self.state_arrived:  # the cycle is due: plan on the next motion-capture snapshot (at most a period)
                 seen = self.snapshots
                 self.state_arrived.wait_for(lambda: self.snapshots > seen or self.rt.stopping, period)
             self.plan_cycle(None)
             next_t += period
-            delay = next_t - time.monotonic()
-            if delay < -period:
-                next_t = time.monotonic()  # fell behind by more than a cycle: do not try to catch up
-            self.rt.wait(max(0.0, delay))
+            if next_t < time.time() - period:  # fell behind by more than a cycle: skip, do not try to catch up
+                next_t = math.ceil((time.time() - offset) / period) * period + offset
 
 
 def fetch_mission(session: zenoh.Session, rt: ProcessRuntime) -> Mission:
