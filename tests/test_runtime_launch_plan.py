@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from typer.testing import CliRunner
+
+from groundstation.cli.main import app
 from groundstation.mission import load_mission
 from groundstation.processes.launch import LaunchOptions, Launcher
 
@@ -25,3 +28,8 @@ def test_real_drones_get_no_sim_and_workers_batch_as_asked():
     assert [a for a in children["w2"] if a.startswith("cf")] == ["cf4", "cf5", "cf6"]
     # realtime: the worker processes take turns over the planning period
     assert [children[w][children[w].index("--phase") + 1] for w in ("w1", "w2")] == ["0.0000", "0.5000"]
+
+
+def test_a_worker_phase_outside_the_period_is_refused_by_name():
+    result = CliRunner().invoke(app, ["worker", "--mission", "mission_files/demo.yaml", "--phase", "1.5"])
+    assert result.exit_code == 2 and "--phase" in result.output and "Traceback" not in result.output

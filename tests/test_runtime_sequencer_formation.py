@@ -85,6 +85,7 @@ def test_a_formation_carried_along_a_moving_pattern_measures_the_same_and_builds
         got = group_figures(np.c_[offsets + centre_at(moving, t), np.ones(4)], moving, t)
         assert got == pytest.approx(expected)
     assert _inside_points.cache_info().currsize == 1  # one metric lattice for the whole path
+    assert group_figures(np.zeros((0, 3)), moving, 12.0).agents == 0  # nobody in the swarm: figures of none
 
 
 def test_the_hold_pattern_is_a_disc_around_each_drone_at_the_landing_height():

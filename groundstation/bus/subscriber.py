@@ -60,15 +60,19 @@ class DecodingSubscriber(Generic[P]):
             key = str(sample.key_expr)
             if sample.kind != zenoh.SampleKind.PUT:
                 return  # a DELETE carries no payload
-            payload = self._decode(key, sample.payload.to_bytes())
-            if payload is None:
-                return
-            self._count(self.received, key)
-            self.on_payload(key, payload)
+            self._take(key, sample.payload.to_bytes())
         except Exception:  # nothing may escape into zenoh's thread
             if self._count(self.handler_errors, key) == 1:
                 self.logger.exception("handler for %s on %s failed (further failures on this key are only counted)",
                                       self.payload_type.__name__, key)
+
+    def _take(self, key: str, data: bytes) -> None:
+        """One PUT's bytes: decoded, counted and handed to on_payload (or dropped)."""
+        payload = self._decode(key, data)
+        if payload is None:
+            return
+        self._count(self.received, key)
+        self.on_payload(key, payload)
 
     def _decode(self, key: str, data: bytes) -> P | None:
         """The payload, or None after counting (and, the first time on this key, logging) why it is malformed."""
@@ -117,22 +121,17 @@ class LatestSubscriber(DecodingSubscriber[P]):
         self._unread: dict[str, bytes] = {}
         self._decoded: dict[str, P] = {}
 
-    def _handle(self, sample: zenoh.Sample) -> None:
-        key = "?"
-        try:
-            key = str(sample.key_expr)
-            if sample.kind != zenoh.SampleKind.PUT:
-                return
-            data = sample.payload.to_bytes()
-            with self._lock:
-                self._unread[key] = data
-                self.received[key] = self.received.get(key, 0) + 1
-            if self.on_arrival is not None:
-                self.on_arrival(key)
-        except Exception:  # nothing may escape into zenoh's thread
-            if self._count(self.handler_errors, key) == 1:
-                self.logger.exception("arrival handler for %s on %s failed (further failures are only counted)",
-                                      self.payload_type.__name__, key)
+    def _take(self, key: str, data: bytes) -> None:
+        with self._lock:
+            self._unread[key] = data
+            self.received[key] = self.received.get(key, 0) + 1
+        if self.on_arrival is not None:
+            self.on_arrival(key)
+
+    def arrivals(self, key: str) -> int:
+        """Samples that arrived on `key` so far."""
+        with self._lock:
+            return self.received.get(key, 0)
 
     def latest(self) -> dict[str, P]:
         """key -> the newest well-formed payload heard on it (decoding what arrived since the last call)."""

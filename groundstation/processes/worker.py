@@ -8,9 +8,10 @@ and streams setpoints for it, planned with GRF-MPPI (groundstation.runtime.worke
 mission's rate: in realtime on a timer, each cycle on the first motion-capture snapshot after it is due
 (so the state is as young as the mocap rate allows); once per sim/clock tick in lockstep (when the
 drone's state for that tick has arrived). States (swarm/states) and obstacle tracks arrive at the mocap
-rate and are decoded only when a cycle reads them (groundstation.bus.subscriber.LatestSubscriber). Every cycle publishes, per drone, the plan (swarm/<group>/<id>/plan)
-and then the setpoint (swarm/<id>/setpoint): neighbours read the plan before the radio sends the
-setpoint, and in lockstep the sim waits for that setpoint.
+rate and are decoded only when a cycle reads them (groundstation.bus.subscriber.LatestSubscriber).
+Every cycle publishes, per drone, the plan (swarm/<group>/<id>/plan) and then the setpoint
+(swarm/<id>/setpoint): neighbours read the plan before the radio sends the setpoint, and in lockstep
+the sim waits for that setpoint.
 """
 
 from __future__ import annotations
@@ -119,7 +120,6 @@ class Worker:
         self.pattern: PatternUpdate | None = None
         self.ticks: queue.SimpleQueue[ClockTick] = queue.SimpleQueue()
         self.state_arrived = threading.Condition(self.lock)
-        self.snapshots = 0  # swarm/states messages arrived (realtime: a cycle waits for the next one)
         self.tokens: dict[str, zenoh.LivelinessToken] = {}
         self.publishers: dict[str, zenoh.Publisher] = {}
         self.plan_subs: dict[str, Subscription] = {}
@@ -134,7 +134,7 @@ class Worker:
         s = self.session
         # direct: the handlers only store, on zenoh's network thread, in arrival order, so that a neighbour's
         # plan of tick k-1 is in hand when tick k is (it was sent before the setpoint the sim waited for)
-        states, self.newest_states = subscribe_latest(s, keys.STATES, DroneStates, self._on_snapshot,
+        states, self.newest_states = subscribe_latest(s, keys.STATES, DroneStates, lambda _k: self._wake(),
                                                       logger=self.log, direct=True)
         tracks, self.newest_tracks = subscribe_latest(s, keys.ALL_GROUP_OBSTACLE_TRACKS, ObstacleTracks,
                                                       lambda _k: self._wake(), logger=self.log, direct=True)
@@ -169,11 +169,6 @@ class Worker:
         for entity in (self.worker_token, *self.queryables, *self.subs, *self.plan_subs.values(), self.swarm,
                        *self.publishers.values()):
             entity.undeclare()
-
-    def _on_snapshot(self, _key: str) -> None:
-        with self.state_arrived:
-            self.snapshots += 1
-            self.state_arrived.notify_all()
 
     def _wake(self) -> None:
         with self.state_arrived:
@@ -368,16 +363,23 @@ class Worker:
         # (gs launch spreads them over the period) plan one after another instead of all on the same snapshot
         period = self.mission.clock.dt_s
         offset = self.options.phase * period
-        next_t = math.ceil((time.time() - offset) / period) * period + offset
+
+        def next_due() -> float:
+            return math.ceil((time.time() - offset) / period) * period + offset
+
+        def snapshots() -> int:
+            return self.newest_states.arrivals(keys.STATES)
+
+        next_t = next_due()
         while not self.rt.stopping:
             self.rt.wait(max(0.0, next_t - time.time()))
             with self.state_arrived:  # the cycle is due: plan on the next motion-capture snapshot (at most a period)
-                seen = self.snapshots
-                self.state_arrived.wait_for(lambda: self.snapshots > seen or self.rt.stopping, period)
+                seen = snapshots()
+                self.state_arrived.wait_for(lambda: snapshots() > seen or self.rt.stopping, period)
             self.plan_cycle(None)
             next_t += period
             if next_t < time.time() - period:  # fell behind by more than a cycle: skip, do not try to catch up
-                next_t = math.ceil((time.time() - offset) / period) * period + offset
+                next_t = next_due()
 
 
 def fetch_mission(session: zenoh.Session, rt: ProcessRuntime) -> Mission:

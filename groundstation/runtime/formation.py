@@ -154,15 +154,17 @@ def group_figures(positions: Sequence[Sequence[float]] | np.ndarray, group: Grou
     """formation_figures of positions [N, 2 or 3] m against the group's region at mission time t_s, taken in
     the pattern's own frame (positions minus centre_at(t_s)): the metric lattice then depends only on the
     pattern and its scale, so it is built once per phase (and per rescale) even while the pattern moves."""
-    points = np.asarray(positions, dtype=np.float64).reshape(len(positions), -1)[:, :2]
-    return formation_figures(points - np.asarray(centre_at(group, t_s)), base_pattern(group).scaled(group.scale))
+    points = np.asarray(positions, dtype=np.float64)
+    if points.size:
+        points = points.reshape(len(points), -1)[:, :2] - np.asarray(centre_at(group, t_s))
+    return formation_figures(points, base_pattern(group).scaled(group.scale))
 
 
 def warm_metrics(mission: Mission) -> None:
     """Build the metric lattice of every phase's full-size pattern now (hundreds of ms each), so that a
     phase start does not stall the process that measures it."""
+    everyone = {g: len(mission.group_members(g)) for g in mission.group_names}
     for index in range(len(mission.phases)):
-        everyone = {g: len(mission.group_members(g)) for g in mission.group_names}
         update = pattern_update(mission, index, everyone, 0.0, 0.0)
         for group in update.groups.values():
             group_figures(np.zeros((1, 2)), group, 0.0)
