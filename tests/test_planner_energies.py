@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from groundstation.patterns import Box, Circle, build_pattern
-from groundstation.planner import Entities, PlannerConfig, PlanningContext, Rollout
+from groundstation.planner import Entities, PlannerConfig, PlanningContext, Rollout, pattern_batch
 from groundstation.planner.energies import attraction, boundary, collision_distance, control_effort, repulsion, velocity
 from groundstation.planner.unoccupied import exact_centroid, unoccupied_grid
 
@@ -90,6 +90,39 @@ def test_exact_centroid_without_unoccupied_points_is_flagged():
     cfg = PlannerConfig()
     ctx = PlanningContext(pattern=Circle((0.0, 0.0), 0.3), occupants=torch.zeros(1, 1, 2))
     assert torch.all(attraction.energy(rollout_at(torch.tensor([[0.5, 0.5]])), ctx, cfg) == 0)
+
+
+@pytest.mark.parametrize("method", ["exact", "field"])
+def test_problems_sharing_pattern_and_swarm_share_one_grid_and_score_as_alone(method):
+    """A worker's batch: problems 0, 1 and 3 form the same pattern object with the same swarm, problem 2 has
+    another swarm and problem 4 another pattern. One grid row per distinct problem, and each problem's
+    energy equals that of the problem planned alone."""
+    cfg = PlannerConfig.from_mapping({"attraction": {"method": method}})
+    a, circle = build_pattern({"name": "A", "centre": [0, 0]}, agents=8), Circle((0.5, 0.0), 1.0)
+    gen = torch.Generator().manual_seed(3)
+    swarm, other = (torch.rand(2, 8, 2, generator=gen) - 0.5) * 3
+    occupants = torch.stack([swarm, swarm, other, swarm, swarm])
+    valid = torch.ones(5, 8, dtype=torch.bool)
+    valid[:, 7] = False  # a padding slot: what it holds must not tell problems apart
+    occupants[1, 7] = 9.0
+    patterns = [a, a, a, a, circle]
+    ctx = PlanningContext(pattern=pattern_batch(patterns), occupants=occupants, occupant_valid=valid)
+    grid = unoccupied_grid(ctx.pattern, occupants, valid, r_occupy=0.6, spacing=0.1, margin=0.5)
+    assert grid.unoccupied.shape[0] == 3 and grid.rows.tolist()[0] == grid.rows.tolist()[1] == grid.rows.tolist()[3]
+    points = (torch.rand(5, 1, 1, 64, 2, generator=gen) - 0.5) * 4
+    batch = attraction.energy(rollout_from(points), ctx, cfg)
+    for b in range(5):
+        alone = PlanningContext(pattern=patterns[b], occupants=occupants[b : b + 1], occupant_valid=valid[b : b + 1])
+        torch.testing.assert_close(batch[b : b + 1], attraction.energy(rollout_from(points[b : b + 1]), alone, cfg))
+
+
+def rollout_from(positions: torch.Tensor) -> Rollout:
+    """A rollout whose samples sit at positions [B, N=1, H=1, K, 2]."""
+    b, k = positions.shape[0], positions.shape[3]
+    state = torch.cat((positions, torch.zeros_like(positions)), dim=-1)
+    start = torch.zeros(b, 1, 2)
+    return Rollout(start=torch.cat((start, start), -1), start_position=start, states=state, step_positions=positions,
+                   controls=torch.zeros(b, 1, 1, k, 2), dt=0.1)
 
 
 def neighbour_entities_at(points, valid, radius=0.2):

@@ -72,9 +72,10 @@ def sdf_per_problem(region: Region, points: Tensor, batch: int) -> Tensor:
 
 
 def pattern_batch(patterns: Region | Sequence[Region]) -> Region:
-    """A single pattern as it is (it broadcasts over problems), a sequence as a PatternBatch."""
+    """A single pattern as it is (it broadcasts over problems), a sequence as a PatternBatch; a sequence of one
+    pattern object (a worker's drones of one group) as that pattern, so that it is sampled and evaluated once."""
     if isinstance(patterns, Sequence):
-        return patterns[0] if len(patterns) == 1 else PatternBatch(tuple(patterns))
+        return patterns[0] if all(p is patterns[0] for p in patterns) else PatternBatch(tuple(patterns))
     return patterns
 
 

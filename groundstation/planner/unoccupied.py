@@ -16,6 +16,9 @@ K(u) = exp(-u^2 / 2). Two evaluations:
   then bilinear interpolation of the centroid at the queries. Queries beyond the grid read the
   centroid at the nearest grid point: far from the pattern the centroid barely moves, and
   a = centroid - p keeps its dominant part (the distance) exact.
+
+Problems that share their pattern object and their swarm (a worker's drones of one group, each
+planned as its own problem) have the same grid: it is built, and its field summed, once for them.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import torch
 import torch.nn.functional as F
 from torch import Tensor
 
-from groundstation.planner.context import Region, sdf_per_problem
+from groundstation.planner.context import PatternBatch, Region, pattern_batch, sdf_per_problem
 
 
 @dataclass(frozen=True)
@@ -35,13 +38,19 @@ class UnoccupiedGrid:
     """Candidate grid of one cycle.
 
     xs: [Gx] node x coordinates (m), ys: [Gy] node y coordinates (m), both evenly spaced by `spacing`.
-    unoccupied: [B, Gy, Gx] bool, inside the pattern of problem b and farther than r_occupy from its swarm.
+    unoccupied: [U, Gy, Gx] bool, one row per distinct problem: inside its pattern and farther than r_occupy
+    from its swarm. rows: [B] long, the row of each problem.
     """
 
     xs: Tensor
     ys: Tensor
     spacing: float
     unoccupied: Tensor
+    rows: Tensor
+
+    def per_problem(self) -> Tensor:
+        """unoccupied of every problem, [B, Gy, Gx]."""
+        return self.unoccupied[self.rows]
 
     @property
     def points(self) -> Tensor:
@@ -63,6 +72,12 @@ def unoccupied_grid(
     occupants [B, M, 2] metres, occupant_valid [B, M] bool or None -> UnoccupiedGrid with B problems.
     """
     dtype, device = occupants.dtype, occupants.device
+    first, rows = distinct_problems(pattern, occupants, occupant_valid)
+    if first is not None:
+        pattern = pattern_batch([pattern.patterns[i] for i in first.tolist()]) \
+            if isinstance(pattern, PatternBatch) else pattern
+        occupants = occupants[first]
+        occupant_valid = None if occupant_valid is None else occupant_valid[first]
     xmin, ymin, xmax, ymax = pattern.bounds
     ix0, ix1 = math.floor((xmin - margin) / spacing), math.ceil((xmax + margin) / spacing)
     iy0, iy1 = math.floor((ymin - margin) / spacing), math.ceil((ymax + margin) / spacing)
@@ -78,7 +93,32 @@ def unoccupied_grid(
     if occupant_valid is not None:
         d2 = d2.masked_fill(~occupant_valid.unsqueeze(1), math.inf)
     occupied = (d2 <= r_occupy**2).any(dim=-1).reshape(inside.shape) if occupants.shape[1] else torch.zeros_like(inside)
-    return UnoccupiedGrid(xs=xs, ys=ys, spacing=spacing, unoccupied=inside & ~occupied)
+    return UnoccupiedGrid(xs=xs, ys=ys, spacing=spacing, unoccupied=inside & ~occupied, rows=rows)
+
+
+def distinct_problems(pattern: Region, occupants: Tensor, occupant_valid: Tensor | None
+                      ) -> tuple[Tensor | None, Tensor]:
+    """Which problems have the same grid: the same pattern object and the same swarm (occupants [B, M, 2] and
+    their valid mask [B, M]). -> (first [U]: one problem of each distinct kind, or None when every problem is
+    distinct; rows [B]: the distinct kind of each problem, an index into `first`)."""
+    batch, device = occupants.shape[0], occupants.device
+    if isinstance(pattern, PatternBatch):
+        ids: dict[int, int] = {}
+        kinds = [ids.setdefault(id(p), len(ids)) for p in pattern.patterns]
+    elif getattr(pattern, "problems", 1) > 1:  # a pattern per problem that cannot be told apart by object
+        return None, torch.arange(batch, device=device)
+    else:
+        kinds = [0] * batch
+    valid = torch.ones(occupants.shape[:2], dtype=torch.bool, device=device) if occupant_valid is None \
+        else occupant_valid
+    key = torch.cat((torch.tensor(kinds, dtype=occupants.dtype, device=device).unsqueeze(1),
+                     occupants.masked_fill(~valid.unsqueeze(-1), 0.0).flatten(1), valid.to(occupants.dtype)), dim=1)
+    distinct, rows = torch.unique(key, dim=0, return_inverse=True)
+    if len(distinct) == batch:
+        return None, torch.arange(batch, device=device)
+    first = torch.full((len(distinct),), batch, device=device).scatter_reduce(
+        0, rows, torch.arange(batch, device=device), reduce="amin")
+    return first, rows
 
 
 def exact_centroid(grid: UnoccupiedGrid, p: Tensor, bandwidth: float, chunk: int = 8192) -> tuple[Tensor, Tensor]:
@@ -87,7 +127,7 @@ def exact_centroid(grid: UnoccupiedGrid, p: Tensor, bandwidth: float, chunk: int
     has_points is False where the problem has no unoccupied point at all (the centroid is then p).
     Queries are processed `chunk` at a time to bound memory (B x chunk x the most unoccupied points).
     """
-    mask = grid.unoccupied.flatten(1)  # [B, G]
+    mask = grid.per_problem().flatten(1)  # [B, G]
     count = mask.sum(dim=1)
     width = max(int(count.max()), 1)
     # each problem's unoccupied points first, padded to the same count (padding masked out below)
@@ -106,13 +146,15 @@ def exact_centroid(grid: UnoccupiedGrid, p: Tensor, bandwidth: float, chunk: int
 
 @dataclass(frozen=True)
 class MeanShiftField:
-    """The centroid S1 / S0 at every grid node, [B, 2, Gy, Gx] in the queries' dtype, and the grid's geometry.
+    """The centroid S1 / S0 at every grid node, [U, 2, Gy, Gx] in the queries' dtype, and the grid's geometry.
 
-    has_points [B]: whether problem b has any unoccupied point (otherwise there is nothing to attract to).
+    has_points [U]: whether a distinct problem has any unoccupied point (otherwise there is nothing to attract to);
+    rows [B]: the distinct problem of each problem (UnoccupiedGrid.rows).
     """
 
     centroids: Tensor
     has_points: Tensor
+    rows: Tensor
     x0: float
     y0: float
     spacing: float
@@ -132,6 +174,7 @@ class MeanShiftField:
         return MeanShiftField(
             centroids=centroids.to(grid.xs.dtype),
             has_points=grid.unoccupied.flatten(1).any(dim=1),
+            rows=grid.rows,
             x0=float(grid.xs[0]),
             y0=float(grid.ys[0]),
             spacing=grid.spacing,
@@ -139,16 +182,21 @@ class MeanShiftField:
 
     def centroid_xy(self, p: Tensor) -> tuple[Tensor, Tensor]:
         """Bilinearly interpolated centroid at p [B, ..., 2] -> (c_x, c_y), each [B, ...] metres."""
-        batch, gy, gx = self.centroids.shape[0], self.centroids.shape[2], self.centroids.shape[3]
+        batch, gy, gx = len(self.rows), self.centroids.shape[2], self.centroids.shape[3]
         lo = torch.tensor((self.x0, self.y0), dtype=p.dtype, device=p.device)
         extent = torch.tensor(((gx - 1) * self.spacing, (gy - 1) * self.spacing), dtype=p.dtype, device=p.device)
         # align_corners=True maps -1 / +1 to the first / last node; border padding clamps outside queries
         grid = ((p - lo) * (2 / extent) - 1).reshape(batch, -1, 1, 2)
-        c = F.grid_sample(self.centroids.to(p.dtype), grid, mode="bilinear", padding_mode="border", align_corners=True)
+        c = F.grid_sample(self.centroids[self.rows].to(p.dtype), grid, mode="bilinear", padding_mode="border",
+                          align_corners=True)
         return c[:, 0].reshape(p.shape[:-1]), c[:, 1].reshape(p.shape[:-1])
 
     def centroid(self, p: Tensor) -> tuple[Tensor, Tensor]:
         """Interpolated centroid at p [B, ..., 2] -> (centroid [B, ..., 2], has_points [B, ...])."""
         cx, cy = self.centroid_xy(p)
-        has = self.has_points.reshape(-1, *([1] * (p.dim() - 2))).expand(p.shape[:-1])
+        has = self.problem_has_points().reshape(-1, *([1] * (p.dim() - 2))).expand(p.shape[:-1])
         return torch.where(has.unsqueeze(-1), torch.stack((cx, cy), dim=-1), p), has
+
+    def problem_has_points(self) -> Tensor:
+        """has_points of every problem, [B]."""
+        return self.has_points[self.rows]

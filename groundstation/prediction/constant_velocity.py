@@ -18,19 +18,22 @@ def cv_transition(dt: float, *, dtype: torch.dtype, device: torch.device | str |
     return f
 
 
-def cv_process_noise(dt: float, acceleration_std: float, *, dtype: torch.dtype, device: torch.device | str | None) -> Tensor:
-    """Q [4, 4]: discrete white-noise acceleration of variance acceleration_std^2 (m^2/s^4) held over dt (s).
+def cv_process_noise(dt: float | Tensor, acceleration_std: float, *, dtype: torch.dtype,
+                     device: torch.device | str | None) -> Tensor:
+    """Q [..., 4, 4]: discrete white-noise acceleration of variance acceleration_std^2 (m^2/s^4) held over dt (s),
+    one matrix per element of dt (a float gives [4, 4]).
 
     Per axis var * [[dt^4/4, dt^3/2], [dt^3/2, dt^2]], laid out for [x, y, vx, vy]; equal to filterpy's
     Q_discrete_white_noise(dim=2, dt, var, block_size=2, order_by_dim=False).
     """
     var = acceleration_std**2
-    q = torch.zeros(4, 4, dtype=dtype, device=device)
+    dt = torch.as_tensor(dt, dtype=dtype, device=device)
+    q = torch.zeros(*dt.shape, 4, 4, dtype=dtype, device=device)
     for axis in (0, 1):
         p, v = axis, axis + 2
-        q[p, p] = var * dt**4 / 4
-        q[p, v] = q[v, p] = var * dt**3 / 2
-        q[v, v] = var * dt**2
+        q[..., p, p] = var * dt**4 / 4
+        q[..., p, v] = q[..., v, p] = var * dt**3 / 2
+        q[..., v, v] = var * dt**2
     return q
 
 

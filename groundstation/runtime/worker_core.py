@@ -35,6 +35,7 @@ from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningCont
 from groundstation.planner import Plan as PlannerPlan
 from groundstation.prediction import NeighbourPredictionConfig, TrackerConfig, roll_forward_shared_trajectory
 from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
+from groundstation.patterns import Pattern
 from groundstation.patterns.moving import horizon_shift
 from groundstation.runtime.formation import centre_at, region_at
 
@@ -127,7 +128,7 @@ class Predictor:
             age = torch.as_tensor(elapsed_s, **dd)
             f = torch.eye(4, **dd).expand(len(x), 4, 4).clone()
             f[:, 0, 2] = f[:, 1, 3] = age
-            q = torch.stack([cv_process_noise(float(a), self.tracker_config.acceleration_std, **dd) for a in elapsed_s])
+            q = cv_process_noise(age, self.tracker_config.acceleration_std, **dd)
             mean, p = (f @ mean.unsqueeze(-1)).squeeze(-1), f @ p @ f.mT + q
         f = cv_transition(self.cfg.dt, **dd)
         q = cv_process_noise(self.cfg.dt, self.tracker_config.acceleration_std, **dd)
@@ -185,9 +186,14 @@ def _pad(rows: Sequence[Sequence[tuple[Tensor, Tensor, float]]], horizon: int, d
     cov = (torch.eye(2, **dd) * PADDING_VARIANCE).expand(b, 1, j, horizon + 1, 2, 2).clone()
     radius = torch.zeros(b, 1, j, **dd)
     valid = torch.zeros(b, 1, j, dtype=torch.bool, device=device)
-    for i, entities in enumerate(rows):
-        for k, (m, c, r) in enumerate(entities):
-            mean[i, 0, k], cov[i, 0, k], radius[i, 0, k], valid[i, 0, k] = m, c, r, True
+    where = [(i, k) for i, entities in enumerate(rows) for k in range(len(entities))]
+    if where:
+        problem, slot = torch.tensor(where, device=device).unbind(1)
+        flat = [entity for entities in rows for entity in entities]
+        mean[problem, 0, slot] = torch.stack([m for m, _, _ in flat]).to(dtype)
+        cov[problem, 0, slot] = torch.stack([c for _, c, _ in flat]).to(dtype)
+        radius[problem, 0, slot] = torch.tensor([r for _, _, r in flat], **dd)
+        valid[problem, 0, slot] = True
     return Entities(mean=mean, valid=valid, radius=radius, cov=cov)
 
 
@@ -203,11 +209,14 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     shared_plans = [d for d in view.swarm if d in view.plans and _usable(view.plans.get(d), now_s, cfg)]
     rolled = dict(zip(shared_plans, zip(*predictor.shared([view.plans[d] for d in shared_plans], now_s)))) \
         if shared_plans else {}
+    placed: dict[int, Pattern] = {}  # one region per target: drones forming the same pattern share it (pattern_batch)
     for drone in drones:
         state = view.states[drone]
         group = info.group_of[drone]
         target = view.target(drone, group)
-        regions.append(region_at(target, now_s))
+        if id(target) not in placed:
+            placed[id(target)] = region_at(target, now_s)
+        regions.append(placed[id(target)])
         shifts.append(_centre_shift(target, now_s, cfg))
         x, _ = _planar_state(state)
         own.append(x)

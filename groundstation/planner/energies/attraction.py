@@ -56,5 +56,5 @@ def energy(rollout: Rollout, context: PlanningContext, cfg: PlannerConfig) -> Te
         return (cfg.attraction.gain * torch.hypot(a[..., 0], a[..., 1]) * has).transpose(2, 3)
     field = MeanShiftField.build(_grid(p, context, cfg), cfg.attraction.bandwidth)
     cx, cy = field.centroid_xy(p)
-    gain = cfg.attraction.gain * field.has_points.to(p.dtype).reshape(-1, 1, 1, 1)
+    gain = cfg.attraction.gain * field.problem_has_points().to(p.dtype).reshape(-1, 1, 1, 1)
     return (torch.hypot(cx - p[..., 0], cy - p[..., 1]) * gain).transpose(2, 3)
