@@ -24,9 +24,9 @@ Across processes (the radio manager in one, the sim in another), the air is
 the bus key sim/air/<channel>: the radio side registers the mission's drones
 with `register_remote(uri)`, decides loss and arrival time as above, and
 publishes what `take_relayed()` returns (AirPacket, one per delivery, counted
-as delivered when relayed); the sim side feeds each decoded AirPacket to
-`inject`, which delivers it to the local drone when sim time passes its
-arrival time.
+as delivered when relayed; the packets a step sends on one channel travel as
+one AirBurst message); the sim side feeds each decoded AirPacket to `inject`,
+which delivers it to the local drone when sim time passes its arrival time.
 """
 
 from __future__ import annotations
@@ -134,6 +134,50 @@ class AirPacket:
                 f"AirPacket: channel {channel}, data rate index {rate}, address {address:#x} or arrival {arrival} out of range"
             )
         return cls(channel, DATA_RATES[rate], address, arrival, bytes(payload[size:]))
+
+
+AIR_BURST_VERSION = 1
+MAX_BURST = 255
+
+
+@dataclass(frozen=True)
+class AirBurst:
+    """The AirPackets one step of the radio side sends on one channel: one bus message instead of one per
+    packet (a pose broadcast alone is dozens of deliveries; each message costs both processes far more than
+    its bytes).
+
+    Wire form: u8 version 1, u8 count (1-255), then count records of u8 length + that many bytes of an
+    AirPacket's wire form.
+    """
+
+    packets: tuple[AirPacket, ...]
+
+    def encode(self) -> bytes:
+        if not 1 <= len(self.packets) <= MAX_BURST:
+            raise ValueError(f"an AirBurst holds 1-{MAX_BURST} packets, not {len(self.packets)}")
+        records = [packet.encode() for packet in self.packets]
+        return bytes((AIR_BURST_VERSION, len(records))) + b"".join(bytes((len(r),)) + r for r in records)
+
+    @classmethod
+    def decode(cls, payload: bytes) -> AirBurst:
+        """Parse the wire form; PayloadError (naming the record and the reason) for anything malformed."""
+        data = bytes(payload)
+        if len(data) < 2:
+            raise PayloadError(f"AirBurst: expected a version and a count, found {len(data)} bytes")
+        if data[0] != AIR_BURST_VERSION:
+            raise PayloadError(f"AirBurst.v: unsupported version {data[0]} (this reader knows {AIR_BURST_VERSION})")
+        packets, at = [], 2
+        for index in range(data[1]):
+            if at >= len(data) or at + 1 + data[at] > len(data):
+                raise PayloadError(f"AirBurst.packets[{index}]: cut short at byte {at} of {len(data)}")
+            try:
+                packets.append(AirPacket.decode(data[at + 1 : at + 1 + data[at]]))
+            except PayloadError as exc:
+                raise PayloadError(f"AirBurst.packets[{index}]: {exc.reason}") from None
+            at += 1 + data[at]
+        if not packets or at != len(data):
+            raise PayloadError(f"AirBurst: {data[1]} packets announced, {len(data) - at} bytes left over")
+        return cls(tuple(packets))
 
 
 class RadioMedium:

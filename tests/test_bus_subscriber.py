@@ -95,6 +95,20 @@ def test_latest_keeps_the_newest_sample_per_key_and_decodes_only_what_is_asked_f
     assert sub.received == {"sim/clock": 5, "other/clock": 1}
 
 
+def test_latest_of_wanted_keys_decodes_and_returns_only_those(monkeypatch):
+    decoded = []
+    real_decode = ClockTick.decode.__func__
+    monkeypatch.setattr(ClockTick, "decode", classmethod(lambda cls, data: decoded.append(data) or real_decode(cls, data)))
+    sub = LatestSubscriber(ClockTick)
+    sub(_sample("swarm/g/cf1/plan", GOOD))
+    sub(_sample("swarm/g/cf2/plan", b"{"))  # malformed, on a key nobody wants: never decoded, never counted
+    assert set(sub.latest(lambda key: "cf1" in key)) == {"swarm/g/cf1/plan"} and len(decoded) == 1
+    assert sub.dropped == {} and sub.received == {"swarm/g/cf1/plan": 1, "swarm/g/cf2/plan": 1}
+    sub(_sample("swarm/g/cf2/plan", GOOD))
+    assert set(sub.latest()) == {"swarm/g/cf1/plan", "swarm/g/cf2/plan"}  # wanted now: its newest sample
+    assert set(sub.latest(lambda key: "cf2" in key)) == {"swarm/g/cf2/plan"}
+
+
 def test_latest_counts_a_malformed_newest_sample_and_keeps_the_last_good_value(caplog):
     sub = LatestSubscriber(ClockTick)
     sub(_sample("sim/clock", GOOD))

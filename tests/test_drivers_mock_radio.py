@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from drivers.crtp import PositionSetpoint, StopSetpoint, decode
-from drivers.mock_radio import AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
+from drivers.mock_radio import AirBurst, AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
 from drivers.uri import parse_link_uri, parse_radio_uri, parse_udp_uri
 from groundstation.bus.codec import PayloadError
 from groundstation.errors import InputError
@@ -231,6 +231,29 @@ def test_air_packets_carry_remote_deliveries_between_two_media():
 def test_malformed_air_packets_raise_payload_errors(wire, words):
     with pytest.raises(PayloadError, match=words):
         AirPacket.decode(wire)
+
+
+def test_an_air_burst_carries_its_packets_in_order():
+    packets = tuple(AirPacket(80, "2M", 0xE7E7E7E700 + i, 0.001 * i, bytes([0x7C, i]) * (i + 1)) for i in range(5))
+    assert AirBurst.decode(AirBurst(packets).encode()) == AirBurst(packets)
+    with pytest.raises(ValueError, match="1-255 packets"):
+        AirBurst(()).encode()
+
+
+@pytest.mark.parametrize(
+    ("wire", "words"),
+    [
+        (b"\x01", "expected a version and a count"),
+        (b"\x02\x01", "unsupported version 2"),
+        (b"\x01\x00", "0 packets announced"),
+        (b"\x01\x02" + bytes([21]) + AirPacket(80, "2M", 1, 0.0, b"\x7c\x00").encode(), "packets\\[1\\]: cut short"),
+        (b"\x01\x01" + bytes([5]) + b"\x01\x50\x02\x00\x00", "packets\\[0\\]: AirPacket: expected 20-50 bytes"),
+        (b"\x01\x01" + bytes([21]) + AirPacket(80, "2M", 1, 0.0, b"\x7c\x00").encode() + b"\x00", "1 bytes left over"),
+    ],
+)
+def test_malformed_air_bursts_raise_payload_errors_naming_the_packet(wire, words):
+    with pytest.raises(PayloadError, match=words):
+        AirBurst.decode(wire)
 
 
 def test_a_dongle_can_have_its_own_budget_and_conditions():

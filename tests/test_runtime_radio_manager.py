@@ -14,7 +14,7 @@ import pytest
 from drivers.crtp import (EmergencyStop, ExternalPosePacked, FullStateSetpoint, GoTo, Land, NotifySetpointsStop,
                           PositionSetpoint, Takeoff, decode)
 from drivers.mocap_frame import MocapFrame, RigidBody
-from drivers.mock_radio import AirPacket
+from drivers.mock_radio import AirBurst, AirPacket
 from groundstation.bus import keys
 from groundstation.bus.payloads import ClockTick, Event, RadioCommand, RadioStats, Setpoint, TickAck
 from groundstation.mission import load_mission, load_mission_text
@@ -34,7 +34,7 @@ def _setpoint(drone, tick, position, frame_stamp=None):
 
 
 def _air(outbox: Outbox) -> list[AirPacket]:
-    return [AirPacket.decode(data) for key, data in outbox.messages if key.startswith("sim/air/")]
+    return [packet for key, data in outbox.messages if key.startswith("sim/air/") for packet in AirBurst.decode(data).packets]
 
 
 def _of(outbox: Outbox, key: str, payload_type):
@@ -255,6 +255,31 @@ def test_poses_go_out_packed_on_the_broadcast_address_at_each_tick():
     cf5 = loop.world.crazyflies["cf5"]
     assert cf5.estimate is not None and cf5.estimate.position == pytest.approx(cf5.position, abs=1e-3)
     assert len(cf5.peers) == 5
+
+
+def test_an_outbox_sends_a_channels_packets_as_one_burst_that_nothing_put_later_overtakes():
+    out = Outbox()
+    a80, b90, c80, d80 = (AirPacket(ch, "2M", 0xE7E7E7E701, 0.0, bytes([0x7C, i])) for i, ch in enumerate((80, 90, 80, 80)))
+    for packet in (a80, b90, c80):
+        out.air(packet)
+    out.put(keys.RADIO_ACK, TickAck(tick=1, source="radio", drones=()))
+    out.air(d80)  # after the ack: a burst of its own, behind it
+    messages = out.messages
+    assert [key for key, _ in messages] == ["sim/air/80", "sim/air/90", "radio/ack", "sim/air/80"]
+    assert AirBurst.decode(messages[0][1]).packets == (a80, c80)
+    assert AirBurst.decode(messages[1][1]).packets == (b90,)
+    assert AirBurst.decode(messages[3][1]).packets == (d80,)
+
+
+def test_pose_broadcasts_reach_the_sim_in_a_burst_per_channel():
+    mission = load_mission("mission_files/aero.yaml")
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=False, require_takeoff=False, pose_hz=25.0))
+    frame = MocapFrame(frame=1, timestamp=0.0, bodies=tuple(
+        RigidBody(r.name, tuple(r.initial_position), (0.0, 0.0, 0.0, 1.0)) for r in mission.drones))
+    messages = manager.on_frame(frame).messages
+    assert sorted(key for key, _ in messages) == ["sim/air/100", "sim/air/80", "sim/air/90"]
+    assert all(len(AirBurst.decode(data).packets) > 1 for _, data in messages)
+    manager.close()
 
 
 def test_a_drone_whose_setpoints_stop_raises_one_watchdog_warning():

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drivers.mock_radio import AirPacket
+from drivers.mock_radio import AirBurst, AirPacket
 from groundstation.bus import keys
 from groundstation.bus.payloads import (ClockTick, DroneState, Event, RadioCommand, RadioStats, Setpoint, SimTruth,
                                         TickAck)
@@ -143,7 +143,7 @@ def test_lockstep_chain_flies_lands_a_dropped_drone_and_survives_bad_payloads(hu
             else:
                 if k == 32:  # malformed input on the air and on a setpoint key, an impostor setpoint
                     hub.put(keys.air(80), b"\x07garbage")
-                    hub.put(keys.air(90), AirPacket(80, "2M", 0xE7E7E7E701, 0.0, b"\x7c\x00").encode())
+                    hub.put(keys.air(90), AirBurst((AirPacket(80, "2M", 0xE7E7E7E701, 0.0, b"\x7c\x00"),)).encode())
                     hub.put(keys.setpoint("cf1"), b'{"v": 1, "drone": "cf1"}')
                     hub.put(keys.setpoint("cf1"), b"\xff\xfe not json")
                     hub.put(keys.setpoint("cf1"), Setpoint(drone="cf2", cycle=0, tick=k, stamp_s=0, frame_id=0,
@@ -178,7 +178,7 @@ def test_lockstep_chain_flies_lands_a_dropped_drone_and_survives_bad_payloads(hu
         assert not any(e.kind == "crash" for e in hub.events)
     finally:
         logs = _stop(procs, tmp_path)
-    assert "dropping malformed AirPacket on sim/air/80" in logs["sim"]
+    assert "dropping malformed AirBurst on sim/air/80" in logs["sim"]
     assert "'wrong_channel': 1" in logs["sim"] and "0 tick timeouts" in logs["sim"]
     assert "'late': 0" in logs["sim"]  # every air packet was in before the physics it belongs to
     assert "dropping malformed Setpoint on swarm/cf1/setpoint" in logs["radio"]

@@ -133,15 +133,22 @@ class LatestSubscriber(DecodingSubscriber[P]):
         with self._lock:
             return self.received.get(key, 0)
 
-    def latest(self) -> dict[str, P]:
-        """key -> the newest well-formed payload heard on it (decoding what arrived since the last call)."""
+    def latest(self, wanted: Callable[[str], bool] | None = None) -> dict[str, P]:
+        """key -> the newest well-formed payload heard on it (decoding what arrived since the last call).
+
+        With `wanted`, only keys it accepts are decoded and returned; what arrived on the others since the
+        last call is dropped undecoded (a worker's own plans, echoed back by its group's subscription)."""
         with self._lock:
             unread, self._unread = self._unread, {}
         for key, data in unread.items():
+            if wanted is not None and not wanted(key):
+                continue
             payload = self._decode(key, data)
             if payload is not None:
                 self._decoded[key] = payload
-        return dict(self._decoded)
+        if wanted is None:
+            return dict(self._decoded)
+        return {key: payload for key, payload in self._decoded.items() if wanted(key)}
 
 
 class Subscription(Generic[P]):

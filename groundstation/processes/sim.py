@@ -22,7 +22,7 @@ import threading
 import time
 from dataclasses import dataclass
 
-from drivers.mock_radio import AirPacket
+from drivers.mock_radio import AirBurst, AirPacket
 from groundstation.bus import keys
 from groundstation.bus.payloads import ClockTick, Event, SimTruth, TickAck
 from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscribe
@@ -99,7 +99,7 @@ class SimProcess:
         self.subs: list[Subscription] = []
         if mock:
             # direct: the air packets are injected before the radio's ack that follows them is counted
-            self.subs.append(subscribe(session, keys.ALL_AIR, AirPacket, self._on_air, direct=True))  # type: ignore[arg-type]
+            self.subs.append(subscribe(session, keys.ALL_AIR, AirBurst, self._on_air, direct=True))  # type: ignore[arg-type]
         else:
             self._serve_udp()
         self.subs += [subscribe(session, keys.RADIO_ACK, TickAck, self._on_ack, direct=True),
@@ -126,7 +126,11 @@ class SimProcess:
             self._warned.add(what)
             self.log.warning(message + " (further ones are only counted)", *args)
 
-    def _on_air(self, key: str, packet: AirPacket) -> None:
+    def _on_air(self, key: str, burst: AirBurst) -> None:
+        for packet in burst.packets:
+            self._inject(key, packet)
+
+    def _inject(self, key: str, packet: AirPacket) -> None:
         if keys.channel_of_air(key) != packet.channel:
             self.air["wrong_channel"] += 1
             self._warn_once("channel", "dropping an air packet on %s that says channel %d", key, packet.channel)

@@ -37,7 +37,7 @@ from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, Cloc
                                         WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
-from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscribe, subscribe_latest
+from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, Subscription, subscribe, subscribe_latest
 from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission, load_mission_text
 from groundstation.planner import PlannerConfig
@@ -115,14 +115,15 @@ class Worker:
         self.epoch = 0
         self.states: dict[str, DroneState] = {}
         self.plans: dict[str, Plan] = {}
-        self.plans_received: Counter[str] = Counter()  # plan key -> plans heard on it (its own included)
+        self.plans_received: Counter[str] = Counter()  # plan key -> plans heard on it by closed subscriptions
         self.tracks: dict[str, ObstacleTracks] = {}  # group -> obstacles/<group>/tracks
         self.pattern: PatternUpdate | None = None
         self.ticks: queue.SimpleQueue[ClockTick] = queue.SimpleQueue()
         self.state_arrived = threading.Condition(self.lock)
         self.tokens: dict[str, zenoh.LivelinessToken] = {}
         self.publishers: dict[str, zenoh.Publisher] = {}
-        self.plan_subs: dict[str, Subscription] = {}
+        # group -> its plans, newest per drone, decoded when a cycle uses them (not its own: kept from planning)
+        self.plan_subs: dict[str, tuple[Subscription, LatestSubscriber[Plan]]] = {}
         self.cycle = 0
         self.heights: dict[str, float] = {}  # drone -> z of its last setpoint
         self.landing: dict[str, GroupPattern] = {}  # drone told to land -> the disc it holds while it descends
@@ -158,7 +159,7 @@ class Worker:
 
     def _unwire(self) -> None:
         with self.lock:
-            received = sorted(self.plans_received.items())
+            received = sorted((self.plans_received + self._plans_heard()).items())
         self.log.info("plans received: %s", ", ".join(f"{key} x{n}" for key, n in received) or "none")
         with self.control:
             with self.lock:
@@ -166,7 +167,7 @@ class Worker:
             self._sync_tokens()
         # everything undeclared before the session closes: zenoh objects left to the garbage collector at
         # interpreter exit can hang it
-        for entity in (self.worker_token, *self.queryables, *self.subs, *self.plan_subs.values(), self.swarm,
+        for entity in (self.worker_token, *self.queryables, *self.subs, *(sub for sub, _ in self.plan_subs.values()), self.swarm,
                        *self.publishers.values()):
             entity.undeclare()
 
@@ -175,24 +176,28 @@ class Worker:
             self.state_arrived.notify_all()
 
     def _refresh(self) -> None:
-        """Take in the newest snapshot and tracks (decoding them only now). Holds the lock."""
+        """Take in the newest snapshot, the hosted groups' tracks and the neighbours' plans (decoding them only
+        now). Holds the lock."""
         snapshot = self.newest_states.latest().get(keys.STATES)
         if snapshot is not None:
             self.states.update((state.drone, state) for state in snapshot.states)
-        for key, tracks in self.newest_tracks.latest().items():
+        groups = {self.info.group_of[d] for d in self.hosted}
+        for key, tracks in self.newest_tracks.latest(lambda k: keys.group_of_obstacle_tracks(k) in groups).items():
             self.tracks[keys.group_of_obstacle_tracks(key)] = tracks
+        hosted = set(self.hosted)
+        for _, newest in self.plan_subs.values():
+            self.plans.update((plan.drone, plan) for plan in
+                              newest.latest(lambda k: keys.owner_of_plan(k)[1] not in hosted).values())
+
+    def _plans_heard(self) -> Counter[str]:
+        """Plans heard by the open plan subscriptions, per key (the worker's own included)."""
+        return Counter({key: n for _, newest in self.plan_subs.values() for key, n in newest.counts()["received"].items()})
 
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:
             self.pattern = update
         self.log.info("pattern of phase %s (%s)", update.phase_name,
                       ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
-
-    def _on_plan(self, key: str, plan: Plan) -> None:
-        with self.lock:
-            self.plans_received[key] += 1
-            if plan.drone not in self.hosted:
-                self.plans[plan.drone] = plan
 
     def _announcement(self) -> WorkerAnnouncement:
         with self.lock:
@@ -259,10 +264,13 @@ class Worker:
         with self.lock:
             groups = {self.info.group_of[d] for d in self.hosted if self.info.share_plans[self.info.group_of[d]]}
         for group in groups - set(self.plan_subs):
-            self.plan_subs[group] = subscribe(self.session, keys.group_plans(group), Plan, self._on_plan,
-                                              logger=self.log, direct=True)
+            self.plan_subs[group] = subscribe_latest(self.session, keys.group_plans(group), Plan, logger=self.log,
+                                                     direct=True)
         for group in set(self.plan_subs) - groups:
-            self.plan_subs.pop(group).undeclare()
+            sub, newest = self.plan_subs.pop(group)
+            sub.undeclare()
+            with self.lock:
+                self.plans_received.update(newest.counts()["received"])
 
     # -- which drones stream ----------------------------------------------------------------------
     def _active(self) -> list[str]:

@@ -59,7 +59,7 @@ from drivers.crtp import (CrtpPacket, EmergencyStop, ExternalPose, FullStateSetp
                           NotifySetpointsStop, PackedPose, PositionSetpoint, Takeoff, pack_poses)
 from drivers.link import Link, LinkError, RadioDriver
 from drivers.mocap_frame import MocapFrame
-from drivers.mock_radio import AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
+from drivers.mock_radio import MAX_BURST, AirBurst, AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
 from drivers.uri import BROADCAST_ADDRESS, RadioUri
 from groundstation.bus import keys
 from groundstation.bus.payloads import ClockTick, Event, LinkStats, Payload, RadioCommand, RadioStats, Setpoint, TickAck
@@ -97,23 +97,39 @@ class RadioManagerConfig:
             raise InputError(f"expected at least 1, found {self.broadcast_repeats!r}", where="--broadcast-repeats")
 
 
-@dataclass
 class Outbox:
-    """What to publish, in order: (key, bytes). Air packets come before the ack that covers them."""
+    """What to publish, in order: (key, bytes). Air packets come before the ack that covers them.
 
-    messages: list[tuple[str, bytes]] = field(default_factory=list)
+    The air packets of one channel put one after another (other channels' between them, but no other message)
+    travel as one AirBurst, where the first of them was: nothing moves past a message put after it.
+    """
+
+    def __init__(self) -> None:
+        self._items: list[tuple[str, bytes | list[AirPacket]]] = []
+        self._bursts: dict[str, list[AirPacket]] = {}  # channel key -> its burst still open for more packets
 
     def air(self, packet: AirPacket) -> None:
-        self.messages.append((keys.air(packet.channel), packet.encode()))
+        key = keys.air(packet.channel)
+        burst = self._bursts.get(key)
+        if burst is None or len(burst) == MAX_BURST:
+            burst = self._bursts[key] = []
+            self._items.append((key, burst))
+        burst.append(packet)
 
     def put(self, key: str, payload: Payload) -> None:
-        self.messages.append((key, payload.encode()))
+        self._items.append((key, payload.encode()))
+        self._bursts.clear()
 
     def extend(self, other: Outbox) -> None:
-        self.messages.extend(other.messages)
+        self._items.extend(other._items)
+        self._bursts = dict(other._bursts) if other._items else self._bursts
+
+    @property
+    def messages(self) -> list[tuple[str, bytes]]:
+        return [(key, item if isinstance(item, bytes) else AirBurst(tuple(item)).encode()) for key, item in self._items]
 
     def __bool__(self) -> bool:
-        return bool(self.messages)
+        return bool(self._items)
 
 
 @dataclass
