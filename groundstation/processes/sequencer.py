@@ -41,7 +41,7 @@ from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, Cloc
                                         TickAck, WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
-from groundstation.bus.subscriber import LivelinessWatcher, subscribe, subscribe_latest
+from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, subscribe, subscribe_latest
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.runtime.dispatch import Dispatch
@@ -107,6 +107,8 @@ class Sequencer:
         self.dispatch = Dispatch(mission.drone_names)
         self.states: dict[str, DroneState] = {}
         self.rates = RateAndLatency()
+        self._rated: dict[str, int] = {}  # drone -> cycle of the last plan whose rate was taken
+        self.newest_plans: LatestSubscriber[Plan] | None = None  # from wire()
         self.truth = TruthMonitor({r.name: mission.robot_type(r).radius for r in mission.drones})
         self.stage = "waiting"
         self.started_wall = time.time()
@@ -141,10 +143,11 @@ class Sequencer:
             keys.MISSION_PATTERN, keys.MISSION_PHASE, keys.RADIO_CMD, keys.EVENTS, keys.STATUS, keys.SEQUENCER_ACK)}
         # the tracker's snapshots come at the mocap rate; the sequencer reads the newest when it steps
         states, self.newest_states = subscribe_latest(s, keys.STATES, DroneStates, logger=self.log)
+        # plans only for the rate they report: the newest per drone, decoded when a status or the summary is made
+        plans, self.newest_plans = subscribe_latest(s, keys.ALL_PLANS, Plan, logger=self.log)
         self.subs = [
             states,
-            subscribe(s, keys.ALL_PLANS, Plan, lambda _k, p: self.rates.add_rate(p.drone, p.planner_hz),
-                      logger=self.log),
+            plans,
             subscribe(s, keys.SIM_TRUTH, SimTruth, self._on_truth, logger=self.log),
             subscribe(s, keys.EVENTS, Event, self._on_event, logger=self.log),
             subscribe(s, keys.RADIO_STATS, RadioStats, lambda _k, r: self.rates.add_radio(r), logger=self.log),
@@ -598,7 +601,15 @@ class Sequencer:
                                          f"{'completed' if self.completed else 'ended without completing'}",
                     completed=self.completed, summary=self.options.summary)
 
+    def _take_rates(self) -> None:
+        """The planner rate of every plan that arrived since the last call (the newest per drone)."""
+        for plan in (self.newest_plans.latest() if self.newest_plans is not None else {}).values():
+            if self._rated.get(plan.drone) != plan.cycle:
+                self._rated[plan.drone] = plan.cycle
+                self.rates.add_rate(plan.drone, plan.planner_hz)
+
     def summary(self) -> dict[str, Any]:
+        self._take_rates()
         with self.lock:
             truth = self.truth
             sim_time = 0.0 if self.first_clock_s is None else self.now_s - self.first_clock_s
@@ -621,6 +632,7 @@ class Sequencer:
         return "grounded"
 
     def _status_report(self) -> StatusReport:
+        self._take_rates()
         with self.lock:
             states = dict(self.states)
         alive = {keys.drone_of_alive(k) for k in self.alive.alive} if hasattr(self, "alive") else set()
