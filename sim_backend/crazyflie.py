@@ -151,14 +151,15 @@ def quaternion_yaw(q: Quat) -> float:
 
 
 def _all_finite(message: object) -> bool:
-    def flat(value: object):
-        if isinstance(value, (tuple, list)):
-            for v in value:
-                yield from flat(v)
-        else:
-            yield value
-
-    return all(math.isfinite(v) for v in flat(dataclasses.astuple(message)) if isinstance(v, float))
+    """Every float in a decoded packet (nested dataclasses and tuples included) is finite. Walks the fields
+    in place: dataclasses.astuple deep-copies, and every drone checks every broadcast pose packet."""
+    if isinstance(message, float):
+        return math.isfinite(message)
+    if isinstance(message, (tuple, list)):
+        return all(_all_finite(v) for v in message)
+    if dataclasses.is_dataclass(message):
+        return all(_all_finite(getattr(message, f.name)) for f in dataclasses.fields(message))
+    return True
 
 
 class VirtualCrazyflie:
