@@ -7,10 +7,18 @@ block on `wait_until(predicate, timeout)`, which is re-checked after every
 batch of steps, never by sleeping. When the machine cannot keep up, the loop
 steps as fast as it can and, if it falls more than `max_lag_s` behind, lets
 wall time go (counted in `lag_resets`) rather than run a burst.
+
+`wake_period_s` (sim s, a multiple of the physics step) makes the loop wake once per period and run that
+period's steps at its end: with the motion-capture period, each wake ends on a frame, so every frame still
+goes out when wall time reaches its capture time, and a packet that arrives in between is still delivered
+at the step of its arrival time (it is in the air before those steps run). What changes is only that the
+sim does not wake the machine at the physics rate (480 Hz against 120 Hz: on a shared machine each wake
+preempts a planner).
 """
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from collections.abc import Callable
@@ -28,13 +36,18 @@ class RealTimeLoop:
         speed: float = 1.0,
         on_step: Callable[[World], None] | None = None,
         max_lag_s: float = 0.25,
+        wake_period_s: float | None = None,
     ) -> None:
         if not speed > 0:
             raise ValueError(f"speed must be positive, found {speed}")
+        if wake_period_s is not None and not wake_period_s >= world.dt - 1e-12:
+            raise ValueError(f"wake_period_s must be at least the physics step {world.dt}, found {wake_period_s}")
         self.world = world
         self.speed = speed
         self.on_step = on_step
         self.max_lag_s = max_lag_s
+        self.wake_period_s = world.dt if wake_period_s is None else wake_period_s
+        self.wakes = 0
         self.lag_resets = 0
         self.error: BaseException | None = None
         self.lock = threading.Lock()
@@ -80,8 +93,11 @@ class RealTimeLoop:
                         if self.on_step is not None:
                             self.on_step(world)
                     self._changed.notify_all()
-                # sleep until the next step is due (or stop is asked)
-                next_due = wall0 + (world.time + world.dt - sim0) / self.speed
+                self.wakes += 1
+                # sleep until the end of the next wake period is due (or stop is asked)
+                period = self.wake_period_s
+                next_end = max(world.time + world.dt, (math.floor(world.time / period + 1e-9) + 1) * period)
+                next_due = wall0 + (next_end - sim0) / self.speed
                 self._stop.wait(max(0.0, next_due - time.monotonic()))
         except BaseException as exc:  # surfaced to waiters instead of dying silently in a thread
             self.error = exc

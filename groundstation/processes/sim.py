@@ -249,7 +249,7 @@ class SimProcess:
                 self._publish_tick()
 
         self._publish_tick()
-        loop = RealTimeLoop(self.world, on_step=on_step)
+        loop = RealTimeLoop(self.world, on_step=on_step, wake_period_s=1.0 / self.mission.drivers.mocap.rate_hz)
         loop.start()
         try:
             while not self.rt.stopping and loop.error is None:
