@@ -6,7 +6,7 @@ from typer.testing import CliRunner
 
 from groundstation.cli.main import app
 from groundstation.mission import load_mission
-from groundstation.processes.launch import LaunchOptions, Launcher
+from groundstation.processes.launch import LaunchOptions, Launcher, realtime_advice
 
 
 def _children(mission: str, **options) -> dict[str, list[str]]:
@@ -33,3 +33,11 @@ def test_real_drones_get_no_sim_and_workers_batch_as_asked():
 def test_a_worker_phase_outside_the_period_is_refused_by_name():
     result = CliRunner().invoke(app, ["worker", "--mission", "mission_files/demo.yaml", "--phase", "1.5"])
     assert result.exit_code == 2 and "--phase" in result.output and "Traceback" not in result.output
+
+
+def test_a_wall_clock_run_with_more_worker_processes_than_the_cores_turn_around_gets_advice():
+    advice = realtime_advice(drones=15, processes=15, samples=1024, cores=2)
+    assert advice is not None and "--workers-per-process 5 --samples 256" in advice
+    assert "--samples" not in realtime_advice(drones=15, processes=15, samples=256, cores=2)
+    assert realtime_advice(drones=15, processes=3, samples=256, cores=2) is None
+    assert realtime_advice(drones=15, processes=15, samples=1024, cores=16) is None

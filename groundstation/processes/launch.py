@@ -42,7 +42,8 @@ from groundstation.bus.session import close_quietly, free_tcp_port, open_session
 from groundstation.bus.subscriber import subscribe
 from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
-from groundstation.processes.common import setup_logging
+from groundstation.planner import PlannerConfig
+from groundstation.processes.common import resolve_lockstep, setup_logging
 
 log = logging.getLogger("gs.launch")
 
@@ -121,6 +122,19 @@ def _die_with_parent() -> None:
         ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
     except OSError:
         pass
+
+
+def realtime_advice(drones: int, processes: int, samples: int, cores: int) -> str | None:
+    """What to say before a wall-clock run whose worker processes outnumber what the machine's cores can turn
+    around in a planning period (more than cores + 1), else None. Measured on 2 cores (docs/results.md,
+    "Wall-clock mode"): 15 processes of one drone held 3-6 Hz; 3 processes of 5 drones at K = 256 held 10 Hz."""
+    if processes <= cores + 1:
+        return None
+    per_process = math.ceil(drones / (cores + 1))
+    fewer = " --samples 256" if samples > 256 else ""
+    return (f"wall-clock mode with {processes} worker processes on {cores} CPU cores: the planners will miss "
+            f"their cycles. Batch the drones: --workers-per-process {per_process}{fewer} "
+            f"(docs/results.md, \"Wall-clock mode\")")
 
 
 class Launcher:
@@ -270,9 +284,14 @@ class Launcher:
             session = open_session(listen=[self.endpoint])
             hub.parent.mkdir(parents=True, exist_ok=True)
             hub.write_text(self.endpoint + "\n", encoding="utf-8")
+            workers = sum(c.is_worker for c in self.children)
             self.console.print(f"{self.mission.name}: {len(self.mission.drone_names)} drones, "
-                               f"{sum(c.is_worker for c in self.children)} worker processes; hub {self.endpoint}; "
-                               f"logs in {self.log_dir}")
+                               f"{workers} worker processes; hub {self.endpoint}; logs in {self.log_dir}")
+            if not resolve_lockstep(self.options.lockstep, self.mission.clock.mode):
+                samples = self.options.samples or PlannerConfig.from_mapping(self.mission.planner).samples
+                advice = realtime_advice(len(self.mission.drone_names), workers, samples, os.cpu_count() or 1)
+                if advice is not None:
+                    self.console.print(f"[yellow]{advice}[/]")
             qbl = serve(session, "gs/launch/kill/*", None, self._kill_worker, logger=log)
             code = self._supervise(session)
             qbl.undeclare()
