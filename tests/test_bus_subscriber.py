@@ -98,7 +98,8 @@ def test_latest_keeps_the_newest_sample_per_key_and_decodes_only_what_is_asked_f
 def test_latest_of_wanted_keys_decodes_and_returns_only_those(monkeypatch):
     decoded = []
     real_decode = ClockTick.decode.__func__
-    monkeypatch.setattr(ClockTick, "decode", classmethod(lambda cls, data: decoded.append(data) or real_decode(cls, data)))
+    monkeypatch.setattr(ClockTick, "decode",
+                        classmethod(lambda cls, data: decoded.append(data) or real_decode(cls, data)))
     sub = LatestSubscriber(ClockTick)
     sub(_sample("swarm/g/cf1/plan", GOOD))
     sub(_sample("swarm/g/cf2/plan", b"{"))  # malformed, on a key nobody wants: never decoded, never counted

@@ -34,7 +34,8 @@ def _setpoint(drone, tick, position, frame_stamp=None):
 
 
 def _air(outbox: Outbox) -> list[AirPacket]:
-    return [packet for key, data in outbox.messages if key.startswith("sim/air/") for packet in AirBurst.decode(data).packets]
+    return [packet for key, data in outbox.messages if key.startswith("sim/air/")
+            for packet in AirBurst.decode(data).packets]
 
 
 def _of(outbox: Outbox, key: str, payload_type):
@@ -259,7 +260,8 @@ def test_poses_go_out_packed_on_the_broadcast_address_at_each_tick():
 
 def test_an_outbox_sends_a_channels_packets_as_one_burst_that_nothing_put_later_overtakes():
     out = Outbox()
-    a80, b90, c80, d80 = (AirPacket(ch, "2M", 0xE7E7E7E701, 0.0, bytes([0x7C, i])) for i, ch in enumerate((80, 90, 80, 80)))
+    a80, b90, c80, d80 = (AirPacket(ch, "2M", 0xE7E7E7E701, 0.0, bytes([0x7C, i]))
+                          for i, ch in enumerate((80, 90, 80, 80)))
     for packet in (a80, b90, c80):
         out.air(packet)
     out.put(keys.RADIO_ACK, TickAck(tick=1, source="radio", drones=()))

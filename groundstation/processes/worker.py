@@ -167,8 +167,8 @@ class Worker:
             self._sync_tokens()
         # everything undeclared before the session closes: zenoh objects left to the garbage collector at
         # interpreter exit can hang it
-        for entity in (self.worker_token, *self.queryables, *self.subs, *(sub for sub, _ in self.plan_subs.values()), self.swarm,
-                       *self.publishers.values()):
+        plan_subs = [sub for sub, _ in self.plan_subs.values()]
+        for entity in (self.worker_token, *self.queryables, *self.subs, *plan_subs, self.swarm, *self.publishers.values()):
             entity.undeclare()
 
     def _wake(self) -> None:
@@ -191,7 +191,10 @@ class Worker:
 
     def _plans_heard(self) -> Counter[str]:
         """Plans heard by the open plan subscriptions, per key (the worker's own included)."""
-        return Counter({key: n for _, newest in self.plan_subs.values() for key, n in newest.counts()["received"].items()})
+        heard: Counter[str] = Counter()
+        for _, newest in self.plan_subs.values():
+            heard.update(newest.counts()["received"])
+        return heard
 
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:

@@ -59,7 +59,8 @@ from drivers.crtp import (CrtpPacket, EmergencyStop, ExternalPose, FullStateSetp
                           NotifySetpointsStop, PackedPose, PositionSetpoint, Takeoff, pack_poses)
 from drivers.link import Link, LinkError, RadioDriver
 from drivers.mocap_frame import MocapFrame
-from drivers.mock_radio import MAX_BURST, AirBurst, AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver, RadioMedium
+from drivers.mock_radio import (MAX_BURST, AirBurst, AirPacket, LinkConditions, MockRadioConfig, MockRadioDriver,
+                               RadioMedium)
 from drivers.uri import BROADCAST_ADDRESS, RadioUri
 from groundstation.bus import keys
 from groundstation.bus.payloads import ClockTick, Event, LinkStats, Payload, RadioCommand, RadioStats, Setpoint, TickAck
