@@ -81,7 +81,8 @@ def test_wait_for_returns_once_the_predicate_holds():
 def test_latest_keeps_the_newest_sample_per_key_and_decodes_only_what_is_asked_for(monkeypatch):
     arrivals, decoded = [], []
     real_decode = ClockTick.decode.__func__
-    monkeypatch.setattr(ClockTick, "decode", classmethod(lambda cls, data: decoded.append(data) or real_decode(cls, data)))
+    monkeypatch.setattr(ClockTick, "decode",
+                        classmethod(lambda cls, data: decoded.append(data) or real_decode(cls, data)))
     sub = LatestSubscriber(ClockTick, arrivals.append)
     assert sub.latest() == {}
     for k in range(5):

@@ -36,9 +36,9 @@ import zenoh
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, CommandReply, DronesCommand,
-                                        DroneState, DroneStates, DroneStatus, Event, KillCommand, MissionFile, PatternUpdate,
-                                        PhaseUpdate, Plan, RadioCommand, RadioStats, SimTruth, StatusReport,
-                                        TickAck, WorkerAnnouncement)
+                                        DroneState, DroneStates, DroneStatus, Event, KillCommand, MissionFile,
+                                        PatternUpdate, PhaseUpdate, Plan, RadioCommand, RadioStats, SimTruth,
+                                        StatusReport, TickAck, WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, subscribe, subscribe_latest
@@ -108,7 +108,7 @@ class Sequencer:
         self.states: dict[str, DroneState] = {}
         self.rates = RateAndLatency()
         self._rated: dict[str, int] = {}  # drone -> cycle of the last plan whose rate was taken
-        self.newest_plans: LatestSubscriber[Plan] | None = None  # from wire()
+        self.newest_plans: LatestSubscriber[Plan] | None = None  # from wire(); a status can be asked for before
         self.truth = TruthMonitor({r.name: mission.robot_type(r).radius for r in mission.drones})
         self.stage = "waiting"
         self.started_wall = time.time()

@@ -99,7 +99,8 @@ class SimProcess:
         self.subs: list[Subscription] = []
         if mock:
             # direct: the air packets are injected before the radio's ack that follows them is counted
-            self.subs.append(subscribe(session, keys.ALL_AIR, AirBurst, self._on_air, direct=True))  # type: ignore[arg-type]
+            self.subs.append(subscribe(session, keys.ALL_AIR, AirBurst, self._on_air,  # type: ignore[arg-type]
+                                       direct=True))
         else:
             self._serve_udp()
         self.subs += [subscribe(session, keys.RADIO_ACK, TickAck, self._on_ack, direct=True),

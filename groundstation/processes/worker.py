@@ -168,7 +168,8 @@ class Worker:
         # everything undeclared before the session closes: zenoh objects left to the garbage collector at
         # interpreter exit can hang it
         plan_subs = [sub for sub, _ in self.plan_subs.values()]
-        for entity in (self.worker_token, *self.queryables, *self.subs, *plan_subs, self.swarm, *self.publishers.values()):
+        for entity in (self.worker_token, *self.queryables, *self.subs, *plan_subs, self.swarm,
+                       *self.publishers.values()):
             entity.undeclare()
 
     def _wake(self) -> None:
