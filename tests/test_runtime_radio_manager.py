@@ -14,23 +14,25 @@ import pytest
 from drivers.crtp import (EmergencyStop, ExternalPosePacked, FullStateSetpoint, GoTo, Land, NotifySetpointsStop,
                           PositionSetpoint, Takeoff, decode)
 from drivers.mocap_frame import MocapFrame, RigidBody
-from drivers.mock_radio import AirBurst, AirPacket
+from drivers.mock_radio import AirBurst, AirPacket, MockRadioConfig, MockRadioDriver
 from groundstation.bus import keys
 from groundstation.bus.payloads import ClockTick, Event, RadioCommand, RadioStats, Setpoint, TickAck
 from groundstation.mission import load_mission, load_mission_text
-from groundstation.radio import RadioManager, RadioManagerConfig
+from groundstation.radio import PositionFold, RadioManager, RadioManagerConfig
 from groundstation.radio.manager import Outbox, RadioClock
 from groundstation.simulation import build_world
+from sim_backend.crazyflie import CrazyflieConfig, VirtualCrazyflie
+from sim_backend.world import World
 
 DEMO = "mission_files/demo.yaml"
 DT = 0.1
 
 
-def _setpoint(drone, tick, position, frame_stamp=None):
+def _setpoint(drone, tick, position, frame_stamp=None, velocity=(0, 0, 0), acceleration=(0, 0, 0)):
     t = tick * DT
     return Setpoint(drone=drone, cycle=tick, tick=tick, stamp_s=t, frame_id=12 * tick,
                     frame_stamp_s=t if frame_stamp is None else frame_stamp, position=position,
-                    velocity=[0, 0, 0], acceleration=[0, 0, 0], yaw=0.0)
+                    velocity=velocity, acceleration=acceleration, yaw=0.0)
 
 
 def _air(outbox: Outbox) -> list[AirPacket]:
@@ -208,7 +210,8 @@ def test_wrong_or_unencodable_setpoints_are_counted():
 
 
 def test_beyond_the_int16_range_setpoints_and_poses_go_out_as_floats():
-    """|x| > 32.767 m does not fit the full-state setpoint or the packed pose: the float packets carry it."""
+    """|x| > 32.767 m does not fit the full-state setpoint or the packed pose: the float packets carry it, the
+    setpoint's feedforward folded into its position."""
     loop = Loop(require_takeoff=False, pose_hz=25.0)
     far = RigidBody("cf1", (40.0, 0.5, 1.0), (0.0, 0.0, 0.0, 1.0))
     near = RigidBody("cf2", (1.0, 0.5, 1.0), (0.0, 0.0, 0.0, 1.0))
@@ -216,10 +219,54 @@ def test_beyond_the_int16_range_setpoints_and_poses_go_out_as_floats():
     poses = [decode(a.raw) for a in _air(loop.open_tick())]
     assert {(type(p).__name__, round(getattr(p, "x", 0.0), 3)) for p in poses} == {
         ("ExternalPose", 40.0), ("ExternalPosePacked", 0.0)}
-    out = loop.manager.on_setpoint("cf1", _setpoint("cf1", 0, [40.0, 0.5, 1.0]))
-    (packet,) = {decode(a.raw) for a in _air(out)}
-    assert isinstance(packet, PositionSetpoint) and (packet.x, packet.y, packet.z) == (40.0, 0.5, 1.0)
+    moving = _setpoint("cf1", 0, [40.0, 0.5, 1.0], velocity=[1.0, -0.4, 0.0], acceleration=[0.6, 0.0, 0.0])
+    (packet,) = {decode(a.raw) for a in _air(loop.manager.on_setpoint("cf1", moving))}
+    assert isinstance(packet, PositionSetpoint)
+    assert (packet.x, packet.y, packet.z) == pytest.approx((40.0 + 0.75 + 0.1, 0.5 - 0.3, 1.0), abs=1e-5)
     assert loop.manager.bad == 0
+
+
+def _fly(config: CrazyflieConfig, packet_at) -> tuple[list[float], list[float]]:
+    """Positions of a virtual Crazyflie streamed packet_at(t) every 20 ms for 4 s, and of the reference."""
+    world = World(radio=MockRadioConfig(seed=0))
+    cf = world.add_crazyflie(VirtualCrazyflie("cf1", (0.0, 1.0, 1.0), uri=URI, config=config))
+    link = MockRadioDriver(world.radio).connect(URI)
+    for step in range(200):
+        link.send(packet_at(0.02 * step).encode())
+        world.run_for(0.02)
+    return list(cf.position), _reference(0.02 * 200)[0]
+
+
+URI = "radio://0/80/2M/E7E7E7E701"
+
+
+def _reference(t: float):
+    """A circle of 1 m at 0.8 rad/s: the velocity and the acceleration feedforward both matter."""
+    w = 0.8
+    return ([np.sin(w * t), np.cos(w * t), 1.0], [w * np.cos(w * t), -w * np.sin(w * t), 0.0],
+            [-w * w * np.sin(w * t), -w * w * np.cos(w * t), 0.0])
+
+
+def test_the_folded_position_setpoint_flies_the_virtual_firmware_like_the_full_state_one():
+    config = CrazyflieConfig()
+    fold = RadioManagerConfig(lockstep=True).fallback_lead
+    # the defaults are this firmware's PD law: kd / kp and 1 / kp
+    assert fold == PositionFold(config.velocity_gain / config.position_gain, 1.0 / config.position_gain)
+
+    def full(t):
+        p, v, a = _reference(t)
+        return FullStateSetpoint(tuple(p), tuple(v), tuple(a), (0.0, 0.0, 0.0, 1.0), 0.0, 0.0, 0.0)
+
+    def folded(t, lead=fold):
+        p, v, a = _reference(t)
+        return PositionSetpoint(*lead.position(_setpoint("cf1", 0, p, velocity=v, acceleration=a)), yaw_deg=0.0)
+
+    by_full, ref = _fly(config, full)
+    by_folded, _ = _fly(config, folded)
+    by_position_only, _ = _fly(config, lambda t: folded(t, PositionFold(0.0, 0.0)))
+    assert np.linalg.norm(np.subtract(by_full, ref)) < 0.03
+    assert np.linalg.norm(np.subtract(by_folded, by_full)) < 0.005  # mm rounding of the full-state packet
+    assert np.linalg.norm(np.subtract(by_position_only, ref)) > 0.3  # what the fold removes
 
 
 def test_latency_and_link_statistics():

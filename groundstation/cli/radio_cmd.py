@@ -20,6 +20,11 @@ def radio(
     require_takeoff: Annotated[bool, typer.Option(
         "--require-takeoff/--no-require-takeoff", help="hold setpoints back until a radio/cmd takeoff")] = True,
     broadcast_repeats: Annotated[int, typer.Option("--broadcast-repeats", help="sends per broadcast command")] = 3,
+    fallback_lead: Annotated[tuple[float, float], typer.Option(
+        "--fallback-lead", metavar="VEL_S ACC_S2",
+        help="where a setpoint is beyond the full-state packet's int16 range (|p| > 32.767 m), the position-only "
+             "setpoint sent instead leads by VEL_S x velocity + ACC_S2 x acceleration; the defaults fold the "
+             "feedforward exactly for the virtual firmware, 0.5 0 for the Crazyflie's PID controller")] = (0.75, 1 / 6),
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,
@@ -27,6 +32,8 @@ def radio(
 ) -> None:
     """Forward setpoints, high-level commands and motion-capture poses to the drones; publish radio statistics."""
     from groundstation.processes.radio import RadioOptions, run
+    from groundstation.radio import PositionFold
 
     raise typer.Exit(run(RadioOptions(mission, BusOptions.from_cli(connect, listen, zenoh_config), lockstep, seed,
-                                      pose_hz, stats_period, require_takeoff, broadcast_repeats, log_level)))
+                                      pose_hz, stats_period, require_takeoff, broadcast_repeats,
+                                      PositionFold(*fallback_lead), log_level)))

@@ -13,7 +13,7 @@ groundstation.radio.RadioManager; docs/runtime.md has the rules.
 from __future__ import annotations
 
 import queue
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from drivers.mocap_frame import MocapFrame
 from groundstation.bus import keys
@@ -21,7 +21,7 @@ from groundstation.bus.payloads import ClockTick, RadioCommand, Setpoint, TickAc
 from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
-from groundstation.radio import Outbox, RadioManager, RadioManagerConfig
+from groundstation.radio import Outbox, PositionFold, RadioManager, RadioManagerConfig
 
 
 @dataclass(frozen=True)
@@ -34,6 +34,7 @@ class RadioOptions:
     stats_period_s: float = 0.5
     require_takeoff: bool = True
     broadcast_repeats: int = 3
+    fallback_lead: PositionFold = field(default_factory=PositionFold)
     log_level: str = "info"
 
 
@@ -42,6 +43,7 @@ def run(options: RadioOptions) -> int:
     lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
     config = RadioManagerConfig(lockstep=lockstep, require_takeoff=options.require_takeoff, pose_hz=options.pose_hz,
                                 stats_period_s=options.stats_period_s, broadcast_repeats=options.broadcast_repeats,
+                                fallback_lead=options.fallback_lead,
                                 tick_wait_s=mission.clock.tick_timeout_s / 2)  # before the sim's own timeout
     with ProcessRuntime("radio", options.bus, log_level=options.log_level) as rt:
         manager = RadioManager(mission, config, seed=options.seed)

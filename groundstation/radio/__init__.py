@@ -9,6 +9,6 @@ docs/runtime.md ("gs radio") describes the behaviour.
 
 from groundstation.radio.flight_gate import FlightGate
 from groundstation.radio.latency import LatencySamples
-from groundstation.radio.manager import Outbox, RadioManager, RadioManagerConfig
+from groundstation.radio.manager import Outbox, PositionFold, RadioManager, RadioManagerConfig
 
-__all__ = ["FlightGate", "LatencySamples", "Outbox", "RadioManager", "RadioManagerConfig"]
+__all__ = ["FlightGate", "LatencySamples", "Outbox", "PositionFold", "RadioManager", "RadioManagerConfig"]

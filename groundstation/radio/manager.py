@@ -34,7 +34,8 @@ mocap frame / clock tick plus the wall time since, poses as frames come.
 
 Packets: a Setpoint becomes a FullStateSetpoint (position, velocity,
 acceleration, yaw as a quaternion) on the drone's own link, if its FlightGate
-allows. Commands for every drone (drones = []) are broadcast on each radio's
+allows; beyond the int16 range of its fields (|p| > 32.767 m) a PositionSetpoint
+with the feedforward folded into its position (PositionFold). Commands for every drone (drones = []) are broadcast on each radio's
 FFE7E7E7E7 link, `broadcast_repeats` times (no acknowledgement on broadcast,
 as Crazyswarm repeats them); for named drones, one unicast each. Every
 high-level command is preceded by notify-setpoints-stop so that it takes over
@@ -76,10 +77,35 @@ GO_TO_SPEED = 0.5  # m/s: the duration of a go_to that names none
 
 
 @dataclass(frozen=True)
+class PositionFold:
+    """The velocity and acceleration feedforward of a setpoint folded into the position of a position-only one.
+
+    A position controller a = a_ref + kp (p_ref - p) + kd (v_ref - v) given only p' and no feedforward gives
+    a = kp (p' - p) - kd v, the same command for p' = p_ref + (kd / kp) v_ref + a_ref / kp: velocity_s = kd / kp,
+    acceleration_s2 = 1 / kp. The defaults are the virtual firmware's gains (sim_backend.crazyflie: kp 6, kd 4.5);
+    the Crazyflie's PID position controller (velocity setpoint = Kp (p_ref - p) + v_ref, Kp 2) folds exactly with
+    velocity_s = 1 / Kp = 0.5 and no acceleration term."""
+
+    velocity_s: float = 0.75
+    acceleration_s2: float = 1.0 / 6.0
+
+    def __post_init__(self) -> None:
+        for name, value in (("velocity_s", self.velocity_s), ("acceleration_s2", self.acceleration_s2)):
+            if not (math.isfinite(value) and value >= 0):
+                raise InputError(f"expected a number >= 0, found {value!r}", where=f"--fallback-lead {name}")
+
+    def position(self, sp: Setpoint) -> tuple[float, float, float]:
+        return tuple(float(p + self.velocity_s * v + self.acceleration_s2 * a)  # type: ignore[return-value]
+                     for p, v, a in zip(sp.position, sp.velocity, sp.acceleration))
+
+
+@dataclass(frozen=True)
 class RadioManagerConfig:
     """lockstep: acknowledge ticks; require_takeoff: see FlightGate; pose_hz: external-pose rate (0: none);
     stats_period_s: radio/stats period on the manager's clock; broadcast_repeats: sends per broadcast command;
-    tick_wait_s: wall time a lockstep tick's traffic waits for missing drones before it goes out anyway."""
+    tick_wait_s: wall time a lockstep tick's traffic waits for missing drones before it goes out anyway;
+    fallback_lead: (s, s^2) by which a position-only setpoint leads the reference's velocity and acceleration
+    where the full-state setpoint cannot carry it (see PositionFold)."""
 
     lockstep: bool
     require_takeoff: bool = True
@@ -88,6 +114,7 @@ class RadioManagerConfig:
     broadcast_repeats: int = 3
     watchdog_s: float = 0.5
     tick_wait_s: float = 5.0
+    fallback_lead: PositionFold = field(default_factory=PositionFold)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.pose_hz) and self.pose_hz >= 0):
@@ -473,9 +500,10 @@ class RadioManager:
                                        _yaw_quaternion(sp.yaw), 0.0, 0.0, 0.0).encode()
         except ValueError as exc:
             # beyond what the full-state setpoint's int16 fields hold (|p| > 32.767 m, a large outdoor-sized
-            # arena): the position setpoint carries floats, at the price of the velocity/acceleration feedforward
+            # arena): the position setpoint carries floats but no feedforward, so the feedforward rides in its
+            # position, else the drone lags its plan by kd / kp * v (0.75 m at 1 m/s)
             self._warn_once(f"encode-{drone.name}", "%s: %s; sending position setpoints instead", drone.name, exc)
-            packet = PositionSetpoint(*map(float, sp.position), yaw_deg=math.degrees(sp.yaw)).encode()
+            packet = PositionSetpoint(*self.config.fallback_lead.position(sp), yaw_deg=math.degrees(sp.yaw)).encode()
         relayed = self._unicast(drone, packet, t, out)
         drone.window.setpoints += 1
         drone.gate.forwarded(t)
