@@ -79,6 +79,12 @@ planner:
   velocity: {weight: 5.0, scale: 1.0}   # relative to the moving pattern: settle in its frame
   collision: {potential: cvar, alpha: 0.9, samples: 16, margin: 0.15, kappa_1: 100.0, kappa_2: 2000.0}
 
+prediction:
+  # a neighbour re-plans every 0.1 s from where it is, so its new plan strays little from the one it
+  # shared: the default roll-forward (acceleration_std 1.0, velocity_std 0.1) grows its CVaR risk so much
+  # that 30 drones cannot pack an 18 m^2 pattern (coverage about 0.85 instead of 0.99)
+  neighbours: {acceleration_std: 0.1, position_std: 0.02, velocity_std: 0.02}
+
 phases:
   - name: S1
     pattern: S              # 18 m^2, 7.0 m tall; the centre starts on the drones' block

@@ -21,6 +21,8 @@ planner:
   energies: [boundary, attraction, control_effort, velocity]
   velocity: {weight: 2.0}
   collision: {potential: cvar, alpha: 0.9, samples: 8, margin: 0.15}
+prediction:
+  neighbours: {acceleration_std: 0.3}
 phases:
   - {name: S1, pattern: S, path: [[5.0, 0.0], [6.0, 0.0]], speed: 1.0, trigger: {type: waypoint}}
   - {name: Y, pattern: Y, path: [[6.0, 0.0], [6.5, 0.5]], speed: 1.0, trigger: {type: waypoint}}
@@ -38,6 +40,7 @@ def test_gs_bench_sysu_writes_one_row_per_phase_with_pattern_and_coverage(tmp_pa
     assert result.exit_code == 0, result.output
     data = json.loads((out / "sysu.json").read_text())
     assert data["experiment"] == "sysu" and data["protocol"]["trials"] == 2
+    assert data["protocol"]["neighbour_prediction"]["acceleration_std"] == 0.3  # the mission's, as workers read it
     rows = data["rows"]
     assert [(r["phase"], r["pattern"]) for r in rows] == [("S1", "S"), ("Y", "Y")]
     # the phases end where their centres reach the waypoints: 1 m and 0.71 m at 1 m/s

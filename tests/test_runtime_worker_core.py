@@ -157,3 +157,15 @@ def test_a_moving_pattern_is_given_where_it_will_be_over_the_horizon_and_a_stati
     expected = np.stack([[0.9 * cfg.dt * k, 0.0] for k in range(1, 7)])
     shift = problem.context.pattern_shift.double().numpy()
     assert shift.shape == (2, 6, 2) and np.allclose(shift, expected, atol=1e-5)
+
+
+def test_a_worker_predicts_neighbours_with_the_missions_model_and_shares_its_covariance():
+    """sysu.yaml's tight neighbour model (prediction.neighbours) reaches the worker: the covariance it shares
+    with its plans grows less along the horizon than under the default model, as in the batch bench."""
+    sysu = load_mission("mission_files/sysu.yaml")
+    tight = Predictor.for_mission(CFG, sysu, torch.device("cpu"))
+    assert (tight.neighbour_config.acceleration_std, tight.neighbour_config.velocity_std) == (0.1, 0.02)
+    default = Predictor.for_mission(CFG, CROSSING, torch.device("cpu"))
+    assert default.neighbour_config == PREDICTOR.neighbour_config
+    horizon_var = [p.own_covariance(1)[0, -1, 0, 0].item() for p in (tight, default)]
+    assert horizon_var[0] < 0.1 * horizon_var[1]

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -218,6 +218,7 @@ class MissionRun:
     world: MissionObstacles | None
     cfg: PlannerConfig
     agent_radius: float
+    neighbour_prediction: NeighbourPredictionConfig
 
 
 def planner_config(mission: Mission, *, samples: int | None, seed: int, device: str) -> PlannerConfig:
@@ -243,7 +244,8 @@ def fly_mission(
 
     measurement_std (m) and tracker_acceleration_std (m/s^2, the UKF's white-noise acceleration) set
     what the planner sees of the obstacles; neighbour_prediction rolls the neighbours' shared plans
-    forward one UKF step with a covariance (eq:ukf_neighbor; default NeighbourPredictionConfig()).
+    forward one UKF step with a covariance (eq:ukf_neighbor; default: the mission's prediction.neighbours, as the
+    runtime's workers use it).
     The agents' collision radius is their robot type's; the planner's agent_radius must match it
     (the mission file keeps them equal), else InputError.
     """
@@ -263,14 +265,15 @@ def fly_mission(
     if mission.obstacles.static or mission.obstacles.dynamic:
         world = MissionObstacles(mission.obstacles, trials, horizon=cfg.horizon, dt=cfg.dt, measurement_std=measurement_std,
                                  acceleration_std=tracker_acceleration_std, seed=seed, device=cfg.device, dtype=cfg.torch_dtype)
-    prediction = neighbour_prediction or NeighbourPredictionConfig()
+    prediction = neighbour_prediction or NeighbourPredictionConfig.of_prediction(mission.prediction)
 
     def neighbours(shared: Tensor) -> tuple[Tensor, Tensor]:
         return roll_forward_shared_trajectory(shared, None, horizon_dt=cfg.dt, age=1, config=prediction)
 
     result = simulate(cfg, schedule, start, schedule.steps, initial_velocities=velocity, process_noise_std=process_noise_std,
                       seed=seed, on_step=on_step, world=world, neighbour_prediction=neighbours)
-    return MissionRun(result=result, schedule=schedule, world=world, cfg=cfg, agent_radius=radius)
+    return MissionRun(result=result, schedule=schedule, world=world, cfg=cfg, agent_radius=radius,
+                      neighbour_prediction=prediction)
 
 
 @dataclass(frozen=True)
@@ -286,7 +289,7 @@ class MissionProtocol:
     process_noise_std: float = 0.1  # on each control channel of the true dynamics
     measurement_std: float = 0.1  # m, per axis, of every obstacle fix
     tracker_acceleration_std: float = 0.6  # m/s^2: the obstacle UKF's white-noise acceleration
-    neighbour_prediction: NeighbourPredictionConfig = field(default_factory=NeighbourPredictionConfig)
+    neighbour_prediction: NeighbourPredictionConfig | None = None  # None: the mission's prediction.neighbours
 
     def fly(self, *, on_step: Callable[[int], None] | None = None) -> tuple[Mission, MissionRun]:
         """Load the mission and fly it `trials` times in one batch."""
@@ -303,5 +306,5 @@ class MissionProtocol:
                 "samples": run.cfg.samples, "horizon": run.cfg.horizon, "seed": self.seed, "dt": run.cfg.dt,
                 "process_noise_std": self.process_noise_std, "measurement_std_m": self.measurement_std,
                 "tracker_acceleration_std": self.tracker_acceleration_std,
-                "neighbour_prediction": asdict(self.neighbour_prediction),
+                "neighbour_prediction": asdict(run.neighbour_prediction),
                 "device": self.device, "threads": torch.get_num_threads()}

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +24,6 @@ import torch
 
 from groundstation.experiments.mission_sim import MissionProtocol, MissionRun
 from groundstation.experiments.results import markdown_table, number, percent
-from groundstation.prediction import NeighbourPredictionConfig
 
 DEFAULT_MISSION = Path("mission_files/sysu.yaml")
 
@@ -42,9 +41,6 @@ class SysuProtocol(MissionProtocol):
     final_steps: int = 10
     process_noise_std: float = 0.1  # m/s^2 on each acceleration channel of the true dynamics
     tracker_acceleration_std: float = 0.1  # m/s^2: the UKF's model noise; the posts stand still
-    # a neighbour re-plans every 0.1 s from where it is: its new plan strays little from the one it shared
-    neighbour_prediction: NeighbourPredictionConfig = field(
-        default_factory=lambda: NeighbourPredictionConfig(acceleration_std=0.1, position_std=0.02, velocity_std=0.02))
 
 
 def phase_rows(run: MissionRun, final_steps: int) -> list[dict[str, Any]]:

@@ -35,6 +35,7 @@ def checked(mission: Mission) -> Mission:
     check_events(mission)
     mission = with_vehicle_dynamics(mission)
     check_planner(mission)
+    check_prediction(mission)
     return mission
 
 
@@ -324,6 +325,19 @@ def check_planner(m: Mission) -> None:
         PlannerConfig.from_mapping(m.planner, where="planner")
     except InputError as exc:
         raise _from_input_error(exc, ("planner",)) from None
+
+
+def check_prediction(m: Mission) -> None:
+    """Hand prediction.neighbours to NeighbourPredictionConfig, the class that will run it."""
+    from groundstation.prediction import NeighbourPredictionConfig
+
+    for key in m.prediction:
+        if key != "neighbours":
+            raise SchemaError(("prediction", key), "unknown key (expected: neighbours)")
+    try:
+        NeighbourPredictionConfig.of_prediction(m.prediction)
+    except InputError as exc:
+        raise _from_input_error(exc, ("prediction",)) from None
 
 
 def _from_input_error(exc: InputError, fallback: tuple) -> SchemaError:

@@ -293,6 +293,9 @@ class Mission:
                                     doc="the groups robots name; default: one group per name used, sharing plans")
     planner: dict[str, Any] = spec(default_factory=dict, shown_as="a mapping", doc="planner settings, handed to "
                                                              "groundstation.planner.PlannerConfig.from_mapping")
+    prediction: dict[str, Any] = spec(default_factory=dict, shown_as="a mapping", doc="how a planner predicts its "
+                                      "neighbours: neighbours -> groundstation.prediction.NeighbourPredictionConfig "
+                                      "fields (the roll-forward of their shared plans)")
     area_per_agent: float = spec(0.6, gt=0, doc="m^2 of pattern per drone when a pattern gives neither size nor area")
     takeoff: Takeoff = spec(default_factory=Takeoff, doc="takeoff before the first phase")
     workers: WorkerPolicy = spec(default_factory=WorkerPolicy, doc="planner workers")

@@ -103,7 +103,7 @@ class Worker:
         cfg = cfg.with_(device=options.device, seed=cfg.seed + zlib.crc32(worker_id.encode()), **overrides)
         self.cfg = cfg
         self.device = torch.device(options.device)
-        self.predictor = Predictor(cfg, self.device, cfg.torch_dtype)
+        self.predictor = Predictor.for_mission(cfg, mission, self.device)
         self.planner = HostedPlanner(cfg, self.device)
         # lock guards the data and is never held across a zenoh call: the direct subscribers take it on zenoh's
         # network thread, and a put that blocks (lockstep QoS) while they wait for it would stall the link.

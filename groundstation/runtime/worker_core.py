@@ -114,6 +114,12 @@ class Predictor:
         self.neighbour_config = neighbour_config or NeighbourPredictionConfig()
         self._own_cov: Tensor | None = None
 
+    @classmethod
+    def for_mission(cls, cfg: PlannerConfig, mission: Mission, device: torch.device) -> Predictor:
+        """A worker's predictor: the neighbour model of the mission's prediction section, as the batch benches
+        read it, so that a mission plans alike in both."""
+        return cls(cfg, device, cfg.torch_dtype, NeighbourPredictionConfig.of_prediction(mission.prediction))
+
     def tracked(self, x: np.ndarray, cov: np.ndarray, elapsed_s: np.ndarray) -> tuple[Tensor, Tensor]:
         """Constant-velocity prediction (eq:ukf_obstacle) of Q tracks x [Q, 4], cov [Q, 4, 4] made
         elapsed_s [Q] seconds ago -> mean [Q, H+1, 2] m (step 0 = now), cov [Q, H+1, 2, 2] m^2.

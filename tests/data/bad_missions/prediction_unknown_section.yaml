@@ -1,0 +1,12 @@
+# a prediction section the planner does not have (only neighbours is)
+# field: prediction.obstacles
+# message: unknown key
+name: bad
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: circle}
+prediction:
+  obstacles: {acceleration_std: 0.5}
