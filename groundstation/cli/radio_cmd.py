@@ -24,7 +24,8 @@ def radio(
         "--fallback-lead", metavar="VEL_S ACC_S2",
         help="where a setpoint is beyond the full-state packet's int16 range (|p| > 32.767 m), the position-only "
              "setpoint sent instead leads by VEL_S x velocity + ACC_S2 x acceleration; the defaults fold the "
-             "feedforward exactly for the virtual firmware, 0.5 0 for the Crazyflie's PID controller")] = (0.75, 1 / 6),
+             "feedforward exactly for the virtual firmware; 1/Kp 0 for a Crazyflie's PID controller (Kp: posCtlPid.xKp)"
+    )] = (0.75, 1 / 6),
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,

@@ -35,8 +35,8 @@ mocap frame / clock tick plus the wall time since, poses as frames come.
 Packets: a Setpoint becomes a FullStateSetpoint (position, velocity,
 acceleration, yaw as a quaternion) on the drone's own link, if its FlightGate
 allows; beyond the int16 range of its fields (|p| > 32.767 m) a PositionSetpoint
-with the feedforward folded into its position (PositionFold). Commands for every drone (drones = []) are broadcast on each radio's
-FFE7E7E7E7 link, `broadcast_repeats` times (no acknowledgement on broadcast,
+with the feedforward folded into its position (PositionFold). Commands for every
+drone (drones = []) are broadcast on each radio's FFE7E7E7E7 link, `broadcast_repeats` times (no acknowledgement on broadcast,
 as Crazyswarm repeats them); for named drones, one unicast each. Every
 high-level command is preceded by notify-setpoints-stop so that it takes over
 from streaming at once. emergency sends both emergency-stop forms (supervisor
@@ -83,8 +83,8 @@ class PositionFold:
     A position controller a = a_ref + kp (p_ref - p) + kd (v_ref - v) given only p' and no feedforward gives
     a = kp (p' - p) - kd v, the same command for p' = p_ref + (kd / kp) v_ref + a_ref / kp: velocity_s = kd / kp,
     acceleration_s2 = 1 / kp. The defaults are the virtual firmware's gains (sim_backend.crazyflie: kp 6, kd 4.5);
-    the Crazyflie's PID position controller (velocity setpoint = Kp (p_ref - p) + v_ref, Kp 2) folds exactly with
-    velocity_s = 1 / Kp = 0.5 and no acceleration term."""
+    a Crazyflie's PID position controller (velocity setpoint = Kp (p_ref - p) + v_ref) folds exactly with
+    velocity_s = 1 / Kp (its posCtlPid.xKp parameter) and no acceleration term."""
 
     velocity_s: float = 0.75
     acceleration_s2: float = 1.0 / 6.0
