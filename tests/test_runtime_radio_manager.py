@@ -10,12 +10,15 @@ import socket
 
 import numpy as np
 import pytest
+from typer.testing import CliRunner
 
 from drivers.crtp import (EmergencyStop, ExternalPosePacked, FullStateSetpoint, GoTo, Land, NotifySetpointsStop,
                           PositionSetpoint, Takeoff, decode)
 from drivers.mocap_frame import MocapFrame, RigidBody
 from drivers.mock_radio import AirBurst, AirPacket, MockRadioConfig, MockRadioDriver
 from groundstation.bus import keys
+from groundstation.cli.main import app
+from groundstation.errors import InputError
 from groundstation.bus.payloads import ClockTick, Event, RadioCommand, RadioStats, Setpoint, TickAck
 from groundstation.mission import load_mission, load_mission_text
 from groundstation.radio import PositionFold, RadioManager, RadioManagerConfig
@@ -226,6 +229,9 @@ def test_beyond_the_int16_range_setpoints_and_poses_go_out_as_floats():
     assert loop.manager.bad == 0
 
 
+URI = "radio://0/80/2M/E7E7E7E701"
+
+
 def _fly(config: CrazyflieConfig, packet_at) -> tuple[list[float], list[float]]:
     """Positions of a virtual Crazyflie streamed packet_at(t) every 20 ms for 4 s, and of the reference."""
     world = World(radio=MockRadioConfig(seed=0))
@@ -235,9 +241,6 @@ def _fly(config: CrazyflieConfig, packet_at) -> tuple[list[float], list[float]]:
         link.send(packet_at(0.02 * step).encode())
         world.run_for(0.02)
     return list(cf.position), _reference(0.02 * 200)[0]
-
-
-URI = "radio://0/80/2M/E7E7E7E701"
 
 
 def _reference(t: float):
@@ -405,3 +408,10 @@ def test_cflib_driver_flies_the_sim_over_udp():
         manager.close()
         server.close()
     assert np.isfinite([cf.position for cf in world.crazyflies.values()]).all()
+
+
+@pytest.mark.parametrize("lead", [["-1", "0"], ["0.5", "nan"]])
+def test_a_bad_fallback_lead_is_refused_naming_the_option_before_anything_starts(lead):
+    result = CliRunner().invoke(app, ["radio", DEMO, "--fallback-lead", *lead])
+    # main() prints an InputError as one line and exits 2
+    assert isinstance(result.exception, InputError) and result.exception.where.startswith("--fallback-lead ")

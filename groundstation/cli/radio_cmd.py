@@ -20,12 +20,12 @@ def radio(
     require_takeoff: Annotated[bool, typer.Option(
         "--require-takeoff/--no-require-takeoff", help="hold setpoints back until a radio/cmd takeoff")] = True,
     broadcast_repeats: Annotated[int, typer.Option("--broadcast-repeats", help="sends per broadcast command")] = 3,
-    fallback_lead: Annotated[tuple[float, float], typer.Option(
+    fallback_lead: Annotated[tuple[float, float] | None, typer.Option(
         "--fallback-lead", metavar="VEL_S ACC_S2",
         help="where a setpoint is beyond the full-state packet's int16 range (|p| > 32.767 m), the position-only "
-             "setpoint sent instead leads by VEL_S x velocity + ACC_S2 x acceleration; the defaults fold the "
-             "feedforward exactly for the virtual firmware; 1/Kp 0 for a Crazyflie's PID controller (Kp: posCtlPid.xKp)"
-    )] = (0.75, 1 / 6),
+             "setpoint sent instead leads by VEL_S x velocity + ACC_S2 x acceleration; default: the virtual "
+             "firmware's kd/kp and 1/kp (0.75 1/6), exact for it; 1/Kp 0 for a Crazyflie's PID controller "
+             "(Kp: posCtlPid.xKp)")] = None,
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,
@@ -37,4 +37,4 @@ def radio(
 
     raise typer.Exit(run(RadioOptions(mission, BusOptions.from_cli(connect, listen, zenoh_config), lockstep, seed,
                                       pose_hz, stats_period, require_takeoff, broadcast_repeats,
-                                      PositionFold(*fallback_lead), log_level)))
+                                      PositionFold(*fallback_lead) if fallback_lead else PositionFold(), log_level)))

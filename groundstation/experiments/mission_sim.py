@@ -265,7 +265,7 @@ def fly_mission(
     if mission.obstacles.static or mission.obstacles.dynamic:
         world = MissionObstacles(mission.obstacles, trials, horizon=cfg.horizon, dt=cfg.dt, measurement_std=measurement_std,
                                  acceleration_std=tracker_acceleration_std, seed=seed, device=cfg.device, dtype=cfg.torch_dtype)
-    prediction = neighbour_prediction or NeighbourPredictionConfig.of_prediction(mission.prediction)
+    prediction = neighbour_prediction or NeighbourPredictionConfig.from_mapping(mission.prediction.neighbours)
 
     def neighbours(shared: Tensor) -> tuple[Tensor, Tensor]:
         return roll_forward_shared_trajectory(shared, None, horizon_dt=cfg.dt, age=1, config=prediction)

@@ -8,12 +8,12 @@ from groundstation.mission.errors import MissionError
 from groundstation.mission.loader import load_mission, load_mission_text
 from groundstation.mission.schema import (Arena, Battery, Clock, ConvergedTrigger, Drivers, DynamicObstacle, Group,
                                           GroupPhase, KillEvent, Mission, Mocap, Obstacles, OperatorTrigger, Phase,
-                                          Radio, RadioLink, Robot, RobotType, StaticObstacle, Takeoff,
+                                          Prediction, Radio, RadioLink, Robot, RobotType, StaticObstacle, Takeoff,
                                           TimeoutTrigger, Trigger, WaypointTrigger, WorkerPolicy)
 
 __all__ = [
     "Arena", "Battery", "Clock", "ConvergedTrigger", "Drivers", "DynamicObstacle", "Group", "GroupPhase", "KillEvent",
-    "Mission", "MissionError", "Mocap", "Obstacles", "OperatorTrigger", "Phase", "Radio", "RadioLink",
+    "Mission", "MissionError", "Mocap", "Obstacles", "OperatorTrigger", "Phase", "Prediction", "Radio", "RadioLink",
     "Robot", "RobotType", "StaticObstacle", "Takeoff", "TimeoutTrigger", "Trigger", "WaypointTrigger", "WorkerPolicy",
     "load_mission", "load_mission_text",
 ]

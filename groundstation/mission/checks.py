@@ -331,11 +331,8 @@ def check_prediction(m: Mission) -> None:
     """Hand prediction.neighbours to NeighbourPredictionConfig, the class that will run it."""
     from groundstation.prediction import NeighbourPredictionConfig
 
-    for key in m.prediction:
-        if key != "neighbours":
-            raise SchemaError(("prediction", key), "unknown key (expected: neighbours)")
     try:
-        NeighbourPredictionConfig.of_prediction(m.prediction)
+        NeighbourPredictionConfig.from_mapping(m.prediction.neighbours)
     except InputError as exc:
         raise _from_input_error(exc, ("prediction",)) from None
 

@@ -160,6 +160,13 @@ class Takeoff:
 
 
 @dataclass(frozen=True, kw_only=True)
+class Prediction:
+    neighbours: dict[str, Any] = spec(default_factory=dict, shown_as="a mapping", doc="the roll-forward of the "
+                                      "neighbours' shared plans, handed to "
+                                      "groundstation.prediction.NeighbourPredictionConfig.from_mapping")
+
+
+@dataclass(frozen=True, kw_only=True)
 class WorkerPolicy:
     on_death: Literal["land", "redispatch"] = spec(
         "land", doc="when a worker dies: land its drones, or hand them to another living worker")
@@ -293,9 +300,7 @@ class Mission:
                                     doc="the groups robots name; default: one group per name used, sharing plans")
     planner: dict[str, Any] = spec(default_factory=dict, shown_as="a mapping", doc="planner settings, handed to "
                                                              "groundstation.planner.PlannerConfig.from_mapping")
-    prediction: dict[str, Any] = spec(default_factory=dict, shown_as="a mapping", doc="how a planner predicts its "
-                                      "neighbours: neighbours -> groundstation.prediction.NeighbourPredictionConfig "
-                                      "fields (the roll-forward of their shared plans)")
+    prediction: Prediction = spec(default_factory=Prediction, doc="how a planner predicts its neighbours")
     area_per_agent: float = spec(0.6, gt=0, doc="m^2 of pattern per drone when a pattern gives neither size nor area")
     takeoff: Takeoff = spec(default_factory=Takeoff, doc="takeoff before the first phase")
     workers: WorkerPolicy = spec(default_factory=WorkerPolicy, doc="planner workers")

@@ -87,11 +87,6 @@ class NeighbourPredictionConfig:
         """Typed settings from a mapping; unknown or bad fields raise InputError naming them."""
         return _from_mapping(cls, m, where)
 
-    @classmethod
-    def of_prediction(cls, section: Mapping[str, Any]) -> NeighbourPredictionConfig:
-        """The settings of a mission's prediction section (its neighbours mapping; defaults where absent)."""
-        return cls.from_mapping(section.get("neighbours"), where="prediction.neighbours")
-
 
 def _from_mapping(cls, m, where):
     if m is None:

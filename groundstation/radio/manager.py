@@ -36,8 +36,9 @@ Packets: a Setpoint becomes a FullStateSetpoint (position, velocity,
 acceleration, yaw as a quaternion) on the drone's own link, if its FlightGate
 allows; beyond the int16 range of its fields (|p| > 32.767 m) a PositionSetpoint
 with the feedforward folded into its position (PositionFold). Commands for every
-drone (drones = []) are broadcast on each radio's FFE7E7E7E7 link, `broadcast_repeats` times (no acknowledgement on broadcast,
-as Crazyswarm repeats them); for named drones, one unicast each. Every
+drone (drones = []) are broadcast on each radio's FFE7E7E7E7 link,
+`broadcast_repeats` times (no acknowledgement on broadcast, as Crazyswarm
+repeats them); for named drones, one unicast each. Every
 high-level command is preceded by notify-setpoints-stop so that it takes over
 from streaming at once. emergency sends both emergency-stop forms (supervisor
 and the older localization one).

@@ -118,7 +118,7 @@ class Predictor:
     def for_mission(cls, cfg: PlannerConfig, mission: Mission, device: torch.device) -> Predictor:
         """A worker's predictor: the neighbour model of the mission's prediction section, as the batch benches
         read it, so that a mission plans alike in both."""
-        return cls(cfg, device, cfg.torch_dtype, NeighbourPredictionConfig.of_prediction(mission.prediction))
+        return cls(cfg, device, cfg.torch_dtype, NeighbourPredictionConfig.from_mapping(mission.prediction.neighbours))
 
     def tracked(self, x: np.ndarray, cov: np.ndarray, elapsed_s: np.ndarray) -> tuple[Tensor, Tensor]:
         """Constant-velocity prediction (eq:ukf_obstacle) of Q tracks x [Q, 4], cov [Q, 4, 4] made
