@@ -37,6 +37,7 @@ from the thread that steps the world.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import queue
 from collections import Counter, deque
@@ -160,6 +161,12 @@ def _all_finite(message: object) -> bool:
     if dataclasses.is_dataclass(message):
         return all(_all_finite(getattr(message, f.name)) for f in dataclasses.fields(message))
     return True
+
+
+@functools.lru_cache(maxsize=16)
+def _response(dt: float, time_constant_s: float) -> float:
+    """The share of a first-order lag closed in one step dt (cached: the step is fixed, the physics rate high)."""
+    return 1.0 - math.exp(-dt / time_constant_s)
 
 
 class VirtualCrazyflie:
@@ -476,7 +483,7 @@ class VirtualCrazyflie:
         norm = math.hypot(*cmd)
         if norm > c.max_acceleration:
             cmd = [x * c.max_acceleration / norm for x in cmd]
-        alpha = 1.0 - math.exp(-dt / c.response_time_s)
+        alpha = _response(dt, c.response_time_s)
         for i in range(3):
             a[i] += alpha * (cmd[i] - a[i])
             v[i] += a[i] * dt
@@ -485,7 +492,7 @@ class VirtualCrazyflie:
             p[2] = c.floor_z
             v[2] = max(v[2], 0.0)
             a[2] = max(a[2], 0.0)
-        beta = 1.0 - math.exp(-dt / c.yaw_response_time_s)
+        beta = _response(dt, c.yaw_response_time_s)
         self.yaw = wrap_angle(self.yaw + beta * wrap_angle(ref.yaw - self.yaw))
 
     def _fall(self, dt: float) -> None:

@@ -143,15 +143,21 @@ class World:
             return []
         r = np.array([self.radii[cf.name] for cf in live])
         pos = np.array([cf.position for cf in live])
-        airborne = np.array([cf.airborne for cf in live])
         events: list[CrashEvent] = []
         hit: set[int] = set()
         if len(live) > 1:
-            dist = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=-1)
-            close = (dist < r[:, None] + r[None, :]) & (airborne[:, None] | airborne[None, :])
-            for i, j in zip(*np.nonzero(np.triu(close, k=1))):
-                events.append(CrashEvent(t, "drone-drone", live[i].name, live[j].name, float(dist[i, j])))
-                hit.update((int(i), int(j)))
+            # squared distances against squared contact distances first: at 480 steps a second nearly every
+            # step has no pair in contact, and the norms, the airborne test and the pair loop are then skipped
+            diff = pos[:, None, :] - pos[None, :, :]
+            contact = r[:, None] + r[None, :]
+            touching = np.triu(np.einsum("ijk,ijk->ij", diff, diff) < contact * contact, k=1)
+            if touching.any():
+                dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+                airborne = np.array([cf.airborne for cf in live])
+                close = (dist < contact) & (airborne[:, None] | airborne[None, :])
+                for i, j in zip(*np.nonzero(np.triu(close, k=1))):
+                    events.append(CrashEvent(t, "drone-drone", live[i].name, live[j].name, float(dist[i, j])))
+                    hit.update((int(i), int(j)))
         if self.obstacles:
             obstacles = list(self.obstacles.values())
             centres = np.array([o.position(t) for o in obstacles])

@@ -66,66 +66,122 @@ def _show(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
+Converter = typing.Callable[[Any, str], Any]
+_CONVERTERS: dict[Any, Converter] = {}
+
+
 def _convert(value: Any, tp: Any, where: str) -> Any:
     """`value` checked against annotation `tp` and normalised; PayloadError naming `where` otherwise."""
+    return _converter(tp)(value, where)
+
+
+def _converter(tp: Any) -> Converter:
+    """The check-and-normalise function of annotation `tp`, built once per annotation: payloads arrive at
+    hundreds a second, and walking the annotation with typing.get_origin for every value cost more than
+    the JSON parse itself."""
+    conv = _CONVERTERS.get(tp)
+    if conv is None:
+        conv = _CONVERTERS[tp] = _build_converter(tp)
+    return conv
+
+
+def _build_converter(tp: Any) -> Converter:
     origin = typing.get_origin(tp)
     if tp is Any:
-        return value
+        return lambda value, where: value
     if origin is typing.Annotated:
         base, *extras = typing.get_args(tp)
         shape = next(e for e in extras if isinstance(e, Shape))
-        return _array(value, shape, where)
+        return lambda value, where: _array(value, shape, where)
     if origin in (Union, types.UnionType):
         options = typing.get_args(tp)
-        if value is None and type(None) in options:
-            return None
         (inner,) = [o for o in options if o is not type(None)]  # payloads only use `X | None`
-        return _convert(value, inner, where)
+        inner_conv = _converter(inner)
+        if type(None) not in options:
+            return inner_conv
+        return lambda value, where: None if value is None else inner_conv(value, where)
     if tp is bool:
-        if not isinstance(value, bool):
-            raise PayloadError(f"{where}: expected true or false, found {_show(value)}")
-        return value
+        return _to_bool
     if tp is int:
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-            raise PayloadError(f"{where}: expected an integer, found {_show(value)}")
-        return int(value)
+        return _to_int
     if tp is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise PayloadError(f"{where}: expected a number, found {_show(value)}")
-        if not math.isfinite(value):
-            raise PayloadError(f"{where}: expected a finite number, found {value}")
-        return float(value)
+        return _to_float
     if tp is str:
-        if not isinstance(value, str):
-            raise PayloadError(f"{where}: expected a string, found {_show(value)}")
-        return value
+        return _to_str
     if origin is Literal:
-        allowed = typing.get_args(tp)
+        return _literal(typing.get_args(tp))
+    if origin is tuple:
+        return _sequence(_converter(typing.get_args(tp)[0]))
+    if origin is dict:
+        return _mapping(_converter(typing.get_args(tp)[1]))
+    if isinstance(tp, type) and issubclass(tp, Record):
+        return _record(tp)
+    raise TypeError(f"annotation {tp!r} is not supported by groundstation.bus.codec")
+
+
+def _to_bool(value: Any, where: str) -> bool:
+    if not isinstance(value, bool):
+        raise PayloadError(f"{where}: expected true or false, found {_show(value)}")
+    return value
+
+
+def _to_int(value: Any, where: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise PayloadError(f"{where}: expected an integer, found {_show(value)}")
+    return int(value)
+
+
+def _to_float(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise PayloadError(f"{where}: expected a number, found {_show(value)}")
+    if not math.isfinite(value):
+        raise PayloadError(f"{where}: expected a finite number, found {value}")
+    return float(value)
+
+
+def _to_str(value: Any, where: str) -> str:
+    if not isinstance(value, str):
+        raise PayloadError(f"{where}: expected a string, found {_show(value)}")
+    return value
+
+
+def _literal(allowed: tuple[Any, ...]) -> Converter:
+    def convert(value: Any, where: str) -> Any:
         if value not in allowed or isinstance(value, bool) != isinstance(allowed[0], bool):
             raise PayloadError(f"{where}: expected one of {', '.join(map(repr, allowed))}, found {_show(value)}")
         return value
-    if origin is tuple:
-        item_tp = typing.get_args(tp)[0]
+    return convert
+
+
+def _sequence(item: Converter) -> Converter:
+    def convert(value: Any, where: str) -> tuple[Any, ...]:
         if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (list, tuple)):
             raise PayloadError(f"{where}: expected a list, found {_show(value)}")
-        return tuple(_convert(item, item_tp, f"{where}[{i}]") for i, item in enumerate(value))
-    if origin is dict:
-        _, item_tp = typing.get_args(tp)
+        return tuple(item(v, f"{where}[{i}]") for i, v in enumerate(value))
+    return convert
+
+
+def _mapping(item: Converter) -> Converter:
+    def convert(value: Any, where: str) -> dict[str, Any]:
         if not isinstance(value, Mapping):
             raise PayloadError(f"{where}: expected a mapping, found {_show(value)}")
         out = {}
-        for k, item in value.items():
+        for k, v in value.items():
             if not isinstance(k, str):
                 raise PayloadError(f"{where}: expected string keys, found {_show(k)}")
-            out[k] = _convert(item, item_tp, f"{where}.{k}")
+            out[k] = item(v, f"{where}.{k}")
         return out
-    if isinstance(tp, type) and issubclass(tp, Record):
+    return convert
+
+
+def _record(tp: type[Record]) -> Converter:
+    def convert(value: Any, where: str) -> Record:
         if isinstance(value, tp):
             return value
         if not isinstance(value, Mapping):
             raise PayloadError(f"{where}: expected a mapping ({tp.__name__}), found {_show(value)}")
         return tp._from_json(value, where)
-    raise TypeError(f"{where}: annotation {tp!r} is not supported by groundstation.bus.codec")
+    return convert
 
 
 def _array(value: Any, shape: Shape, where: str) -> np.ndarray:
@@ -180,6 +236,7 @@ class Record:
     """
 
     _hints: ClassVar[dict[type, dict[str, Any]]] = {}
+    _plans: ClassVar[dict[type, tuple[tuple[str, str, Converter], ...]]] = {}
 
     @classmethod
     def _field_types(cls) -> dict[str, Any]:
@@ -190,10 +247,18 @@ class Record:
             Record._hints[cls] = hints
         return hints
 
+    @classmethod
+    def _field_plan(cls) -> tuple[tuple[str, str, Converter], ...]:
+        """(field, where, converter) for every field, built once per class."""
+        plan = Record._plans.get(cls)
+        if plan is None:
+            plan = Record._plans[cls] = tuple((field, f"{cls.__name__}.{field}", _converter(tp))
+                                              for field, tp in cls._field_types().items())
+        return plan
+
     def __post_init__(self) -> None:
-        name = type(self).__name__
-        for field, tp in self._field_types().items():
-            object.__setattr__(self, field, _convert(getattr(self, field), tp, f"{name}.{field}"))
+        for field, where, convert in self._field_plan():
+            object.__setattr__(self, field, convert(getattr(self, field), where))
         self._check()
 
     def _check(self) -> None:

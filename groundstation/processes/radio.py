@@ -21,6 +21,7 @@ from groundstation.bus.payloads import ClockTick, RadioCommand, Setpoint, TickAc
 from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
+from groundstation.processes.work_queue import drain, newest_only
 from groundstation.radio import Outbox, PositionFold, RadioManager, RadioManagerConfig
 
 
@@ -74,18 +75,28 @@ def run(options: RadioOptions) -> int:
             "sequencer": lambda key, up: manager.on_sequencer(up),
             "sequencer_ack": lambda key, ack: manager.on_sequencer_ack(ack),
         }
+        stale = 0
         while not rt.stopping:
             try:
-                kind, key, payload = work.get(timeout=0.05)
+                batch = drain(work, work.get(timeout=0.05))
             except queue.Empty:
-                pass
-            else:
+                batch = []
+            # realtime: behind its inputs, the radio sends the newest pose and each drone's newest setpoint only
+            kept = batch if lockstep else newest_only(batch, key=_superseding)
+            stale += len(batch) - len(kept)
+            for kind, key, payload in kept:
                 _publish(out, handlers[kind](key, payload))
             _publish(out, manager.poll(dropped_total(*subs)))
         dropped = {k: n for sub in subs for k, n in sub.dropped.items()}
-        rt.log.info("%d malformed payloads dropped %s, %d refused by the radio manager", dropped_total(*subs),
-                    dropped, manager.bad)
+        rt.log.info("%d malformed payloads dropped %s, %d refused by the radio manager; %d frames and setpoints "
+                    "left out behind newer ones", dropped_total(*subs), dropped, manager.bad, stale)
     return 0
+
+
+def _superseding(item: tuple[str, str, object]) -> tuple[str, str] | None:
+    """What makes a queued item stale: a newer frame, or a newer setpoint on the same key; nothing else."""
+    kind, key, _ = item
+    return (kind, key) if kind in ("frame", "setpoint") else None
 
 
 def _publish(out: Publishers, outbox: Outbox) -> None:

@@ -22,6 +22,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
 from groundstation.prediction import TrackerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
+from groundstation.processes.work_queue import drain, newest_only
 from groundstation.tracking import EstimatorConfig, RoomCatalog, Tracker, TrackerOutput, TrackingConfig
 
 
@@ -63,15 +64,20 @@ def run(options: TrackerOptions) -> int:
         rt.announce()
         rt.log.info("tracking %d drones and %d mission obstacles (%s)", len(tracker.drones),
                     len(tracker.catalog.obstacles), "lockstep" if lockstep else "realtime")
+        stale = 0
         while not rt.stopping:
             try:
-                kind, item = work.get(timeout=0.1)
+                batch = drain(work, work.get(timeout=0.1))
             except queue.Empty:
                 continue
-            result = tracker.on_frame(item) if kind == "frame" else tracker.on_tick(item.t_s)  # type: ignore[union-attr]
-            _publish(out, result)
-        rt.log.info("%d frames fused; %d malformed payloads dropped %s", tracker.frames, dropped_total(frames, ticks),
-                    {**frames.dropped, **(ticks.dropped if ticks else {})})
+            # realtime: behind the sim, only the newest of the queued frames is fused (docs/runtime.md)
+            kept = batch if lockstep else newest_only(batch, key=lambda item: item[0] if item[0] == "frame" else None)
+            stale += len(batch) - len(kept)
+            for kind, item in kept:
+                result = tracker.on_frame(item) if kind == "frame" else tracker.on_tick(item.t_s)  # type: ignore[union-attr]
+                _publish(out, result)
+        rt.log.info("%d frames fused, %d left out behind newer ones; %d malformed payloads dropped %s", tracker.frames,
+                    stale, dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})
     return 0
 
 

@@ -1,0 +1,33 @@
+"""A process's work queue in wall-clock mode: taken in batches, superseded frames and setpoints left out."""
+
+from __future__ import annotations
+
+import queue
+
+from groundstation.processes.radio import _superseding
+from groundstation.processes.work_queue import drain, newest_only
+
+
+def test_drain_takes_everything_queued_in_order() -> None:
+    work: queue.SimpleQueue[int] = queue.SimpleQueue()
+    for i in range(1, 5):
+        work.put(i)
+    assert drain(work, 0) == [0, 1, 2, 3, 4]
+    assert work.empty()
+    assert drain(work, 7) == [7]
+
+
+def test_newest_only_keeps_the_last_of_each_key_in_place_and_every_unkeyed_item() -> None:
+    batch = [("frame", 1), ("cmd", "takeoff"), ("frame", 2), ("cmd", "land"), ("frame", 3)]
+    kept = newest_only(batch, key=lambda item: item[0] if item[0] == "frame" else None)
+    assert kept == [("cmd", "takeoff"), ("cmd", "land"), ("frame", 3)]
+    assert newest_only([], key=lambda item: item) == []
+
+
+def test_the_radio_keeps_each_drones_newest_setpoint_the_newest_frame_and_every_command() -> None:
+    batch = [("frame", "mocap/frame", "f1"), ("setpoint", "swarm/cf1/setpoint", "a1"),
+             ("setpoint", "swarm/cf2/setpoint", "b1"), ("command", "radio/cmd", "takeoff"),
+             ("setpoint", "swarm/cf1/setpoint", "a2"), ("frame", "mocap/frame", "f2"),
+             ("command", "radio/cmd", "land"), ("token", "swarm/alive/cf1", False)]
+    kept = newest_only(batch, key=_superseding)
+    assert [payload for _, _, payload in kept] == ["b1", "takeoff", "a2", "f2", "land", False]
