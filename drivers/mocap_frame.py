@@ -17,11 +17,12 @@ like any other payload.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
-from groundstation.bus.codec import PayloadError
+import orjson
+
+from groundstation.bus.codec import PayloadError, parse_json
 
 PAYLOAD_VERSION = 1
 
@@ -69,15 +70,15 @@ class MocapFrame:
                     }
                 )
         doc = {"v": PAYLOAD_VERSION, "frame": self.frame, "t": round(self.timestamp, 9), "bodies": bodies}
-        return json.dumps(doc, separators=(",", ":"), allow_nan=False).encode()
+        return orjson.dumps(doc)  # a NaN would go out as null, which decode (every reader) refuses as malformed
 
     @classmethod
     def decode(cls, payload: bytes | str) -> MocapFrame:
         """Payload v1 -> MocapFrame; PayloadError naming the field for malformed JSON, a wrong version or a bad field."""
         try:
-            doc = json.loads(payload)
-        except (ValueError, UnicodeDecodeError) as exc:
-            raise _error("", f"not JSON: {exc}") from exc
+            doc = parse_json(payload)
+        except PayloadError as exc:
+            raise _error("", exc.reason) from None
         if not isinstance(doc, dict):
             raise _error("", f"expected a JSON object, found {type(doc).__name__}")
         if doc.get("v") != PAYLOAD_VERSION:

@@ -16,6 +16,7 @@ frame is taken exactly at a physics step.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -29,6 +30,14 @@ from sim_backend.obstacles import Obstacle
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
+
+
+@functools.lru_cache(maxsize=8)
+def _pairs(n: int) -> np.ndarray:
+    """[n, n] bool, True above the diagonal: each pair of n drones once (np.triu builds it anew each call)."""
+    mask = np.triu(np.ones((n, n), dtype=bool), k=1)
+    mask.flags.writeable = False
+    return mask
 
 
 @dataclass(frozen=True)
@@ -150,12 +159,13 @@ class World:
             # step has no pair in contact, and the norms, the airborne test and the pair loop are then skipped
             diff = pos[:, None, :] - pos[None, :, :]
             contact = r[:, None] + r[None, :]
-            touching = np.triu(np.einsum("ijk,ijk->ij", diff, diff) < contact * contact, k=1)
+            pairs = _pairs(len(live))
+            touching = (np.einsum("ijk,ijk->ij", diff, diff) < contact * contact) & pairs
             if touching.any():
                 dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
                 airborne = np.array([cf.airborne for cf in live])
-                close = (dist < contact) & (airborne[:, None] | airborne[None, :])
-                for i, j in zip(*np.nonzero(np.triu(close, k=1))):
+                close = (dist < contact) & (airborne[:, None] | airborne[None, :]) & pairs
+                for i, j in zip(*np.nonzero(close)):
                     events.append(CrashEvent(t, "drone-drone", live[i].name, live[j].name, float(dist[i, j])))
                     hit.update((int(i), int(j)))
         if self.obstacles:
