@@ -143,6 +143,23 @@ def test_literal_fields_refuse_other_values():
         P.Event(kind="party", stamp_s=0.0, source="x", message="")
 
 
+def test_a_payload_owns_its_arrays():
+    mine = np.zeros(3)
+    setpoint = P.Setpoint(drone="cf1", cycle=0, tick=None, stamp_s=0.0, frame_id=0, frame_stamp_s=0.0,
+                          position=mine, velocity=[0, 0, 0], acceleration=(0, 0, 0), yaw=0.0)
+    mine[0] = 5.0
+    assert setpoint.position[0] == 0.0
+    assert setpoint.velocity.dtype == np.float64 and setpoint.acceleration.dtype == np.float64
+
+
+def test_free_json_fields_refuse_non_finite_numbers_naming_the_path():
+    with pytest.raises(PayloadError, match=r"Event.data.gaps\[1\]: expected a finite number"):
+        P.Event(kind="watchdog", stamp_s=0.0, source="radio", message="", data={"gaps": [0.5, float("inf")]})
+    event = P.Event(kind="watchdog", stamp_s=0.0, source="radio", message="",
+                    data={"gaps": [0.5, 1], "who": {"cf1": None}})
+    assert P.Event.decode(event.encode()) == event
+
+
 def test_construction_validates_like_decoding():
     with pytest.raises(PayloadError, match="DroneState.position"):
         P.DroneState(drone="cf1", stamp_s=0.0, frame_id=0, position=[0, 0], velocity=[0, 0, 0],

@@ -276,8 +276,9 @@ class Record:
         wire = Record._wire.get(cls)
         if wire is None:
             fields = dataclasses.fields(cls)
-            wire = Record._wire[cls] = (frozenset(f.name for f in fields), tuple(
-                f.name for f in fields if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING))
+            required = tuple(f.name for f in fields
+                             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
+            wire = Record._wire[cls] = (frozenset(f.name for f in fields), required)
         return wire
 
     def __post_init__(self) -> None:

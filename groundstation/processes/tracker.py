@@ -74,7 +74,7 @@ def run(options: TrackerOptions) -> int:
             kept = batch if lockstep else newest_only(batch, key=lambda item: item[0] if item[0] == "frame" else None)
             stale += len(batch) - len(kept)
             for kind, item in kept:
-                result = tracker.on_frame(item) if kind == "frame" else tracker.on_tick(item.t_s)  # type: ignore[union-attr]
+                result = tracker.on_frame(item) if kind == "frame" else tracker.on_tick(item.t_s)  # type: ignore
                 _publish(out, result)
         rt.log.info("%d frames fused, %d left out behind newer ones; %d malformed payloads dropped %s", tracker.frames,
                     stale, dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})
