@@ -158,11 +158,11 @@ class World:
             # squared distances against squared contact distances first: at 480 steps a second nearly every
             # step has no pair in contact, and the norms, the airborne test and the pair loop are then skipped
             diff = pos[:, None, :] - pos[None, :, :]
+            squared = np.einsum("ijk,ijk->ij", diff, diff)
             contact = r[:, None] + r[None, :]
             pairs = _pairs(len(live))
-            touching = (np.einsum("ijk,ijk->ij", diff, diff) < contact * contact) & pairs
-            if touching.any():
-                dist = np.sqrt(np.einsum("ijk,ijk->ij", diff, diff))
+            if ((squared < contact * contact) & pairs).any():
+                dist = np.sqrt(squared)
                 airborne = np.array([cf.airborne for cf in live])
                 close = (dist < contact) & (airborne[:, None] | airborne[None, :]) & pairs
                 for i, j in zip(*np.nonzero(close)):

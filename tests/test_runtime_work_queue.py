@@ -5,7 +5,8 @@ from __future__ import annotations
 import queue
 
 from groundstation.processes.radio import _superseding
-from groundstation.processes.work_queue import drain, newest_only
+from groundstation.processes.tracker import _frames
+from groundstation.processes.work_queue import WorkQueue, drain, newest_only
 
 
 def test_drain_takes_everything_queued_in_order() -> None:
@@ -31,3 +32,23 @@ def test_the_radio_keeps_each_drones_newest_setpoint_the_newest_frame_and_every_
              ("command", "radio/cmd", "land"), ("token", "swarm/alive/cf1", False)]
     kept = newest_only(batch, key=_superseding)
     assert [payload for _, _, payload in kept] == ["b1", "takeoff", "a2", "f2", "land", False]
+
+
+def test_a_work_queue_hands_out_batches_less_what_is_superseded_and_counts_it() -> None:
+    work: WorkQueue[tuple[str, int]] = WorkQueue(_frames)
+    assert work.take(timeout=0.0) == []
+    for item in [("frame", 1), ("tick", 10), ("frame", 2), ("frame", 3)]:
+        work.put(item)
+    assert work.take(timeout=0.0) == [("tick", 10), ("frame", 3)]
+    assert work.left_out == 2
+    work.put(("frame", 4))
+    assert work.take(timeout=0.0) == [("frame", 4)]
+    assert work.left_out == 2
+
+
+def test_a_lockstep_work_queue_leaves_nothing_out() -> None:
+    work: WorkQueue[tuple[str, int]] = WorkQueue(None)
+    for item in [("frame", 1), ("frame", 2)]:
+        work.put(item)
+    assert work.take(timeout=0.0) == [("frame", 1), ("frame", 2)]
+    assert work.left_out == 0

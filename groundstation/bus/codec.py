@@ -15,6 +15,7 @@ PayloadError whose reason names the field, e.g.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import types
 import typing
@@ -67,25 +68,13 @@ def _show(value: Any) -> str:
 
 
 Converter = typing.Callable[[Any, str], Any]
-_CONVERTERS: dict[Any, Converter] = {}
 
 
-def _convert(value: Any, tp: Any, where: str) -> Any:
-    """`value` checked against annotation `tp` and normalised; PayloadError naming `where` otherwise."""
-    return _converter(tp)(value, where)
-
-
+@functools.cache
 def _converter(tp: Any) -> Converter:
-    """The check-and-normalise function of annotation `tp`, built once per annotation: payloads arrive at
-    hundreds a second, and walking the annotation with typing.get_origin for every value cost more than
-    the JSON parse itself."""
-    conv = _CONVERTERS.get(tp)
-    if conv is None:
-        conv = _CONVERTERS[tp] = _build_converter(tp)
-    return conv
-
-
-def _build_converter(tp: Any) -> Converter:
+    """converter(value, where): `value` checked against annotation `tp` and normalised, PayloadError naming
+    `where` otherwise. Built once per annotation: payloads arrive at hundreds a second, and walking the
+    annotation with typing.get_origin for every value cost more than the JSON parse itself."""
     origin = typing.get_origin(tp)
     if tp is Any:
         return _finite_json
@@ -249,8 +238,6 @@ class Record:
     """
 
     _hints: ClassVar[dict[type, dict[str, Any]]] = {}
-    _plans: ClassVar[dict[type, tuple[tuple[str, str, Converter], ...]]] = {}
-    _wire: ClassVar[dict[type, tuple[frozenset[str], tuple[str, ...]]]] = {}
 
     @classmethod
     def _field_types(cls) -> dict[str, Any]:
@@ -262,24 +249,19 @@ class Record:
         return hints
 
     @classmethod
+    @functools.cache
     def _field_plan(cls) -> tuple[tuple[str, str, Converter], ...]:
         """(field, where, converter) for every field, built once per class."""
-        plan = Record._plans.get(cls)
-        if plan is None:
-            plan = Record._plans[cls] = tuple((field, f"{cls.__name__}.{field}", _converter(tp))
-                                              for field, tp in cls._field_types().items())
-        return plan
+        return tuple((field, f"{cls.__name__}.{field}", _converter(tp)) for field, tp in cls._field_types().items())
 
     @classmethod
+    @functools.cache
     def _wire_fields(cls) -> tuple[frozenset[str], tuple[str, ...]]:
         """(every field name, the fields without a default), built once per class."""
-        wire = Record._wire.get(cls)
-        if wire is None:
-            fields = dataclasses.fields(cls)
-            required = tuple(f.name for f in fields
-                             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
-            wire = Record._wire[cls] = (frozenset(f.name for f in fields), required)
-        return wire
+        fields = dataclasses.fields(cls)
+        required = tuple(f.name for f in fields
+                         if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
+        return frozenset(f.name for f in fields), required
 
     def __post_init__(self) -> None:
         for field, where, convert in self._field_plan():
@@ -320,7 +302,7 @@ class Record:
 _P = TypeVar("_P", bound="Payload")
 
 
-_NON_NUMBERS = (b"NaN", b"Infinity", b"-Infinity")
+_NON_NUMBERS = ("NaN", "Infinity")  # orjson points past the sign of -Infinity
 
 
 def parse_json(data: bytes | bytearray | memoryview | str) -> Any:
@@ -329,9 +311,9 @@ def parse_json(data: bytes | bytearray | memoryview | str) -> Any:
     try:
         return orjson.loads(data)
     except orjson.JSONDecodeError as exc:
-        raw = exc.doc.encode() if isinstance(exc.doc, str) else bytes(exc.doc or b"")
-        word = next((w for w in _NON_NUMBERS if raw.startswith(w, exc.pos)), None)
-        reason = f"{word.decode()} is not a number" if word else exc.msg
+        # orjson's doc is the text and pos a character index into it, whatever the input type
+        word = next((w for w in _NON_NUMBERS if exc.doc.startswith(w, exc.pos)), None)
+        reason = f"{word} is not a number" if word else exc.msg
         raise PayloadError(f"not JSON: {reason} (at character {exc.pos})") from None
     except TypeError as exc:
         raise PayloadError(f"not JSON: {exc}") from None

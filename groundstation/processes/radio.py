@@ -12,7 +12,6 @@ groundstation.radio.RadioManager; docs/runtime.md has the rules.
 
 from __future__ import annotations
 
-import queue
 from dataclasses import dataclass, field
 
 from drivers.mocap_frame import MocapFrame
@@ -21,7 +20,7 @@ from groundstation.bus.payloads import ClockTick, RadioCommand, Setpoint, TickAc
 from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
-from groundstation.processes.work_queue import drain, newest_only
+from groundstation.processes.work_queue import WorkQueue
 from groundstation.radio import Outbox, PositionFold, RadioManager, RadioManagerConfig
 
 
@@ -49,7 +48,8 @@ def run(options: RadioOptions) -> int:
     with ProcessRuntime("radio", options.bus, log_level=options.log_level) as rt:
         manager = RadioManager(mission, config, seed=options.seed)
         rt.on_exit(manager.close)
-        work: queue.SimpleQueue[tuple[str, str, object]] = queue.SimpleQueue()
+        # realtime: behind its inputs, the radio sends the newest pose and each drone's newest setpoint only
+        work: WorkQueue[tuple[str, str, object]] = WorkQueue(None if lockstep else _superseding)
 
         def enqueue(kind: str):
             return lambda key, payload: work.put((kind, key, payload))
@@ -75,21 +75,13 @@ def run(options: RadioOptions) -> int:
             "sequencer": lambda key, up: manager.on_sequencer(up),
             "sequencer_ack": lambda key, ack: manager.on_sequencer_ack(ack),
         }
-        stale = 0
         while not rt.stopping:
-            try:
-                batch = drain(work, work.get(timeout=0.05))
-            except queue.Empty:
-                batch = []
-            # realtime: behind its inputs, the radio sends the newest pose and each drone's newest setpoint only
-            kept = batch if lockstep else newest_only(batch, key=_superseding)
-            stale += len(batch) - len(kept)
-            for kind, key, payload in kept:
+            for kind, key, payload in work.take(timeout=0.05):
                 _publish(out, handlers[kind](key, payload))
             _publish(out, manager.poll(dropped_total(*subs)))
         dropped = {k: n for sub in subs for k, n in sub.dropped.items()}
         rt.log.info("%d malformed payloads dropped %s, %d refused by the radio manager; %d frames and setpoints "
-                    "left out behind newer ones", dropped_total(*subs), dropped, manager.bad, stale)
+                    "left out behind newer ones", dropped_total(*subs), dropped, manager.bad, work.left_out)
     return 0
 
 

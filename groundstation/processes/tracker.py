@@ -11,7 +11,6 @@ decimated with --state-hz), and in lockstep once per tick at the frame of t_k
 
 from __future__ import annotations
 
-import queue
 from dataclasses import dataclass
 
 from drivers.mocap_frame import MocapFrame
@@ -22,7 +21,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
 from groundstation.prediction import TrackerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
-from groundstation.processes.work_queue import drain, newest_only
+from groundstation.processes.work_queue import WorkQueue
 from groundstation.tracking import EstimatorConfig, RoomCatalog, Tracker, TrackerOutput, TrackingConfig
 
 
@@ -54,7 +53,8 @@ def run(options: TrackerOptions) -> int:
     lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
     tracker = Tracker(RoomCatalog.from_mission(mission), tracking_config(mission, lockstep, options.state_hz))
     with ProcessRuntime("tracker", options.bus, log_level=options.log_level) as rt:
-        work: queue.SimpleQueue[tuple[str, object]] = queue.SimpleQueue()
+        # realtime: behind the sim, only the newest of the queued frames is fused (docs/runtime.md)
+        work: WorkQueue[tuple[str, object]] = WorkQueue(None if lockstep else _frames)
         # direct: frames and ticks in the order the sim sent them (the frame of t_k before sim/clock k)
         frames = subscribe(rt.session, keys.MOCAP_FRAME, MocapFrame,  # type: ignore[arg-type]
                            lambda key, frame: work.put(("frame", frame)), direct=True)
@@ -64,21 +64,20 @@ def run(options: TrackerOptions) -> int:
         rt.announce()
         rt.log.info("tracking %d drones and %d mission obstacles (%s)", len(tracker.drones),
                     len(tracker.catalog.obstacles), "lockstep" if lockstep else "realtime")
-        stale = 0
         while not rt.stopping:
-            try:
-                batch = drain(work, work.get(timeout=0.1))
-            except queue.Empty:
-                continue
-            # realtime: behind the sim, only the newest of the queued frames is fused (docs/runtime.md)
-            kept = batch if lockstep else newest_only(batch, key=lambda item: item[0] if item[0] == "frame" else None)
-            stale += len(batch) - len(kept)
-            for kind, item in kept:
-                result = tracker.on_frame(item) if kind == "frame" else tracker.on_tick(item.t_s)  # type: ignore
-                _publish(out, result)
+            for kind, item in work.take(timeout=0.1):
+                if kind == "frame":
+                    _publish(out, tracker.on_frame(item))  # type: ignore[arg-type]
+                else:
+                    _publish(out, tracker.on_tick(item.t_s))  # type: ignore[attr-defined]
         rt.log.info("%d frames fused, %d left out behind newer ones; %d malformed payloads dropped %s", tracker.frames,
-                    stale, dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})
+                    work.left_out, dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})
     return 0
+
+
+def _frames(item: tuple[str, object]) -> str | None:
+    """A newer frame supersedes a queued one; a tick is never superseded."""
+    return "frame" if item[0] == "frame" else None
 
 
 def _publish(out: Publishers, result: TrackerOutput) -> None:

@@ -5,20 +5,50 @@ otherwise work through its queue in order, first in first out: every later setpo
 frames nobody needs any more, and the latency grows without bound (seconds, on a loaded 2-core
 machine). Taking everything queued at once and handling only the newest frame, and the newest setpoint
 of each drone, bounds it by one batch instead: what the drones receive is as fresh as the machine allows.
-Lockstep processes never skip: each tick's traffic counts there, and the sim waits for them anyway.
+Lockstep processes never skip (supersedes=None): each tick's traffic counts there, and the sim waits for them.
 
-    batch = drain(work, first=work.get(timeout=0.1))
-    for item in newest_only(batch, key=lambda item: item[0] if item[0] == "frame" else None):
+    work = WorkQueue(supersedes=None if lockstep else lambda item: item[0] if item[0] == "frame" else None)
+    subscribe(..., lambda key, frame: work.put(("frame", frame)))
+    for item in work.take(timeout=0.1):       # [] when nothing came
         ...
+    log.info("%d left out behind newer ones", work.left_out)
 """
 
 from __future__ import annotations
 
 import queue
 from collections.abc import Callable, Hashable, Sequence
-from typing import TypeVar
+from typing import Generic, TypeVar
 
 T = TypeVar("T")
+
+
+class WorkQueue(Generic[T]):
+    """Thread-safe put(item); take(timeout) -> the batch to handle; left_out counts the superseded items.
+
+    supersedes(item) -> a key (a later item of the same key makes this one stale) or None (never stale);
+    supersedes None: nothing is ever left out."""
+
+    def __init__(self, supersedes: Callable[[T], Hashable | None] | None = None) -> None:
+        self.supersedes = supersedes
+        self.left_out = 0
+        self._queue: queue.SimpleQueue[T] = queue.SimpleQueue()
+
+    def put(self, item: T) -> None:
+        self._queue.put(item)
+
+    def take(self, timeout: float) -> list[T]:
+        """Everything queued once the first item arrives (within timeout s, else []), in arrival order,
+        less what a later item supersedes."""
+        try:
+            batch = drain(self._queue, self._queue.get(timeout=timeout))
+        except queue.Empty:
+            return []
+        if self.supersedes is None:
+            return batch
+        kept = newest_only(batch, self.supersedes)
+        self.left_out += len(batch) - len(kept)
+        return kept
 
 
 def drain(work: queue.SimpleQueue[T], first: T) -> list[T]:
