@@ -63,6 +63,19 @@ def test_a_drone_without_poses_is_lost_after_0_25_s_of_mocap_time_and_predicted_
     assert not est.lost
 
 
+def test_filters_stepping_over_the_same_interval_share_one_model_and_keep_filterpys_numbers():
+    from filterpy.common import Q_discrete_white_noise
+
+    a, b = DroneEstimator("cf1", (0.0, 0.0, 1.0)), DroneEstimator("cf2", (1.0, 0.0, 1.0))
+    for est in (a, b):
+        est.step(0.0, (0.0, 0.0, 1.0))
+        est.step(2 / RATE, (0.01, 0.0, 1.0))  # a frame left out: the interval is two frames
+    assert a.kf.Q is b.kf.Q and a.kf.F is b.kf.F  # built once for both
+    dt = 2 / RATE
+    assert np.allclose(a.kf.Q, Q_discrete_white_noise(dim=2, dt=dt, var=3.0**2, block_size=3, order_by_dim=False))
+    assert np.allclose(a.kf.F[:3, 3:], np.eye(3) * dt) and not a.kf.Q.flags.writeable
+
+
 def test_estimator_settings_are_checked():
     with pytest.raises(InputError, match="tracker.loss_timeout_s: expected a positive number"):
         EstimatorConfig(loss_timeout_s=0)

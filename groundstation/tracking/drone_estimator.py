@@ -14,6 +14,7 @@ frame the estimator saw, so a drone that motion capture never sees is lost too.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -24,6 +25,18 @@ from filterpy.kalman import KalmanFilter
 from groundstation.errors import InputError
 
 _EPS_S = 1e-9  # frame times are k / rate: compare them with a tolerance below any frame interval
+
+
+@functools.lru_cache(maxsize=64)
+def _model(dt: float, variance: float) -> tuple[np.ndarray, np.ndarray]:
+    """(F, Q) of the constant-velocity model over dt s, built once per interval: a tracker's filters all step
+    over the same few intervals (one frame, or several where frames were left out), and building Q costs as
+    much as the filter's predict. Read-only: filterpy reads F and Q and never writes them."""
+    f = np.eye(6)
+    f[:3, 3:] = np.eye(3) * dt
+    q = Q_discrete_white_noise(dim=2, dt=dt, var=variance, block_size=3, order_by_dim=False)
+    f.flags.writeable = q.flags.writeable = False
+    return f, q
 
 
 @dataclass(frozen=True)
@@ -63,11 +76,8 @@ class DroneEstimator:
 
     def _set_model(self, dt: float) -> None:
         if self._model_dt is None or abs(dt - self._model_dt) > _EPS_S:
-            f = np.eye(6)
-            f[:3, 3:] = np.eye(3) * dt
-            self.kf.F = f
-            self.kf.Q = Q_discrete_white_noise(dim=2, dt=dt, var=self.config.acceleration_std**2, block_size=3,
-                                               order_by_dim=False)
+            # rounded to the ns: intervals of k / rate computed from different frames differ in the last bits
+            self.kf.F, self.kf.Q = _model(round(dt, 9), self.config.acceleration_std**2)
             self._model_dt = dt
 
     def step(self, t: float, z: np.ndarray | tuple[float, float, float] | None) -> None:
