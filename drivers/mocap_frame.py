@@ -61,6 +61,8 @@ class MocapFrame:
             if b.occluded:
                 bodies.append({"name": b.name, "p": None, "q": None, "occluded": True})
             else:
+                if not all(map(math.isfinite, (*b.position, *b.quaternion))):  # type: ignore[misc]
+                    raise ValueError(f"mocap frame {self.frame}: body {b.name!r} has a non-finite pose")
                 bodies.append(
                     {
                         "name": b.name,
@@ -70,7 +72,9 @@ class MocapFrame:
                     }
                 )
         doc = {"v": PAYLOAD_VERSION, "frame": self.frame, "t": round(self.timestamp, 9), "bodies": bodies}
-        return orjson.dumps(doc)  # a NaN would go out as null, which decode (every reader) refuses as malformed
+        if not math.isfinite(self.timestamp):
+            raise ValueError(f"mocap frame {self.frame}: non-finite timestamp {self.timestamp}")
+        return orjson.dumps(doc)  # checked above: orjson would write NaN as null instead of refusing it
 
     @classmethod
     def decode(cls, payload: bytes | str) -> MocapFrame:

@@ -111,6 +111,13 @@ def test_payload_round_trips():
     assert MocapFrame.decode(payload) == frame
 
 
+@pytest.mark.parametrize(("position", "timestamp"), [((1.0, math.nan, 0.5), 0.35), ((1.0, 2.0, 0.5), math.inf)])
+def test_a_frame_with_a_non_finite_number_is_refused_when_encoded(position, timestamp):
+    frame = MocapFrame(42, timestamp, (RigidBody("cf1", position, (0.0, 0.0, 0.0, 1.0)),))
+    with pytest.raises(ValueError, match="mocap frame 42: .*non-finite"):
+        frame.encode()
+
+
 @pytest.mark.parametrize(
     ("payload", "field", "words"),
     [

@@ -72,20 +72,14 @@ class DroneEstimator:
         self.time: float | None = None  # time of the estimate, s
         self.last_fix_time: float | None = None
         self.fixes = 0
-        self._model_dt: float | None = None
-
-    def _set_model(self, dt: float) -> None:
-        if self._model_dt is None or abs(dt - self._model_dt) > _EPS_S:
-            # rounded to the ns: intervals of k / rate computed from different frames differ in the last bits
-            self.kf.F, self.kf.Q = _model(round(dt, 9), self.config.acceleration_std**2)
-            self._model_dt = dt
 
     def step(self, t: float, z: np.ndarray | tuple[float, float, float] | None) -> None:
         """Predict the estimate to time t (s) and fuse position z [3] (m) if given. Older t: ignored."""
         if self.time is None:
             self.time = self.last_fix_time = t  # the loss timeout counts from the first frame seen
         elif t > self.time + _EPS_S:
-            self._set_model(t - self.time)
+            # rounded to the ns: intervals of k / rate computed from different frames differ in the last bits
+            self.kf.F, self.kf.Q = _model(round(t - self.time, 9), self.config.acceleration_std**2)
             self.kf.predict()
             self.time = t
         elif t < self.time - _EPS_S:
