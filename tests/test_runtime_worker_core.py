@@ -109,6 +109,22 @@ def test_obstacles_are_the_groups_tracks_and_members_that_left_the_swarm_near_th
     assert (-1.5, -1.8) not in neighbours and (-0.9, -1.8) not in neighbours
 
 
+def test_states_and_tracks_are_aged_on_their_own_clock_when_the_planner_runs_on_unix_time():
+    # wall-clock mode: the sim stamps states and tracks from its start (t = 20 s here); the sequencer and the
+    # workers plan on Unix time. The obstacles must be predicted over their age on the sim's clock (50 ms),
+    # not over the difference of the two clocks (which put them tens of thousands of km away).
+    unix_now = 1.8e9
+    states = {name: dataclasses.replace(s, stamp_s=20.0) for name, s in _states().items()}
+    states["cf2"] = _state("cf2", [-1.5, -1.8, 0.9], v=(1.0, 0.0, 0.0), t=20.0)  # left the swarm: an obstacle
+    track = ObstacleTrack(id="cf7", position=[0.5, 0.5], velocity=[-1.0, 0.0], covariance=np.eye(4) * 1e-3, radius=0.2)
+    tracks = {"red": ObstacleTracks(stamp_s=20.0, frame_id=7, tracks=(track,))}
+    view = _view(states, tracks=tracks, swarm=set(states) - {"cf2"})
+    problem = planning_problem(["cf1"], view, INFO, unix_now, PREDICTOR, sensed_s=20.05)
+    obstacles = _valid_means(problem.context.obstacles, 0)
+    assert obstacles[0][0] == pytest.approx([0.5 - 0.05, 0.5], abs=1e-4)  # the track, 50 ms on
+    assert obstacles[1][0] == pytest.approx([-1.5 + 0.05, -1.8], abs=1e-4)  # the drone that left, 50 ms on
+
+
 def test_height_ramps_at_the_climb_speed():
     assert next_height(1.0, 0.05, 0.1) == pytest.approx((0.96, -0.4))
     assert next_height(0.07, 0.05, 0.1) == pytest.approx((0.05, -0.2))

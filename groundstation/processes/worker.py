@@ -42,6 +42,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission, load_mission_text
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
+from groundstation.runtime.clock_estimate import ClockEstimate
 from groundstation.runtime.formation import LOW_HOVER_M, hold_update
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height, payloads,
                                                planning_problem)
@@ -119,6 +120,7 @@ class Worker:
         self.tracks: dict[str, ObstacleTracks] = {}  # group -> obstacles/<group>/tracks
         self.pattern: PatternUpdate | None = None
         self.ticks: queue.SimpleQueue[ClockTick] = queue.SimpleQueue()
+        self.sensed = ClockEstimate()  # now on the clock of the states and tracks (heard when decoded)
         self.state_arrived = threading.Condition(self.lock)
         self.tokens: dict[str, zenoh.LivelinessToken] = {}
         self.publishers: dict[str, zenoh.Publisher] = {}
@@ -182,9 +184,11 @@ class Worker:
         snapshot = self.newest_states.latest().get(keys.STATES)
         if snapshot is not None:
             self.states.update((state.drone, state) for state in snapshot.states)
+            self.sensed.heard(snapshot.stamp_s)
         groups = {self.info.group_of[d] for d in self.hosted}
         for key, tracks in self.newest_tracks.latest(lambda k: keys.group_of_obstacle_tracks(k) in groups).items():
             self.tracks[keys.group_of_obstacle_tracks(key)] = tracks
+            self.sensed.heard(tracks.stamp_s)
         hosted = set(self.hosted)
         for _, newest in self.plan_subs.values():
             self.plans.update((plan.drone, plan) for plan in
@@ -312,10 +316,12 @@ class Worker:
                 return
             now_s = max([tick.t_s if tick is not None else time.time()]
                         + ([self.states[d].stamp_s for d in drones] if tick is not None else []))
+            # realtime: states and tracks are stamped on the sim's (motion capture's) clock, not on Unix time
+            sensed_s = None if tick is not None else self.sensed.now()
             view = BusView(states=dict(self.states), plans=dict(self.plans), tracks=dict(self.tracks),
                            swarm=frozenset(keys.drone_of_alive(k) for k in self.swarm.alive) | set(drones),
                            pattern=self.pattern, landing=dict(self.landing))
-        problem = planning_problem(drones, view, self.info, now_s, self.predictor)
+        problem = planning_problem(drones, view, self.info, now_s, self.predictor, sensed_s=sensed_s)
         plan = self.planner.plan(problem)
         self.cycle_times.append(time.perf_counter())
         times = self.cycle_times

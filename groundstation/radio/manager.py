@@ -70,6 +70,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, RadioLink
 from groundstation.radio.flight_gate import FlightGate
 from groundstation.radio.latency import LatencySamples
+from groundstation.runtime.clock_estimate import ClockEstimate
 
 log = logging.getLogger("gs.radio")
 
@@ -234,22 +235,17 @@ class RadioClock:
         self._wall = wall
         self._tick_times: dict[int, float] = {}
         self._latest_tick_t: float | None = None
-        self._ref: tuple[float, float] | None = None  # (mission time, wall time) of the latest reference
-        self._last = 0.0
+        self._estimate = ClockEstimate(wall)
 
     def on_tick(self, tick: ClockTick) -> None:
         self.tick_dt_s = tick.dt_s
         self._tick_times[tick.tick] = tick.t_s
         self._tick_times.pop(tick.tick - 100, None)
         self._latest_tick_t = tick.t_s if self._latest_tick_t is None else max(self._latest_tick_t, tick.t_s)
-        self._reference(tick.t_s)
+        self._estimate.heard(tick.t_s)
 
     def on_frame(self, t: float) -> None:
-        self._reference(t)
-
-    def _reference(self, t: float) -> None:
-        if self._ref is None or t >= self._ref[0]:
-            self._ref = (t, self._wall())  # the newest sim time heard of, when it was heard
+        self._estimate.heard(t)
 
     def wall(self) -> float:
         """Wall-clock seconds (monotonic): only for safety timeouts, never for mission time."""
@@ -262,12 +258,7 @@ class RadioClock:
     def now(self) -> float:
         if self.lockstep:
             return self._latest_tick_t or 0.0
-        if self._ref is None:
-            return 0.0  # nothing heard from the sim yet: deliver at its next step
-        t, wall = self._ref
-        # never backwards: when the sim fell behind wall time, the clock waits for it to catch up
-        self._last = max(self._last, t + (self._wall() - wall))
-        return self._last
+        return self._estimate.now()  # 0 before the sim was heard: delivered at its next step
 
 
 class RadioManager:

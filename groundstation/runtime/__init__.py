@@ -5,4 +5,5 @@
 - `dispatch`: which worker plans which drone; what to do when a worker dies.
 - `worker_core`: bus state -> planner inputs -> Plan and Setpoint payloads.
 - `summary`: the run summary JSON (docs/cli.md).
+- `clock_estimate`: now on the clock that stamps frames, states and tracks (wall-clock mode).
 """

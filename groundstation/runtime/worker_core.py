@@ -203,15 +203,21 @@ def _pad(rows: Sequence[Sequence[tuple[Tensor, Tensor, float]]], horizon: int, d
     return Entities(mean=mean, valid=valid, radius=radius, cov=cov)
 
 
-def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor
-                     ) -> PlanningProblem:
-    """The batched GRF-MPPI call for the hosted `drones` (each must have a state and its group a pattern)."""
+def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor,
+                     *, sensed_s: float | None = None) -> PlanningProblem:
+    """The batched GRF-MPPI call for the hosted `drones` (each must have a state and its group a pattern).
+
+    now_s: now on the clock of the patterns and the shared plans (the sequencer's and the workers'); sensed_s:
+    now on the clock that stamped the states and tracks (the sim's or the motion-capture system's), None when
+    the two are one clock (lockstep). States and tracks are predicted over their age on their own clock.
+    """
     cfg, device, dtype = predictor.cfg, predictor.device, predictor.dtype
+    sensed_s = now_s if sensed_s is None else sensed_s
     regions, shifts, occupants, own, frames = [], [], [], [], []
     neighbour_rows: list[list[tuple[Tensor, Tensor, float]]] = []
     obstacle_rows: list[list[tuple[Tensor, Tensor, float]]] = []
-    tracked = {g: _track_entities(view.tracks.get(g), now_s, predictor) for g in {info.group_of[d] for d in drones}}
-    mocap = _mocap_predictions(view.states, now_s, predictor)  # every drone, from its motion-capture state
+    tracked = {g: _track_entities(view.tracks.get(g), sensed_s, predictor) for g in {info.group_of[d] for d in drones}}
+    mocap = _mocap_predictions(view.states, sensed_s, predictor)  # every drone, from its motion-capture state
     shared_plans = [d for d in view.swarm if d in view.plans and _usable(view.plans.get(d), now_s, cfg)]
     rolled = dict(zip(shared_plans, zip(*predictor.shared([view.plans[d] for d in shared_plans], now_s)))) \
         if shared_plans else {}
