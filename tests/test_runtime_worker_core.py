@@ -12,8 +12,8 @@ from groundstation.bus.payloads import DroneState, ObstacleTrack, ObstacleTracks
 from groundstation.mission import load_mission
 from groundstation.planner import PlannerConfig
 from groundstation.runtime.formation import pattern_update
-from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height, payloads,
-                                               planning_problem)
+from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
+                                               planning_problem, setpoints, shared_plans)
 
 CROSSING = load_mission("mission_files/crossing.yaml")  # red cf1-cf6, blue cf7-cf12
 INFO = SwarmInfo.of(CROSSING)
@@ -138,9 +138,10 @@ def test_payloads_share_the_plan_and_set_the_half_step_reference():
     problem = planning_problem(["cf1", "cf4"], view, INFO, 3.0, PREDICTOR)
     planner = HostedPlanner(CFG, "cpu")
     plan = planner.plan(problem)
-    out = payloads(problem, plan, INFO, PREDICTOR, cycle=4, tick=30, now_s=3.0, planner_hz=9.5,
-                   heights={"cf1": (0.96, -0.4), "cf4": (1.0, 0.0)})
-    (shared, setpoint), _ = out
+    heights = {"cf1": (0.96, -0.4), "cf4": (1.0, 0.0)}
+    shared, _ = shared_plans(problem, plan, INFO, PREDICTOR, cycle=4, tick=30, now_s=3.0, planner_hz=9.5,
+                             heights=heights)
+    setpoint, _ = setpoints(problem, plan, PREDICTOR, cycle=4, tick=30, now_s=3.0, heights=heights)
     assert shared.drone == "cf1" and shared.group == "red" and shared.tick == 30 and shared.stamp_s == 3.0
     assert shared.trajectory.shape == (CFG.horizon + 1, 3) and np.all(shared.trajectory[:, 2] == 0.96)
     traces = np.trace(shared.covariance[:, :2, :2], axis1=1, axis2=2)

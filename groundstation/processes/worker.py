@@ -33,7 +33,7 @@ import zenoh
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, DroneStates,
-                                        GroupPattern, MissionFile, ObstacleTracks, PatternUpdate, Plan,
+                                        GroupPattern, MissionFile, ObstacleTracks, PatternUpdate, Plan, Setpoint,
                                         WorkerAnnouncement)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
@@ -44,8 +44,8 @@ from groundstation.planner import PlannerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.runtime.clock_estimate import ClockEstimate
 from groundstation.runtime.formation import LOW_HOVER_M, hold_update
-from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height, payloads,
-                                               planning_problem)
+from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
+                                               planning_problem, setpoints, shared_plans)
 
 RATE_WINDOW = 20  # planning cycles over which planner_hz is measured
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for its states before planning with what is there
@@ -304,7 +304,7 @@ class Worker:
 
     # -- planning ---------------------------------------------------------------------------------
     def plan_cycle(self, tick: ClockTick | None) -> None:
-        """Plan every active drone once and publish plan, then setpoint, for each."""
+        """Plan every active drone once and publish its plan and its setpoint (the order: _plan_and_publish)."""
         with self.control:
             self._sync_tokens()
             self._plan_and_publish(tick)
@@ -326,15 +326,29 @@ class Worker:
         self.cycle_times.append(time.perf_counter())
         times = self.cycle_times
         hz = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
-        out = payloads(problem, plan, self.info, self.predictor, cycle=self.cycle,
-                       tick=None if tick is None else tick.tick, now_s=now_s, planner_hz=hz,
-                       heights=self._heights(drones, view))
+        tick_index = None if tick is None else tick.tick
+        heights = self._heights(drones, view)
+        commands = setpoints(problem, plan, self.predictor, cycle=self.cycle, tick=tick_index, now_s=now_s,
+                             heights=heights)
+        commanded = [(keys.setpoint(sp.drone), sp) for sp in commands]
+        if not self.lockstep:  # the setpoints are the latency path (mocap frame -> drone): out before the plans
+            self._put(commanded)
+        shared = shared_plans(problem, plan, self.info, self.predictor, cycle=self.cycle, tick=tick_index, now_s=now_s,
+                              planner_hz=hz, heights=heights)
         self.cycle += 1
         with self.lock:
-            self.plans.update((shared.drone, shared) for shared, _ in out)
-        for shared, setpoint in out:
-            self._publisher(keys.plan(shared.group, shared.drone)).put(shared.encode())
-            self._publisher(keys.setpoint(setpoint.drone)).put(setpoint.encode())
+            self.plans.update((p.drone, p) for p in shared)
+        plans = [(keys.plan(p.group, p.drone), p) for p in shared]
+        if self.lockstep:
+            # each plan just before its setpoint, as always: the setpoints complete the tick, the plans are then
+            # already on their way to the neighbours, which read them at the next tick
+            self._put([message for pair in zip(plans, commanded) for message in pair])
+        else:
+            self._put(plans)
+
+    def _put(self, messages: list[tuple[str, Plan | Setpoint]]) -> None:
+        for key, payload in messages:
+            self._publisher(key).put(payload.encode())
 
     def _heights(self, drones: list[str], view: BusView) -> dict[str, tuple[float, float]]:
         """Each drone's setpoint (z, vz): from where it is when it starts streaming, towards its group's height."""

@@ -96,12 +96,14 @@ class PlanningProblem:
     frames: tuple[tuple[int, float], ...]  # (mocap frame id, its stamp s) each drone's state came from
 
 
-def _planar_state(state: DroneState) -> tuple[np.ndarray, np.ndarray]:
-    """([x, y, vx, vy], its covariance [4, 4]) from a DroneState (covariance of x, y, z, vx, vy, vz)."""
-    index = [0, 1, 3, 4]
-    x = np.concatenate((state.position[:2], state.velocity[:2]))
-    cov = np.asarray(state.covariance)[np.ix_(index, index)] + np.eye(4) * STATE_COVARIANCE_FLOOR
-    return x, cov
+_PLANAR = [0, 1, 3, 4]  # x, y, vx, vy of a DroneState's (x, y, z, vx, vy, vz)
+
+
+def _planar_states(states: Sequence[DroneState]) -> tuple[np.ndarray, np.ndarray]:
+    """([x, y, vx, vy] [Q, 4], their covariances [Q, 4, 4]) of DroneStates (covariance of x, y, z, vx, vy, vz)."""
+    x = np.array([(*s.position[:2], *s.velocity[:2]) for s in states], dtype=float).reshape(len(states), 4)
+    cov = np.array([s.covariance for s in states], dtype=float).reshape(len(states), 6, 6)
+    return x, cov[:, _PLANAR][:, :, _PLANAR] + np.eye(4) * STATE_COVARIANCE_FLOOR
 
 
 class Predictor:
@@ -113,6 +115,7 @@ class Predictor:
         self.tracker_config = TrackerConfig(dt=cfg.dt)
         self.neighbour_config = neighbour_config or NeighbourPredictionConfig()
         self._own_cov: Tensor | None = None
+        self._horizon: tuple[Tensor, Tensor] | None = None
 
     @classmethod
     def for_mission(cls, cfg: PlannerConfig, mission: Mission, device: torch.device) -> Predictor:
@@ -136,15 +139,25 @@ class Predictor:
             f[:, 0, 2] = f[:, 1, 3] = age
             q = cv_process_noise(age, self.tracker_config.acceleration_std, **dd)
             mean, p = (f @ mean.unsqueeze(-1)).squeeze(-1), f @ p @ f.mT + q
-        f = cv_transition(self.cfg.dt, **dd)
-        q = cv_process_noise(self.cfg.dt, self.tracker_config.acceleration_std, **dd)
-        means, covs = [mean], [p]
-        for _ in range(self.cfg.horizon):
-            mean, p = mean @ f.T, f @ p @ f.T + q
-            means.append(mean)
-            covs.append(p)
-        return (torch.stack(means, dim=-2)[..., :2].to(self.dtype),
-                torch.stack(covs, dim=-3)[..., :2, :2].to(self.dtype))
+        f_k, q_k = self._horizon_model()
+        means = torch.einsum("kij,qj->qki", f_k, mean)
+        covs = f_k @ p.unsqueeze(1) @ f_k.mT + q_k
+        return means[..., :2].to(self.dtype), covs[..., :2, :2].to(self.dtype)
+
+    def _horizon_model(self) -> tuple[Tensor, Tensor]:
+        """(F^k, Q_k) for k = 0..H: the constant-velocity recursion x_k = F x_k-1, P_k = F P_k-1 F^T + Q
+        unrolled, P_k = F^k P_0 F^kT + Q_k, with Q_k = F Q_k-1 F^T + Q the part that does not depend on the
+        entity. Computed once; [H+1, 4, 4] each."""
+        if self._horizon is None:
+            dd = dict(device=self.device, dtype=torch.float64)
+            f = cv_transition(self.cfg.dt, **dd)
+            q = cv_process_noise(self.cfg.dt, self.tracker_config.acceleration_std, **dd)
+            powers, noises = [torch.eye(4, **dd)], [torch.zeros(4, 4, **dd)]
+            for _ in range(self.cfg.horizon):
+                powers.append(f @ powers[-1])
+                noises.append(f @ noises[-1] @ f.T + q)
+            self._horizon = (torch.stack(powers), torch.stack(noises))
+        return self._horizon
 
     def shared(self, plans: Sequence[Plan], now_s: float) -> tuple[Tensor, Tensor]:
         """Neighbours' shared plans rolled forward to now (eq:ukf_neighbor): one UKF step per cycle of age.
@@ -203,6 +216,35 @@ def _pad(rows: Sequence[Sequence[tuple[Tensor, Tensor, float]]], horizon: int, d
     return Entities(mean=mean, valid=valid, radius=radius, cov=cov)
 
 
+@dataclass(frozen=True)
+class _GroupView:
+    """One group as its hosted drones see it this cycle: members (in the swarm or hosted here, with a state),
+    their positions [M, 2] and distances [M, M], and the drones of the group that left the swarm."""
+
+    name: str
+    members: tuple[str, ...]
+    positions: np.ndarray
+    distances: np.ndarray
+    left: tuple[str, ...]
+
+    @classmethod
+    def of(cls, group: str, view: BusView, info: SwarmInfo, hosted: Sequence[str],
+           mocap: Mapping[str, tuple[Tensor, Tensor]]) -> _GroupView:
+        members = tuple(d for d in info.group_of if info.group_of[d] == group and d in view.states
+                        and (d in view.swarm or d in hosted))
+        positions = np.array([view.states[d].position[:2] for d in members], dtype=float).reshape(len(members), 2)
+        distances = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
+        left = tuple(d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap)
+        return cls(group, members, positions, distances, left)
+
+    def nearest(self, drone: str, radius: float, most: int) -> list[str]:
+        """At most `most` other members within `radius` of `drone` (a member), nearest first."""
+        i = self.members.index(drone)
+        row = self.distances[i]
+        order = np.argsort(row, kind="stable")
+        return [self.members[j] for j in order if j != i and row[j] <= radius][:most]
+
+
 def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor,
                      *, sensed_s: float | None = None) -> PlanningProblem:
     """The batched GRF-MPPI call for the hosted `drones` (each must have a state and its group a pattern).
@@ -221,24 +263,22 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     shared_plans = [d for d in view.swarm if d in view.plans and _usable(view.plans.get(d), now_s, cfg)]
     rolled = dict(zip(shared_plans, zip(*predictor.shared([view.plans[d] for d in shared_plans], now_s)))) \
         if shared_plans else {}
-    placed: dict[int, Pattern] = {}  # one region per target: drones forming the same pattern share it (pattern_batch)
+    placed: dict[int, tuple[Pattern, Tensor]] = {}  # one region per target: drones forming it share it (pattern_batch)
+    groups = {g: _GroupView.of(g, view, info, drones, mocap) for g in {info.group_of[d] for d in drones}}
     for drone in drones:
         state = view.states[drone]
-        group = info.group_of[drone]
-        target = view.target(drone, group)
+        group = groups[info.group_of[drone]]
+        target = view.target(drone, group.name)
         if id(target) not in placed:
-            placed[id(target)] = region_at(target, now_s)
-        regions.append(placed[id(target)])
-        shifts.append(_centre_shift(target, now_s, cfg))
-        x, _ = _planar_state(state)
-        own.append(x)
+            placed[id(target)] = (region_at(target, now_s), _centre_shift(target, now_s, cfg))
+        region, shift = placed[id(target)]
+        regions.append(region)
+        shifts.append(shift)
+        own.append(np.concatenate((state.position[:2], state.velocity[:2])))
         frames.append((state.frame_id, state.stamp_s))
-        members = [d for d in info.group_of if info.group_of[d] == group and d in view.states
-                   and (d in view.swarm or d in drones)]
-        occupants.append(np.stack([view.states[d].position[:2] for d in members]))
-        near = sorted((float(np.linalg.norm(view.states[d].position[:2] - x[:2])), d) for d in members if d != drone)
-        neighbours = [d for dist, d in near if dist <= cfg.sensing_radius][:cfg.max_neighbours]
-        sharing = info.share_plans.get(group, True)
+        occupants.append(group.positions)
+        neighbours = group.nearest(drone, cfg.sensing_radius, cfg.max_neighbours)
+        sharing = info.share_plans.get(group.name, True)
         predicted = [rolled[d] if sharing and d in rolled else mocap.get(d) for d in neighbours]
         neighbour_rows.append([(p[0], p[1], info.radius.get(d, cfg.agent_radius))
                                for d, p in zip(neighbours, predicted) if p is not None])
@@ -247,10 +287,10 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         z = float(state.position[2])
         goal_z = info.flight_height if target.height is None else target.height
         low, high = min(z, goal_z), max(z, goal_z)  # the heights it will pass through
-        left = [d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap
-                and low - _reach(info, cfg, d, drone) < view.states[d].position[2] < high + _reach(info, cfg, d, drone)]
-        obstacle_rows.append(tracked[group] + [(mocap[d][0], mocap[d][1], info.radius.get(d, cfg.agent_radius))
-                                               for d in left])
+        left = [d for d in group.left
+                if low - _reach(info, cfg, d, drone) < view.states[d].position[2] < high + _reach(info, cfg, d, drone)]
+        obstacle_rows.append(tracked[group.name] + [(mocap[d][0], mocap[d][1], info.radius.get(d, cfg.agent_radius))
+                                                    for d in left])
     m = max(len(o) for o in occupants)
     occ = torch.full((len(drones), m, 2), PADDING_POSITION, device=device, dtype=dtype)
     occ_valid = torch.zeros(len(drones), m, dtype=torch.bool, device=device)
@@ -296,9 +336,8 @@ def _mocap_predictions(states: Mapping[str, DroneState], now_s: float, predictor
     names = [d for d, s in states.items() if not s.lost]
     if not names:
         return {}
-    planar = [_planar_state(states[d]) for d in names]
     elapsed = np.array([max(0.0, now_s - states[d].stamp_s) for d in names])
-    mean, cov = predictor.tracked(np.stack([p[0] for p in planar]), np.stack([p[1] for p in planar]), elapsed)
+    mean, cov = predictor.tracked(*_planar_states([states[d] for d in names]), elapsed)
     return {d: (mean[i], cov[i]) for i, d in enumerate(names)}
 
 
@@ -334,36 +373,51 @@ def next_height(current: float, target: float, dt_s: float, speed: float = CLIMB
     return current + step, step / dt_s
 
 
-def payloads(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predictor: Predictor, *, cycle: int,
-             tick: int | None, now_s: float, planner_hz: float,
-             heights: Mapping[str, tuple[float, float]]) -> list[tuple[Plan, Setpoint]]:
-    """(Plan, Setpoint) for each planned drone; heights: drone -> (z m, vz m/s) of its setpoint (next_height).
-
-    The plan shares the optimal trajectory [H+1, 3] (at the setpoint's height) with a covariance growing along
-    the horizon. The setpoint is the plan half a step ahead (position and velocity midway between
-    steps 0 and 1, the acceleration of that step): the drone holds one setpoint for a whole cycle,
-    and the half-step reference makes its mean tracking error over the cycle zero, so it flies the plan.
-    """
-    cfg = predictor.cfg
+def _planned(plan: PlannerPlan, predictor: Predictor) -> tuple[np.ndarray, np.ndarray]:
+    """Positions and velocities [B, H+1, 2] of the optimal sequences (step 0 = now), float64."""
     states = plan.states[:, 0].to(torch.float64)  # [B, H+1, nx]
-    cov = predictor.own_covariance(len(problem.drones)).cpu().numpy()
-    positions = cfg.dynamics.position(states).cpu().numpy()
-    velocities = cfg.dynamics.velocity(states).cpu().numpy()
+    dynamics = predictor.cfg.dynamics
+    return dynamics.position(states).cpu().numpy(), dynamics.velocity(states).cpu().numpy()
+
+
+def setpoints(problem: PlanningProblem, plan: PlannerPlan, predictor: Predictor, *, cycle: int, tick: int | None,
+              now_s: float, heights: Mapping[str, tuple[float, float]]) -> list[Setpoint]:
+    """The Setpoint of each planned drone; heights: drone -> (z m, vz m/s) of its setpoint (next_height).
+
+    The setpoint is the plan half a step ahead (position and velocity midway between steps 0 and 1, the
+    acceleration of that step): the drone holds one setpoint for a whole cycle, and the half-step reference
+    makes its mean tracking error over the cycle zero, so it flies the plan.
+    """
+    positions, velocities = _planned(plan, predictor)
+    half_p = (positions[:, 0] + positions[:, 1]) / 2
+    half_v = (velocities[:, 0] + velocities[:, 1]) / 2
+    accel = (velocities[:, 1] - velocities[:, 0]) / predictor.cfg.dt
     out = []
     for b, drone in enumerate(problem.drones):
         z, vz = heights[drone]
+        frame_id, frame_stamp = problem.frames[b]
+        out.append(Setpoint(drone=drone, cycle=cycle, tick=tick, stamp_s=now_s, frame_id=frame_id,
+                            frame_stamp_s=frame_stamp, position=[half_p[b, 0], half_p[b, 1], z],
+                            velocity=[half_v[b, 0], half_v[b, 1], vz], acceleration=[accel[b, 0], accel[b, 1], 0.0],
+                            yaw=0.0))
+    return out
+
+
+def shared_plans(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predictor: Predictor, *, cycle: int,
+                 tick: int | None, now_s: float, planner_hz: float,
+                 heights: Mapping[str, tuple[float, float]]) -> list[Plan]:
+    """The Plan each planned drone shares: the optimal trajectory [H+1, 3] (at its setpoint's height, heights as
+    for `setpoints`) with a covariance growing along the horizon."""
+    cfg = predictor.cfg
+    positions, _ = _planned(plan, predictor)
+    cov = predictor.own_covariance(len(problem.drones)).cpu().numpy()
+    out = []
+    for b, drone in enumerate(problem.drones):
+        z, _ = heights[drone]
         traj3 = np.concatenate((positions[b], np.full((positions.shape[1], 1), z)), axis=1)
         cov3 = np.zeros((cov.shape[1], 3, 3))
         cov3[:, :2, :2] = cov[b]
         cov3[:, 2, 2] = predictor.neighbour_config.position_std ** 2
-        frame_id, frame_stamp = problem.frames[b]
-        shared = Plan(drone=drone, group=info.group_of[drone], cycle=cycle, tick=tick, stamp_s=now_s, dt_s=cfg.dt,
-                      trajectory=traj3, covariance=cov3, planner_hz=planner_hz)
-        half_p = (positions[b, 0] + positions[b, 1]) / 2
-        half_v = (velocities[b, 0] + velocities[b, 1]) / 2
-        accel = (velocities[b, 1] - velocities[b, 0]) / cfg.dt
-        setpoint = Setpoint(drone=drone, cycle=cycle, tick=tick, stamp_s=now_s, frame_id=frame_id,
-                            frame_stamp_s=frame_stamp, position=[half_p[0], half_p[1], z],
-                            velocity=[half_v[0], half_v[1], vz], acceleration=[accel[0], accel[1], 0.0], yaw=0.0)
-        out.append((shared, setpoint))
+        out.append(Plan(drone=drone, group=info.group_of[drone], cycle=cycle, tick=tick, stamp_s=now_s, dt_s=cfg.dt,
+                        trajectory=traj3, covariance=cov3, planner_hz=planner_hz))
     return out
