@@ -61,15 +61,16 @@ def run(options: TrackerOptions) -> int:
         ticks = subscribe(rt.session, keys.SIM_CLOCK, ClockTick, lambda key, tick: work.put(("tick", tick)),
                           direct=True) if lockstep else None
         out = Publishers(rt.session, lockstep=lockstep)
+        quiet: set[str] | None = None if lockstep else set()  # realtime: group keys whose last tracks were empty
         rt.announce()
         rt.log.info("tracking %d drones and %d mission obstacles (%s)", len(tracker.drones),
                     len(tracker.catalog.obstacles), "lockstep" if lockstep else "realtime")
         while not rt.stopping:
             for kind, item in work.take(timeout=0.1):
                 if kind == "frame":
-                    _publish(out, tracker.on_frame(item))  # type: ignore[arg-type]
+                    _publish(out, tracker.on_frame(item), quiet)  # type: ignore[arg-type]
                 else:
-                    _publish(out, tracker.on_tick(item.t_s))  # type: ignore[attr-defined]
+                    _publish(out, tracker.on_tick(item.t_s), quiet)  # type: ignore[attr-defined]
         rt.log.info("%d frames fused, %d left out behind newer ones; %d malformed payloads dropped %s", tracker.frames,
                     work.left_out, dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})
     return 0
@@ -80,7 +81,10 @@ def _frames(item: tuple[str, object]) -> str | None:
     return "frame" if item[0] == "frame" else None
 
 
-def _publish(out: Publishers, result: TrackerOutput) -> None:
+def _publish(out: Publishers, result: TrackerOutput, quiet: set[str] | None) -> None:
+    """quiet (realtime): the group keys whose last tracks were empty; an empty list goes out once, not again with
+    every frame (a worker without tracks of its group plans with none, and 120 empty messages a second cost the
+    tracker and every worker a wake-up each). Lockstep (None): every time, the workers wait for the tick's."""
     for event in result.events:
         out.publish(keys.EVENTS, event)
     if result.snapshot is not None:
@@ -88,4 +92,11 @@ def _publish(out: Publishers, result: TrackerOutput) -> None:
     for state in result.states:
         out.publish_if_heard(keys.state(state.drone), state)
     for key, tracks in result.tracks.items():
+        if key == keys.OBSTACLE_TRACKS:  # every group's obstacles: for the dashboard and outside tools only
+            out.publish_if_heard(key, tracks)
+            continue
+        if quiet is not None:
+            if not tracks.tracks and key in quiet:
+                continue
+            (quiet.discard if tracks.tracks else quiet.add)(key)
         out.publish(key, tracks)
