@@ -26,7 +26,12 @@ def test_a_worker_that_joins_later_is_dispatched_drones(tmp_path):
             rc, output, summary = run.finish()
         finally:
             joiner.send_signal(signal.SIGTERM)
-            joined_output = joiner.communicate(timeout=60)[0].decode(errors="replace")
+            try:
+                joined_output = joiner.communicate(timeout=60)[0].decode(errors="replace")
+            except subprocess.TimeoutExpired:
+                joiner.kill()  # fail, but leave no worker behind to loop on a dead endpoint
+                joiner.communicate()
+                raise
     assert [d.worker for d in flying.drones] == ["w1"] * 3 + ["joiner"] * 3
     assert rc == 0, output + run.logs()
     assert summary["completed"] and all(p["converged"] for p in summary["phases"])
