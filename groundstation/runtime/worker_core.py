@@ -99,11 +99,15 @@ class PlanningProblem:
 _PLANAR = [0, 1, 3, 4]  # x, y, vx, vy of a DroneState's (x, y, z, vx, vy, vz)
 
 
+def _planar_means(states: Sequence[DroneState]) -> np.ndarray:
+    """[x, y, vx, vy] of DroneStates, [Q, 4]."""
+    return np.array([(*s.position[:2], *s.velocity[:2]) for s in states], dtype=float).reshape(len(states), 4)
+
+
 def _planar_states(states: Sequence[DroneState]) -> tuple[np.ndarray, np.ndarray]:
     """([x, y, vx, vy] [Q, 4], their covariances [Q, 4, 4]) of DroneStates (covariance of x, y, z, vx, vy, vz)."""
-    x = np.array([(*s.position[:2], *s.velocity[:2]) for s in states], dtype=float).reshape(len(states), 4)
     cov = np.array([s.covariance for s in states], dtype=float).reshape(len(states), 6, 6)
-    return x, cov[:, _PLANAR][:, :, _PLANAR] + np.eye(4) * STATE_COVARIANCE_FLOOR
+    return _planar_means(states), cov[:, _PLANAR][:, :, _PLANAR] + np.eye(4) * STATE_COVARIANCE_FLOOR
 
 
 class Predictor:
@@ -255,16 +259,17 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     """
     cfg, device, dtype = predictor.cfg, predictor.device, predictor.dtype
     sensed_s = now_s if sensed_s is None else sensed_s
-    regions, shifts, occupants, own, frames = [], [], [], [], []
+    regions, shifts, occupants, frames = [], [], [], []
     neighbour_rows: list[list[tuple[Tensor, Tensor, float]]] = []
     obstacle_rows: list[list[tuple[Tensor, Tensor, float]]] = []
-    tracked = {g: _track_entities(view.tracks.get(g), sensed_s, predictor) for g in {info.group_of[d] for d in drones}}
+    hosted_groups = {info.group_of[d] for d in drones}
+    tracked = {g: _track_entities(view.tracks.get(g), sensed_s, predictor) for g in hosted_groups}
     mocap = _mocap_predictions(view.states, sensed_s, predictor)  # every drone, from its motion-capture state
     shared_plans = [d for d in view.swarm if d in view.plans and _usable(view.plans.get(d), now_s, cfg)]
     rolled = dict(zip(shared_plans, zip(*predictor.shared([view.plans[d] for d in shared_plans], now_s)))) \
         if shared_plans else {}
     placed: dict[int, tuple[Pattern, Tensor]] = {}  # one region per target: drones forming it share it (pattern_batch)
-    groups = {g: _GroupView.of(g, view, info, drones, mocap) for g in {info.group_of[d] for d in drones}}
+    groups = {g: _GroupView.of(g, view, info, drones, mocap) for g in hosted_groups}
     for drone in drones:
         state = view.states[drone]
         group = groups[info.group_of[drone]]
@@ -274,7 +279,6 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         region, shift = placed[id(target)]
         regions.append(region)
         shifts.append(shift)
-        own.append(np.concatenate((state.position[:2], state.velocity[:2])))
         frames.append((state.frame_id, state.stamp_s))
         occupants.append(group.positions)
         neighbours = group.nearest(drone, cfg.sensing_radius, cfg.max_neighbours)
@@ -306,7 +310,8 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         # a moving pattern is scored where it will be at each rollout step, as in the batch simulator
         pattern_shift=torch.stack(shifts).to(device=device, dtype=dtype) if any(sh.any() for sh in shifts) else None,
     )
-    state = torch.as_tensor(np.stack(own), device=device, dtype=dtype).unsqueeze(1)
+    own = _planar_means([view.states[d] for d in drones])
+    state = torch.as_tensor(own, device=device, dtype=dtype).unsqueeze(1)
     return PlanningProblem(drones=tuple(drones), state=state, context=context, frames=tuple(frames))
 
 
