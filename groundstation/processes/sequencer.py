@@ -103,7 +103,7 @@ class Sequencer:
         self.log = logging.getLogger("gs.sequencer")
         self.lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
         self.lock = threading.Lock()
-        self.events: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
+        self.events: queue.Queue[tuple[str, Any]] = queue.Queue()  # not SimpleQueue: processes/work_queue.py
         self.dispatch = Dispatch(mission.drone_names)
         self.states: dict[str, DroneState] = {}
         self.rates = RateAndLatency()

@@ -7,6 +7,11 @@ machine). Taking everything queued at once and handling only the newest frame, a
 of each drone, bounds it by one batch instead: what the drones receive is as fresh as the machine allows.
 Lockstep processes never skip (supersedes=None): each tick's traffic counts there, and the sim waits for them.
 
+The queue is a queue.Queue, not a queue.SimpleQueue: on CPython 3.11 a SimpleQueue.get(timeout=...) in the
+main thread can block for good once a signal handler runs for longer than what is left of the timeout (the
+SIGTERM that stops the process then leaves it waiting forever). A process's main loop waits on its queue,
+so every queue it waits on with a timeout is a queue.Queue.
+
     work = WorkQueue(supersedes=None if lockstep else lambda item: item[0] if item[0] == "frame" else None)
     subscribe(..., lambda key, frame: work.put(("frame", frame)))
     for item in work.take(timeout=0.1):       # [] when nothing came
@@ -32,7 +37,7 @@ class WorkQueue(Generic[T]):
     def __init__(self, supersedes: Callable[[T], Hashable | None] | None = None) -> None:
         self.supersedes = supersedes
         self.left_out = 0
-        self._queue: queue.SimpleQueue[T] = queue.SimpleQueue()
+        self._queue: queue.Queue[T] = queue.Queue()
 
     def put(self, item: T) -> None:
         self._queue.put(item)
@@ -51,7 +56,7 @@ class WorkQueue(Generic[T]):
         return kept
 
 
-def drain(work: queue.SimpleQueue[T], first: T) -> list[T]:
+def drain(work: queue.Queue[T], first: T) -> list[T]:
     """`first` and everything queued behind it at this moment, in arrival order."""
     batch = [first]
     while True:

@@ -19,7 +19,6 @@ from __future__ import annotations
 import logging
 import math
 import os
-import queue
 import socket
 import threading
 import time
@@ -42,6 +41,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission, load_mission_text
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
+from groundstation.processes.work_queue import WorkQueue
 from groundstation.runtime.clock_estimate import ClockEstimate
 from groundstation.runtime.formation import LOW_HOVER_M, hold_update
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
@@ -119,7 +119,7 @@ class Worker:
         self.plans_received: Counter[str] = Counter()  # plan key -> plans heard on it by closed subscriptions
         self.tracks: dict[str, ObstacleTracks] = {}  # group -> obstacles/<group>/tracks
         self.pattern: PatternUpdate | None = None
-        self.ticks: queue.SimpleQueue[ClockTick] = queue.SimpleQueue()
+        self.ticks: WorkQueue[ClockTick] = WorkQueue(supersedes=lambda _tick: "tick")  # behind: the newest tick only
         self.sensed = ClockEstimate()  # now on the clock of the states and tracks (heard when decoded)
         self.state_arrived = threading.Condition(self.lock)
         self.tokens: dict[str, zenoh.LivelinessToken] = {}
@@ -370,17 +370,12 @@ class Worker:
 
     def run_lockstep(self) -> None:
         while not self.rt.stopping:
-            try:
-                tick = self.ticks.get(timeout=0.02)
-            except queue.Empty:
+            ticks = self.ticks.take(timeout=0.02)
+            if not ticks:
                 with self.control:  # a phase started: the sequencer holds its tick until these tokens are up
                     self._sync_tokens()
                 continue
-            while True:  # a worker that fell behind answers the newest tick only
-                try:
-                    tick = self.ticks.get_nowait()
-                except queue.Empty:
-                    break
+            tick = ticks[-1]
             with self.control:
                 self._sync_tokens()
             with self.state_arrived:
