@@ -21,7 +21,7 @@ def test_payload_tables_match_the_dataclasses():
 def test_every_key_is_documented():
     constants = [v for k, v in vars(keys).items() if k.isupper() and isinstance(v, str) and "/" in v]
     templates = [keys.state("ID"), keys.plan("GROUP", "ID"), keys.setpoint("ID"), keys.alive("ID"),
-                 keys.worker("WORKER"), keys.assignment("WORKER"), keys.air(80)]
+                 keys.worker("WORKER"), keys.worker_rate("WORKER"), keys.assignment("WORKER"), keys.air(80)]
     table = DOC.split("## Keys", 1)[1].split("## Groups", 1)[0]
     for key in constants + templates:
         written = (key.replace("ID", "<id>").replace("GROUP", "<group>").replace("WORKER", "<worker>")

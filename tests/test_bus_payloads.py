@@ -30,6 +30,7 @@ def _examples() -> dict[type[Payload], Payload]:
             P.ObstacleTrack(id="entry", position=[-2, 0.5], velocity=[0, 0.8], covariance=np.eye(4) * 0.01, radius=0.2)]),
         P.WorkerAnnouncement: P.WorkerAnnouncement(worker="w1", host="lab-pc", pid=4242, capacity=4, device="cpu",
                                                    started_s=1.0, drones=["cf1", "cf2"]),
+        P.WorkerRate: P.WorkerRate(worker="w1", cycle=42, planner_hz=10.01, drones=["cf1", "cf2"]),
         P.AssignmentRequest: P.AssignmentRequest(action="dispatch", drones=["cf1"], groups={"cf1": "red"}, epoch=3,
                                                  mission="crossing"),
         P.AssignmentReply: P.AssignmentReply(worker="w1", ok=True, drones=["cf1"], epoch=3, message=""),

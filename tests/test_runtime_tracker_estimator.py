@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -9,6 +11,7 @@ from drivers.mocap_frame import MocapFrame, RigidBody
 from groundstation.bus import keys
 from groundstation.errors import InputError
 from groundstation.mission import load_mission
+from groundstation.processes.tracker import tracking_config
 from groundstation.tracking import DroneEstimator, EstimatorConfig, RoomCatalog, Tracker, TrackingConfig
 
 RATE = 120.0
@@ -194,3 +197,12 @@ def test_gs_tracker_refuses_ticks_only_in_realtime():
 
     with pytest.raises(InputError, match="--state-hz: 0 publishes only at lockstep ticks"):
         run(TrackerOptions(f"{MISSIONS}/demo.yaml", BusOptions(), lockstep=False, state_hz=0.0))
+
+
+def test_realtime_states_go_out_at_four_times_the_planner_rate_by_default() -> None:
+    mission = load_mission(f"{MISSIONS}/aero.yaml")  # planner 10 Hz, mocap 120 Hz
+    assert tracking_config(mission, lockstep=False, state_hz=None).state_hz == 40.0
+    assert tracking_config(mission, lockstep=True, state_hz=None).state_hz == 0.0  # lockstep: at ticks
+    assert tracking_config(mission, lockstep=False, state_hz=120.0).state_hz == 120.0  # --state-hz wins
+    slow_mocap = replace(mission, drivers=replace(mission.drivers, mocap=replace(mission.drivers.mocap, rate_hz=30.0)))
+    assert tracking_config(slow_mocap, lockstep=False, state_hz=None).state_hz is None  # every frame

@@ -1,4 +1,5 @@
-"""`gs worker` on a real zenoh bus: announcement, dispatch / revoke / refusals, liveliness, a lockstep tick answered."""
+"""`gs worker` on a real zenoh bus: announcement, dispatch / revoke / refusals, liveliness, a lockstep tick answered
+(setpoints, plans and the worker's rate report)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import pytest
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, DroneStates, Plan,
-                                        Setpoint, WorkerAnnouncement)
+                                        Setpoint, WorkerAnnouncement, WorkerRate)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
@@ -45,6 +46,7 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
     alive = LivelinessWatcher(session, keys.ALL_ALIVE)
     setpoints: list[Setpoint] = []
     plans: list[Plan] = []
+    rates: list[WorkerRate] = []
     arrived = threading.Condition()
 
     def keep(store):
@@ -55,7 +57,8 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
         return on
 
     subs = [subscribe(session, keys.ALL_SETPOINTS, Setpoint, keep(setpoints)),
-            subscribe(session, keys.ALL_PLANS, Plan, keep(plans))]
+            subscribe(session, keys.ALL_PLANS, Plan, keep(plans)),
+            subscribe(session, keys.ALL_WORKER_RATES, WorkerRate, keep(rates))]
     process = subprocess.Popen([sys.executable, "-m", "groundstation.cli.main", "worker", "--mission", MISSION,
                                 "--worker-id", "wt", "--workers-per-process", "2", "--samples", "16", "--horizon", "5",
                                 "--connect", endpoint], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
@@ -104,9 +107,11 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
         put_states(0.6)
         session.put(keys.SIM_CLOCK, ClockTick(tick=6, t_s=0.6, dt_s=0.1).encode(), **qos(keys.SIM_CLOCK, **lockstep).kwargs())
         with arrived:
-            assert arrived.wait_for(lambda: any(s.tick == 6 for s in setpoints), 30.0)
+            assert arrived.wait_for(lambda: any(s.tick == 6 for s in setpoints) and rates, 30.0)
         (landing,) = [s for s in setpoints if s.tick == 6]
         assert landing.drone == "cf2" and landing.position[2] < 1.0 and landing.velocity[2] < 0
+        # its rate, once it has two cycles to measure it on
+        assert [(r.worker, r.drones, r.cycle) for r in rates] == [("wt", ("cf2",), 2)] and rates[0].planner_hz > 0
         process.send_signal(signal.SIGTERM)
         output = process.communicate(timeout=30)[0].decode()
         assert process.returncode == 0 and "Traceback" not in output

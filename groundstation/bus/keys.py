@@ -31,6 +31,8 @@ ALL_ALIVE = "swarm/alive/*"
 ALL_WORKERS = "gs/workers/*"
 ALL_PROCESSES = "gs/alive/*"         # one token per runtime process: sim, radio, tracker, sequencer, ...
 
+ALL_WORKER_RATES = "gs/workers/*/rate"
+
 # Mission state, published by the sequencer.
 MISSION_PATTERN = "mission/pattern"
 MISSION_PHASE = "mission/phase"
@@ -97,6 +99,11 @@ def alive(drone: str) -> str:
 def worker(worker_id: str) -> str:
     """gs/workers/<worker>: the worker's liveliness token and the queryable answering its WorkerAnnouncement."""
     return f"gs/workers/{check_name(worker_id, 'worker')}"
+
+
+def worker_rate(worker_id: str) -> str:
+    """gs/workers/<worker>/rate: the worker's measured planning rate and the drones it plans (payload WorkerRate)."""
+    return f"gs/workers/{check_name(worker_id, 'worker')}/rate"
 
 
 def assignment(worker_id: str) -> str:

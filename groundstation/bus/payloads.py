@@ -25,7 +25,7 @@ from groundstation.bus.codec import Payload, PayloadError, Record, array
 __all__ = [
     "Payload", "PayloadError", "Record",
     "DroneState", "DroneStates", "Plan", "Setpoint", "ObstacleTrack", "ObstacleTracks",
-    "WorkerAnnouncement", "AssignmentRequest", "AssignmentReply",
+    "WorkerAnnouncement", "WorkerRate", "AssignmentRequest", "AssignmentReply",
     "GroupPattern", "PatternUpdate", "PhaseUpdate", "MissionFile",
     "ClockTick", "TickAck", "SimTruth",
     "LinkStats", "RadioStats", "RadioCommand",
@@ -161,6 +161,20 @@ class WorkerAnnouncement(Payload):
     capacity: int
     device: str
     started_s: float
+    drones: tuple[str, ...]
+
+
+@dataclass(**_PAYLOAD)
+class WorkerRate(Payload):
+    """On gs/workers/<worker>/rate, twice a second of wall time while the worker plans: planner_hz, its cycle
+    rate over its last cycles (every drone it plans is planned once a cycle), at its cycle `cycle`, for `drones`.
+
+    The rate the sequencer reports (gs status, the summary): a few small messages a second instead of every plan.
+    """
+
+    worker: str
+    cycle: int
+    planner_hz: float
     drones: tuple[str, ...]
 
 
@@ -436,7 +450,7 @@ class StatusReport(Payload):
 
 
 PAYLOAD_TYPES: tuple[type[Payload], ...] = (
-    DroneState, DroneStates, Plan, Setpoint, ObstacleTracks, WorkerAnnouncement, AssignmentRequest, AssignmentReply,
-    PatternUpdate, PhaseUpdate, MissionFile, ClockTick, TickAck, SimTruth, RadioStats, RadioCommand,
+    DroneState, DroneStates, Plan, Setpoint, ObstacleTracks, WorkerAnnouncement, WorkerRate, AssignmentRequest,
+    AssignmentReply, PatternUpdate, PhaseUpdate, MissionFile, ClockTick, TickAck, SimTruth, RadioStats, RadioCommand,
     Event, KillCommand, DronesCommand, CommandReply, StatusReport,
 )

@@ -63,6 +63,7 @@ TABLE: dict[str, tuple[CongestionControl, CongestionControl, Priority, bool]] = 
     keys.RADIO_CMD: (BLOCK, BLOCK, Priority.REAL_TIME, True),
     keys.STATUS: (DROP, DROP, Priority.DATA_LOW, False),
     keys.RADIO_STATS: (DROP, DROP, Priority.DATA_LOW, False),
+    keys.ALL_WORKER_RATES: (DROP, DROP, Priority.DATA_LOW, False),
 }
 
 _TEMPLATES = [(KeyExpr(template), template) for template in TABLE]

@@ -14,8 +14,8 @@ def tracker(
     mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file")],
     lockstep: LockstepOpt = None,
     state_hz: Annotated[Optional[float], typer.Option(
-        "--state-hz", help="publish states and tracks at this rate of mocap time (default: every frame in realtime, "
-        "once per tick in lockstep; 0: ticks only)")] = None,
+        "--state-hz", help="publish states and tracks at this rate of mocap time (default: 4 x the planner rate in "
+        "realtime, at most every frame; once per tick in lockstep; 0: ticks only)")] = None,
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,

@@ -37,8 +37,8 @@ import zenoh
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, CommandReply, DronesCommand,
                                         DroneState, DroneStates, DroneStatus, Event, KillCommand, MissionFile,
-                                        PatternUpdate, PhaseUpdate, Plan, RadioCommand, RadioStats, SimTruth,
-                                        StatusReport, TickAck, WorkerAnnouncement)
+                                        PatternUpdate, PhaseUpdate, RadioCommand, RadioStats, SimTruth,
+                                        StatusReport, TickAck, WorkerAnnouncement, WorkerRate)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, subscribe, subscribe_latest
@@ -107,8 +107,8 @@ class Sequencer:
         self.dispatch = Dispatch(mission.drone_names)
         self.states: dict[str, DroneState] = {}
         self.rates = RateAndLatency()
-        self._rated: dict[str, int] = {}  # drone -> cycle of the last plan whose rate was taken
-        self.newest_plans: LatestSubscriber[Plan] | None = None  # from wire(); a status can be asked for before
+        self._rated: dict[str, int] = {}  # worker -> cycle of its last WorkerRate taken
+        self.newest_rates: LatestSubscriber[WorkerRate] | None = None  # from wire(); a status can be asked for before
         self.truth = TruthMonitor({r.name: mission.robot_type(r).radius for r in mission.drones})
         self.stage = "waiting"
         self.started_wall = time.time()
@@ -143,11 +143,11 @@ class Sequencer:
             keys.MISSION_PATTERN, keys.MISSION_PHASE, keys.RADIO_CMD, keys.EVENTS, keys.STATUS, keys.SEQUENCER_ACK)}
         # the tracker's snapshots come at the mocap rate; the sequencer reads the newest when it steps
         states, self.newest_states = subscribe_latest(s, keys.STATES, DroneStates, logger=self.log)
-        # plans only for the rate they report: the newest per drone, decoded when a status or the summary is made
-        plans, self.newest_plans = subscribe_latest(s, keys.ALL_PLANS, Plan, logger=self.log)
+        # the workers' rates, not their plans (150 a second in aero.yaml, each a wake-up of this process)
+        rates, self.newest_rates = subscribe_latest(s, keys.ALL_WORKER_RATES, WorkerRate, logger=self.log)
         self.subs = [
             states,
-            plans,
+            rates,
             subscribe(s, keys.SIM_TRUTH, SimTruth, self._on_truth, logger=self.log),
             subscribe(s, keys.EVENTS, Event, self._on_event, logger=self.log),
             subscribe(s, keys.RADIO_STATS, RadioStats, lambda _k, r: self.rates.add_radio(r), logger=self.log),
@@ -602,11 +602,12 @@ class Sequencer:
                     completed=self.completed, summary=self.options.summary)
 
     def _take_rates(self) -> None:
-        """The planner rate of every plan that arrived since the last call (the newest per drone)."""
-        for plan in (self.newest_plans.latest() if self.newest_plans is not None else {}).values():
-            if self._rated.get(plan.drone) != plan.cycle:
-                self._rated[plan.drone] = plan.cycle
-                self.rates.add_rate(plan.drone, plan.planner_hz)
+        """The planner rate of every drone in a WorkerRate that arrived since the last call (the newest per worker)."""
+        for rate in (self.newest_rates.latest() if self.newest_rates is not None else {}).values():
+            if self._rated.get(rate.worker) != rate.cycle:
+                self._rated[rate.worker] = rate.cycle
+                for drone in rate.drones:
+                    self.rates.add_rate(drone, rate.planner_hz)
 
     def summary(self) -> dict[str, Any]:
         self._take_rates()

@@ -4,9 +4,10 @@ Subscribes mocap/frame (and sim/clock in lockstep); the pure core is
 groundstation.tracking.Tracker. Publishes swarm/states (DroneStates: every drone, what the ground
 station's processes read), swarm/<id>/state (DroneState, one topic per drone for other tools),
 obstacles/tracks and obstacles/<group>/tracks (ObstacleTracks), gs/events
-(tracking_lost / tracking_regained). Publication: every frame in realtime (or
-decimated with --state-hz), and in lockstep once per tick at the frame of t_k
-(more often with --state-hz). docs/runtime.md has the details.
+(tracking_lost / tracking_regained). Publication: in realtime at STATES_PER_CYCLE times the
+planner rate (every frame when the mocap is slower; --state-hz sets another rate), and in
+lockstep once per tick at the frame of t_k (more often with --state-hz). docs/runtime.md has
+the details.
 """
 
 from __future__ import annotations
@@ -24,10 +25,16 @@ from groundstation.processes.common import BusOptions, ProcessRuntime, Publisher
 from groundstation.processes.work_queue import WorkQueue
 from groundstation.tracking import EstimatorConfig, RoomCatalog, Tracker, TrackerOutput, TrackingConfig
 
+# Realtime: a worker plans on the first snapshot after its cycle is due, so the snapshot rate bounds how long a
+# cycle waits for one (a quarter of its period), not how old the state it plans on is (one hop from its frame).
+# Each snapshot wakes every worker and the sequencer (a few hundred us of CPU each on a 2-core machine): at 120 Hz
+# the states cost more than they brought.
+STATES_PER_CYCLE = 4
+
 
 @dataclass(frozen=True)
 class TrackerOptions:
-    """state_hz: None = the mode's default (realtime: every frame; lockstep: at ticks only)."""
+    """state_hz: None = the mode's default (realtime: STATES_PER_CYCLE x the planner rate; lockstep: ticks only)."""
 
     mission: str
     bus: BusOptions
@@ -41,10 +48,13 @@ def tracking_config(mission: Mission, lockstep: bool, state_hz: float | None) ->
     if state_hz == 0 and not lockstep:
         raise InputError("0 publishes only at lockstep ticks; in realtime give a rate in Hz", where="--state-hz")
     noise = mission.drivers.mocap.noise_std_m
+    if state_hz is None:
+        realtime_hz = STATES_PER_CYCLE * mission.clock.planner_hz
+        state_hz = 0.0 if lockstep else None if realtime_hz >= mission.drivers.mocap.rate_hz else realtime_hz
     return TrackingConfig(
         estimator=EstimatorConfig(measurement_std=max(noise, 1e-4)),  # a perfect mocap still needs R > 0
         obstacle=TrackerConfig(dt=mission.clock.dt_s, measurement_std=max(noise, 1e-3)),
-        state_hz=(0.0 if lockstep else None) if state_hz is None else state_hz,
+        state_hz=state_hz,
     )
 
 

@@ -33,7 +33,7 @@ import zenoh
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, DroneStates,
                                         GroupPattern, MissionFile, ObstacleTracks, PatternUpdate, Plan, Setpoint,
-                                        WorkerAnnouncement)
+                                        WorkerAnnouncement, WorkerRate)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, Subscription, subscribe, subscribe_latest
@@ -48,6 +48,7 @@ from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor
                                                planning_problem, setpoints, shared_plans)
 
 RATE_WINDOW = 20  # planning cycles over which planner_hz is measured
+RATE_REPORT_S = 0.5  # wall time between two WorkerRate reports (the sequencer's status goes out once a second)
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for its states before planning with what is there
 MISSION_FETCH_S = 30.0  # wall time a worker without --mission waits for the sequencer's mission/file
 
@@ -130,6 +131,7 @@ class Worker:
         self.heights: dict[str, float] = {}  # drone -> z of its last setpoint
         self.landing: dict[str, GroupPattern] = {}  # drone told to land -> the disc it holds while it descends
         self.cycle_times: deque[float] = deque(maxlen=RATE_WINDOW)
+        self.rate_reported = -math.inf  # the cycle time (as in cycle_times) of the last WorkerRate
         self.started_s = time.time()
 
     # -- bus wiring -------------------------------------------------------------------------------
@@ -303,13 +305,15 @@ class Worker:
         return self.publishers[key]
 
     # -- planning ---------------------------------------------------------------------------------
-    def plan_cycle(self, tick: ClockTick | None) -> None:
-        """Plan every active drone once and publish its plan and its setpoint (the order: _plan_and_publish)."""
+    def plan_cycle(self, tick: ClockTick | None, due_s: float | None = None) -> None:
+        """Plan every active drone once and publish its plan and its setpoint (the order: _plan_and_publish).
+
+        due_s (realtime): when the cycle was due on the Unix-time grid, which its rate is measured on."""
         with self.control:
             self._sync_tokens()
-            self._plan_and_publish(tick)
+            self._plan_and_publish(tick, due_s)
 
-    def _plan_and_publish(self, tick: ClockTick | None) -> None:
+    def _plan_and_publish(self, tick: ClockTick | None, due_s: float | None) -> None:
         with self.lock:
             drones = self._active()
             if not drones:
@@ -323,7 +327,9 @@ class Worker:
                            pattern=self.pattern, landing=dict(self.landing))
         problem = planning_problem(drones, view, self.info, now_s, self.predictor, sensed_s=sensed_s)
         plan = self.planner.plan(problem)
-        self.cycle_times.append(time.perf_counter())
+        # realtime: on the grid the cycles are due on, since each starts on the first motion-capture snapshot after
+        # it is due, and that offset drifts with the sim's clock (a 0.3 % slower rate over a 20-cycle window)
+        self.cycle_times.append(time.perf_counter() if due_s is None else due_s)
         times = self.cycle_times
         hz = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
         tick_index = None if tick is None else tick.tick
@@ -345,8 +351,12 @@ class Worker:
             self._put([message for pair in zip(plans, commanded) for message in pair])
         else:
             self._put(plans)
+        if len(times) > 1 and times[-1] - self.rate_reported >= RATE_REPORT_S:  # one cycle has no rate yet
+            self.rate_reported = times[-1]
+            self._put([(keys.worker_rate(self.name), WorkerRate(worker=self.name, cycle=self.cycle, planner_hz=hz,
+                                                                drones=tuple(drones)))])
 
-    def _put(self, messages: list[tuple[str, Plan | Setpoint]]) -> None:
+    def _put(self, messages: list[tuple[str, Plan | Setpoint | WorkerRate]]) -> None:
         for key, payload in messages:
             self._publisher(key).put(payload.encode())
 
@@ -403,7 +413,7 @@ class Worker:
             with self.state_arrived:  # the cycle is due: plan on the next motion-capture snapshot (at most a period)
                 seen = snapshots()
                 self.state_arrived.wait_for(lambda: snapshots() > seen or self.rt.stopping, period)
-            self.plan_cycle(None)
+            self.plan_cycle(None, due_s=next_t)
             next_t += period
             if next_t < time.time() - period:  # fell behind by more than a cycle: skip, do not try to catch up
                 next_t = next_due()

@@ -100,7 +100,7 @@ class TruthMonitor:
 
 
 class RateAndLatency:
-    """Planner rates (Hz, as each Plan reports it) and the radio manager's latency figures.
+    """Planner rates (Hz, as each worker reports them: WorkerRate) and the radio manager's latency figures.
 
     Latency is the radio manager's: mocap frame a setpoint was planned from -> that setpoint's arrival
     at the drone (RadioStats.frame_latency_ms_*), per drone over its last window and per radio over
