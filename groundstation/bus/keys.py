@@ -31,6 +31,7 @@ ALL_ALIVE = "swarm/alive/*"
 ALL_WORKERS = "gs/workers/*"
 ALL_PROCESSES = "gs/alive/*"         # one token per runtime process: sim, radio, tracker, sequencer, ...
 
+# Worker reports (pub/sub, under each worker's token key).
 ALL_WORKER_RATES = "gs/workers/*/rate"
 
 # Mission state, published by the sequencer.

@@ -48,9 +48,11 @@ def tracking_config(mission: Mission, lockstep: bool, state_hz: float | None) ->
     if state_hz == 0 and not lockstep:
         raise InputError("0 publishes only at lockstep ticks; in realtime give a rate in Hz", where="--state-hz")
     noise = mission.drivers.mocap.noise_std_m
-    if state_hz is None:
+    if state_hz is None and lockstep:
+        state_hz = 0.0  # at the ticks only
+    elif state_hz is None:
         realtime_hz = STATES_PER_CYCLE * mission.clock.planner_hz
-        state_hz = 0.0 if lockstep else None if realtime_hz >= mission.drivers.mocap.rate_hz else realtime_hz
+        state_hz = None if realtime_hz >= mission.drivers.mocap.rate_hz else realtime_hz  # None: every frame
     return TrackingConfig(
         estimator=EstimatorConfig(measurement_std=max(noise, 1e-4)),  # a perfect mocap still needs R > 0
         obstacle=TrackerConfig(dt=mission.clock.dt_s, measurement_std=max(noise, 1e-3)),
