@@ -273,21 +273,21 @@ def test_the_folded_position_setpoint_flies_the_virtual_firmware_like_the_full_s
 
 
 def test_latency_and_link_statistics():
-    loop = Loop(require_takeoff=False, stats_period_s=0.5)
-    assert not loop.manager.poll()
+    loop = Loop(require_takeoff=False, stats_period_s=0.6)
     for _ in range(6):
-        loop.open_tick()
+        assert not _of(loop.open_tick(), keys.RADIO_STATS, RadioStats)
         t = loop.world.time
         loop.deliver(loop.manager.on_setpoint("cf1", _setpoint("cf1", loop.tick, [1.2, 0, 0.5], frame_stamp=t - 0.010)))
+        assert not loop.manager.poll(dropped_payloads=4)  # lockstep: not when the process idles, on the tick grid
         loop.step()
-    (stats,) = _of(loop.manager.poll(dropped_payloads=4), keys.RADIO_STATS, RadioStats)
-    assert stats.radio == "radio://0/80/2M" and stats.window_s == pytest.approx(0.5) and stats.dropped_payloads == 4
+    (stats,) = _of(loop.open_tick(), keys.RADIO_STATS, RadioStats)  # tick 6 closes the window of ticks 0-5
+    assert stats.radio == "radio://0/80/2M" and stats.window_s == pytest.approx(0.6) and stats.dropped_payloads == 4
     cf1 = next(link for link in stats.links if link.drone == "cf1")
     assert (cf1.sent, cf1.acked, cf1.ack_rate, cf1.setpoints) == (6, 6, 1.0, 6)
     assert 1.0 < cf1.latency_ms_mean < 5.0  # 1 ms air time + 2 ms latency +- jitter
     assert cf1.frame_latency_ms_p50 == pytest.approx(cf1.latency_ms_mean + 10.0, abs=1.0)
     assert stats.run_frame_latency_ms_p50 == pytest.approx(cf1.frame_latency_ms_p50)
-    assert stats.packets_per_s == pytest.approx(6 / 0.5) and stats.budget_used == pytest.approx(12 / 1000)
+    assert stats.packets_per_s == pytest.approx(6 / 0.6) and stats.budget_used == pytest.approx(10 / 1000)
     idle = next(link for link in stats.links if link.drone == "cf2")
     assert idle.sent == 0 and idle.ack_rate is None and idle.frame_latency_ms_p50 is None
 

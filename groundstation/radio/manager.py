@@ -7,7 +7,7 @@
     outbox = manager.on_tick(tick)                    # lockstep clock
     outbox = manager.on_token("cf1", alive=False)       # swarm/alive/<id>: whom a lockstep tick waits for
     outbox = manager.on_sequencer(alive=True)         # gs/alive/sequencer, and its TickAck: on_sequencer_ack
-    outbox = manager.poll(dropped_payloads=n)         # radio/stats once per stats_period_s of its clock
+    outbox = manager.poll(dropped_payloads=n)         # idle turn: overdue ticks, realtime radio/stats
 
 Driver (mission drivers.radio.driver): mock -> MockRadioDriver over a RadioMedium
 whose deliveries to the sim's drones come back from `take_relayed()` and go out
@@ -46,6 +46,9 @@ and the older localization one).
 Latency: for each setpoint, its mocap frame's stamp -> arrival at the drone
 (mock) or send (cflib), mission-clock ms, per link and per radio over each
 window and over the run (RadioStats.frame_latency_ms_*, run_frame_latency_ms_*).
+In lockstep a window holds whole ticks: it closes when the sim opens the tick
+at its end, before that tick's traffic, so its counts never depend on how the
+bus batched the messages.
 """
 
 from __future__ import annotations
@@ -299,6 +302,7 @@ class RadioManager:
         self._next_pose_t: float | None = None
         self._latest_frame: MocapFrame | None = None
         self._last_stats_t: float | None = None
+        self._dropped_payloads = 0  # the process's subscribers' count, as the last poll gave it
         self._warned: set[str] = set()
         self._alive: set[str] = set()  # drones with a swarm/alive token
         self._open_tick: int | None = None  # the newest tick the sim opened
@@ -371,6 +375,8 @@ class RadioManager:
         out = self._watchdogs(tick.t_s)
         if not self.config.lockstep:
             return out
+        # the window closes before tick k's own traffic: it holds whole ticks whatever the bus's batching
+        out.extend(self._stats_due(tick.t_s))
         frame = self._latest_frame
         if self.config.pose_hz > 0 and frame is not None and self._pose_due(tick.t_s):
             self._send_poses(frame, tick.t_s, out)
@@ -619,16 +625,23 @@ class RadioManager:
 
     # -- statistics ---------------------------------------------------------------------------------
     def poll(self, dropped_payloads: int = 0) -> Outbox:
+        """The process's idle turn: `dropped_payloads` (its subscribers' count) for the next radio/stats; in
+        lockstep, ticks overdue by tick_wait_s; in realtime, radio/stats when stats_period_s has passed."""
+        self._dropped_payloads = dropped_payloads
+        if self.config.lockstep:
+            return self._flush_overdue()  # lockstep windows close on the tick grid (on_tick)
+        return self._stats_due(self.clock.now())
+
+    def _stats_due(self, t: float) -> Outbox:
         """radio/stats for every radio when stats_period_s of the clock has passed since the last ones."""
-        out = self._flush_overdue() if self.config.lockstep else Outbox()
-        t = self.clock.now()
+        out = Outbox()
         if self._last_stats_t is None:
             self._last_stats_t = t
             return out
         window = t - self._last_stats_t
         if window < self.config.stats_period_s - 1e-9:
             return out
-        for stats in self.stats(t, window, dropped_payloads + self.bad):
+        for stats in self.stats(t, window, self._dropped_payloads + self.bad):
             out.put(keys.RADIO_STATS, stats)
         self._last_stats_t = t
         return out
