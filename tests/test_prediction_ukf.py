@@ -7,7 +7,8 @@ import pytest
 import torch
 
 from groundstation.errors import InputError
-from groundstation.prediction import CvUkf, ObstacleTracker, TrackerConfig, TrackState
+from groundstation.prediction import CvUkf, TrackerConfig, TrackState
+from groundstation.prediction.obstacle_tracker import ObstacleTracker
 
 CFG = TrackerConfig(dt=0.1, acceleration_std=0.8, measurement_std=0.05, initial_velocity_std=1.0)
 

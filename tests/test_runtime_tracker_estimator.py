@@ -12,7 +12,9 @@ from groundstation.bus import keys
 from groundstation.errors import InputError
 from groundstation.mission import load_mission
 from groundstation.processes.tracker import tracking_config
-from groundstation.tracking import DroneEstimator, EstimatorConfig, RoomCatalog, Tracker, TrackingConfig
+from groundstation.tracking import RoomCatalog
+from groundstation.tracking.drone_estimator import DroneEstimator, EstimatorConfig
+from groundstation.tracking.tracker import Tracker, TrackingConfig
 
 RATE = 120.0
 NOISE = 0.001

@@ -23,7 +23,9 @@ from groundstation.mission import Mission, load_mission
 from groundstation.prediction import TrackerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
 from groundstation.processes.work_queue import WorkQueue
-from groundstation.tracking import EstimatorConfig, RoomCatalog, Tracker, TrackerOutput, TrackingConfig
+from groundstation.tracking import RoomCatalog
+from groundstation.tracking.drone_estimator import EstimatorConfig
+from groundstation.tracking.tracker import Tracker, TrackerOutput, TrackingConfig
 
 # Realtime: a worker plans on the first snapshot after its cycle is due, so the snapshot rate bounds how long a
 # cycle waits for one (a quarter of its period), not how old the state it plans on is (one hop from its frame).

@@ -36,7 +36,8 @@ from drivers.mocap_frame import MocapFrame
 from groundstation.bus import keys
 from groundstation.bus.payloads import DroneState, DroneStates, Event, ObstacleTrack, ObstacleTracks
 from groundstation.errors import InputError
-from groundstation.prediction import ObstacleTracker, TrackerConfig
+from groundstation.prediction import TrackerConfig
+from groundstation.prediction.obstacle_tracker import ObstacleTracker
 from groundstation.tracking.catalog import RoomCatalog
 from groundstation.tracking.drone_estimator import DroneEstimator, EstimatorConfig
 
