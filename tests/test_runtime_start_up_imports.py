@@ -1,0 +1,28 @@
+"""Start-up cost: only the tracker imports filterpy.
+
+filterpy's package imports scipy.stats, 1.5 s of CPU per process on the 2-core machine, paid by every process
+`gs launch` spawns at once. The sim, radio manager, sequencer and workers load the same mission and its
+checks, but never run a filterpy filter: they must start without it.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+PROBE = """
+import importlib, sys
+from groundstation.mission import load_mission
+load_mission("mission_files/aero.yaml")
+for process in ("sim", "radio", "sequencer", "worker", "tracker"):
+    importlib.import_module(f"groundstation.processes.{process}")
+    print(process, " ".join(m for m in ("filterpy", "scipy.stats") if m in sys.modules))
+"""
+
+
+def test_processes_that_run_no_filterpy_filter_start_without_importing_it():
+    done = subprocess.run([sys.executable, "-c", PROBE], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    imported = dict(line.partition(" ")[::2] for line in done.stdout.splitlines())
+    assert imported == {"sim": "", "radio": "", "sequencer": "", "worker": "",
+                        "tracker": "filterpy scipy.stats"}  # the probe sees it where it is used
