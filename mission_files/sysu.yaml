@@ -69,9 +69,12 @@ planner:
   horizon: 15               # H
   dt: 0.1                   # = 1 / clock.planner_hz
   temperature: 0.05
-  noise_std: [1.5, 1.5]
+  noise_std: [1.0, 1.0]      # with the repulsion below: U 99.4 -> 99.7 % in gs bench sysu (1.5 before; results.md)
   agent_radius: 0.2
-  energies: [boundary, attraction, control_effort, velocity]
+  # neighbour repulsion spreads each stroke's two rows of drones to its edges, where the U's cover discs failed
+  # to meet (gain 2, the planner's default; 3-4 pushed drones out of the narrow strokes)
+  energies: [boundary, attraction, repulsion, control_effort, velocity]
+  repulsion: {gain: 2.0, bandwidth: 0.6}
   dynamics: {model: double_integrator, max_speed: 2.0, max_accel: 3.0}   # the pattern travels at 0.9-1.0 m/s
   # r_occupy just under the coverage metric's r_cover (0.58 m at 0.6 m^2 per drone), so that every point the
   # metric counts as uncovered attracts, and a 5 cm boundary margin, so that the two rows of drones in a stroke of
