@@ -1,8 +1,10 @@
-"""Start-up cost: only the tracker imports filterpy.
+"""Start-up cost: what each process and command imports before it does anything.
 
-filterpy's package imports scipy.stats, 1.5 s of CPU per process on the 2-core machine, paid by every process
-`gs launch` spawns at once. The sim, radio manager, sequencer and workers load the same mission and its
-checks, but never run a filterpy filter: they must start without it.
+- Only the tracker imports filterpy: filterpy's package imports scipy.stats, 1.5 s of CPU per process on the
+  2-core machine, paid by every process `gs launch` spawns at once. The sim, radio manager, sequencer and
+  workers load the same mission and its checks, but never run a filterpy filter.
+- The operator's commands (`gs kill`, `gs status`, ...) do not import torch (about 2 s): only `gs bench` and
+  `gs patterns` need it, and `gs` loads those groups when they are named.
 """
 
 from __future__ import annotations
@@ -26,3 +28,20 @@ def test_processes_that_run_no_filterpy_filter_start_without_importing_it():
     imported = dict(line.partition(" ")[::2] for line in done.stdout.splitlines())
     assert imported == {"sim": "", "radio": "", "sequencer": "", "worker": "",
                         "tracker": "filterpy scipy.stats"}  # the probe sees it where it is used
+
+
+CLI_PROBE = """
+import sys
+from groundstation.cli.main import app
+import typer
+group = typer.main.get_command(app)
+ctx = typer.Context(group)
+print("torch" in sys.modules, group.get_command(ctx, "kill") is not None)
+print(group.get_command(ctx, "bench").get_command(ctx, "sysu") is not None, "torch" in sys.modules)
+"""
+
+
+def test_the_operator_commands_start_without_torch_and_bench_loads_when_named():
+    done = subprocess.run([sys.executable, "-c", CLI_PROBE], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["False", "True", "True", "True"]

@@ -21,8 +21,9 @@ from groundstation.experiments import cvar_speed, planner_speed
 from groundstation.experiments.allocator import keep_freed_memory
 from groundstation.experiments.results import invoked_command, write_results
 
+# add_completion off: `gs` loads this group on demand as a command of its own (groundstation/cli/main.py)
 app = typer.Typer(help="Benchmarks that reproduce the paper's tables; results go to DIR/NAME.json and DIR/NAME.md.",
-                  no_args_is_help=True)
+                  no_args_is_help=True, add_completion=False)
 _out = Console()
 
 

@@ -6,16 +6,38 @@ command is adding a file and one line here.
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 import typer
 from rich.console import Console
 from rich.markup import escape
+from typer.core import TyperCommand, TyperGroup
 
 from groundstation.errors import InputError
 
+# subcommand groups whose modules import torch and the experiments (about 2 s): loaded when named, so that the
+# operator's commands (gs kill, gs status, gs land, gs emergency) answer at once
+_LAZY_GROUPS = {"patterns": "groundstation.cli.patterns_cmd", "bench": "groundstation.cli.bench_cmd"}
+
+
+class _LazyGroups(TyperGroup):
+    """The root `gs` group: the groups in _LAZY_GROUPS are imported on first use (or for `gs --help`)."""
+
+    def list_commands(self, ctx: typer.Context) -> list[str]:
+        return [*super().list_commands(ctx), *(name for name in _LAZY_GROUPS if name not in self.commands)]
+
+    def get_command(self, ctx: typer.Context, cmd_name: str) -> TyperCommand | TyperGroup | None:
+        if cmd_name in _LAZY_GROUPS and cmd_name not in self.commands:
+            group = typer.main.get_command(importlib.import_module(_LAZY_GROUPS[cmd_name]).app)
+            group.name = cmd_name
+            self.add_command(group)
+        return super().get_command(ctx, cmd_name)
+
+
 app = typer.Typer(
     name="gs",
+    cls=_LazyGroups,
     help="Ground station for pattern-forming drone swarms (GRF-MPPI planner, zenoh bus, sim or real Crazyflies).",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
@@ -23,9 +45,7 @@ app = typer.Typer(
 )
 
 from groundstation.cli import dashboard_cmd  # noqa: E402
-from groundstation.cli import patterns_cmd  # noqa: E402
 from groundstation.cli import validate_cmd  # noqa: E402
-from groundstation.cli import bench_cmd  # noqa: E402
 from groundstation.cli import sim_cmd  # noqa: E402
 from groundstation.cli import radio_cmd  # noqa: E402
 from groundstation.cli import tracker_cmd  # noqa: E402
@@ -35,9 +55,7 @@ from groundstation.cli import sequencer_cmd  # noqa: E402
 from groundstation.cli import operator_cmd  # noqa: E402
 
 app.add_typer(dashboard_cmd.app, name="dashboard")
-app.add_typer(patterns_cmd.app, name="patterns")
 app.command("validate")(validate_cmd.validate)
-app.add_typer(bench_cmd.app, name="bench")
 app.command("sim")(sim_cmd.sim)
 app.command("radio")(radio_cmd.radio)
 app.command("tracker")(tracker_cmd.tracker)

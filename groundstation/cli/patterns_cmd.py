@@ -12,7 +12,9 @@ from rich.table import Table
 from groundstation.errors import InputError
 from groundstation.patterns import LIBRARY_NAMES, SIZE_MEANING, build_pattern, canonical_name
 
-app = typer.Typer(help="The pattern library: list shapes, draw them with their inside lattice.", no_args_is_help=True)
+# add_completion off: `gs` loads this group on demand as a command of its own (groundstation/cli/main.py)
+app = typer.Typer(help="The pattern library: list shapes, draw them with their inside lattice.", no_args_is_help=True,
+                  add_completion=False)
 _out = Console()
 
 DEFAULT_AGENTS = 30  # EVALUATION.md protocol size, used when no size, area or agents is given
