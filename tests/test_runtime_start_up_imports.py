@@ -32,16 +32,20 @@ def test_processes_that_run_no_filterpy_filter_start_without_importing_it():
 
 CLI_PROBE = """
 import sys
-from groundstation.cli.main import app
 import typer
+from typer.testing import CliRunner
+from groundstation.bus.session import free_tcp_port
+from groundstation.cli.main import app
+for command in (["kill", "cf1"], ["status"], ["land"]):  # run through to the bus: nothing answers there
+    result = CliRunner().invoke(app, [*command, "--connect", f"tcp/127.0.0.1:{free_tcp_port()}", "--timeout", "0.2"])
+    print(result.exit_code, "torch" in sys.modules)
 group = typer.main.get_command(app)
-ctx = typer.Context(group)
-print("torch" in sys.modules, group.get_command(ctx, "kill") is not None)
-print(group.get_command(ctx, "bench").get_command(ctx, "sysu") is not None, "torch" in sys.modules)
+print(group.get_command(typer.Context(group), "bench").get_command(typer.Context(group), "sysu") is not None,
+      "torch" in sys.modules)
 """
 
 
-def test_the_operator_commands_start_without_torch_and_bench_loads_when_named():
+def test_the_operator_commands_run_without_torch_and_bench_loads_when_named():
     done = subprocess.run([sys.executable, "-c", CLI_PROBE], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["False", "True", "True", "True"]
+    assert done.stdout.split() == ["1", "False"] * 3 + ["True", "True"]  # exit 1: no mission is running

@@ -22,6 +22,7 @@ from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand,
 from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly
 from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
+from groundstation.processes.hub_file import default_connect
 
 _out = Console(highlight=False, soft_wrap=True)
 _err = Console(stderr=True, highlight=False, soft_wrap=True)
@@ -31,8 +32,6 @@ DronesArg = Annotated[Optional[list[str]], typer.Argument(metavar="[DRONE]...", 
 
 
 def _bus(connect: list[str] | None, zenoh_config: str | None) -> BusOptions:
-    from groundstation.processes.launch import default_connect
-
     endpoints = tuple(connect or ()) or (() if zenoh_config else default_connect()) or ("tcp/127.0.0.1:7447",)
     return BusOptions.from_cli(endpoints, None, zenoh_config)
 

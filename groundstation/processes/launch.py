@@ -26,7 +26,6 @@ import os
 import signal
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from dataclasses import dataclass
@@ -44,6 +43,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import resolve_lockstep, setup_logging
+from groundstation.processes.hub_file import hub_file
 
 log = logging.getLogger("gs.launch")
 
@@ -52,20 +52,6 @@ LAND_WAIT_S = 60.0  # wall time Ctrl-C waits for the sequencer to land everyone
 POLL_S = 0.1
 CORE_PROCESSES = ("sim", "radio", "tracker", "sequencer")
 _PR_SET_PDEATHSIG = 1
-
-
-def hub_file() -> Path:
-    """Where a running `gs launch` leaves its hub endpoint, so that `gs status` etc. find it without --connect."""
-    return Path(tempfile.gettempdir()) / f"groundstation-{os.getuid()}" / "hub"
-
-
-def default_connect() -> tuple[str, ...]:
-    """The endpoint of the running launch (hub file), or () when there is none."""
-    try:
-        endpoint = hub_file().read_text(encoding="utf-8").strip()
-    except OSError:
-        return ()
-    return (endpoint,) if endpoint else ()
 
 
 @dataclass(frozen=True)
