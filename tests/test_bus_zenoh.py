@@ -127,3 +127,15 @@ def test_qos_probe_measures_both_congestion_controls_between_two_processes():
     lines = result.stdout.splitlines()
     assert [line.split()[0] for line in lines] == ["DROP", "DROP", "BLOCK", "BLOCK"]
     assert all("300/300 delivered (100.0%)" in line for line in lines[2:])
+
+
+def test_a_free_port_for_a_hub_lies_below_the_kernels_ephemeral_ports(tmp_path):
+    """A peer that connects before the hub listens cannot be handed the hub's port as its own source port."""
+    from groundstation.bus.session import _ephemeral_ports_start
+
+    low = _ephemeral_ports_start()
+    ports = {free_tcp_port() for _ in range(20)}
+    assert all(1024 <= p < low for p in ports) and len(ports) > 1
+    (tmp_path / "range").write_text("40000\t60999\n")
+    assert _ephemeral_ports_start(tmp_path / "range") == 40000
+    assert _ephemeral_ports_start(tmp_path / "missing") == 49152

@@ -8,6 +8,7 @@ installed. `connect` endpoints or a zenoh config file join other hosts.
 from __future__ import annotations
 
 import json
+import random
 import socket
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,10 +21,28 @@ _LOG_INITIALISED = False
 
 
 def free_tcp_port() -> int:
-    """A TCP port on 127.0.0.1 that is free now (zenoh does not report the port behind ':0')."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+    """A TCP port on 127.0.0.1 that is free now (zenoh does not report the port behind ':0'), below the kernel's
+    ephemeral range: peers start connecting before the listener is up, and a connect to a port inside that range
+    can be given the same port as its own source and connect to itself (TCP self-connect: zenoh logs
+    CONNECTION_TO_SELF, then the listener finds its port taken; seen with forked `gs launch` children)."""
+    low = _ephemeral_ports_start()
+    # SystemRandom: leaves the global generator, which seeded code may rely on, untouched
+    for port in random.SystemRandom().sample(range(max(1024, low - 16384), low), 64):
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+            try:
+                s.bind(("127.0.0.1", port))
+            except OSError:
+                continue
+            return port
+    raise OSError(f"no free TCP port on 127.0.0.1 below {low} in 64 tries")
+
+
+def _ephemeral_ports_start(path: Path = Path("/proc/sys/net/ipv4/ip_local_port_range")) -> int:
+    """The first port the kernel hands out for outgoing connections (Linux; elsewhere the IANA range's 49152)."""
+    try:
+        return int(path.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return 49152
 
 
 def session_config(
