@@ -5,7 +5,9 @@
         rc, output, summary = run.finish()
 
 The test joins the launcher's hub with its own session (run.session) to watch the bus and to call the
-operator commands in-process (run.gs("kill", "cf2")): the same code as `gs kill --connect ...`.
+operator commands in-process (run.gs("kill", "cf2")): the same code as `gs kill --connect ...`. The sim's
+first tick waits for the test's token gs/alive/observer (gs launch --wait-for observer): a test that watches
+the bus from the start passes hold=True, subscribes, then calls run.release().
 """
 
 from __future__ import annotations
@@ -31,20 +33,30 @@ GS = [sys.executable, "-m", "groundstation.cli.main"]
 
 
 class Launched:
-    def __init__(self, mission: str, tmp_path: Path, *options: str, timeout_s: float = 240.0) -> None:
+    def __init__(self, mission: str, tmp_path: Path, *options: str, timeout_s: float = 240.0, hold: bool = False
+                 ) -> None:
         self.endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
         self.summary_path = tmp_path / "summary.json"
         self.log_dir = tmp_path / "logs"
         self.argv = [*GS, "launch", mission, "--headless", "--listen", self.endpoint, "--summary", str(self.summary_path),
-                     "--log-dir", str(self.log_dir), "--timeout", str(timeout_s), *options]
+                     "--log-dir", str(self.log_dir), "--timeout", str(timeout_s), "--wait-for", "observer",
+                     *options]
         self.timeout_s = timeout_s
+        self.hold = hold
         self.process: subprocess.Popen | None = None
         self.session = None
+        self.token = None
 
     def __enter__(self) -> Launched:
         self.process = subprocess.Popen(self.argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         self.session = open_session(connect=[self.endpoint])
+        if not self.hold:
+            self.release()
         return self
+
+    def release(self) -> None:
+        """Let the mission start: the test's subscriptions are up (the sim waits for this token)."""
+        self.token = self.session.liveliness().declare_token(keys.process_alive("observer"))
 
     def __exit__(self, *exc: object) -> None:
         if self.process.poll() is None:  # a failed test: stop everything as Ctrl-C twice would
@@ -55,6 +67,8 @@ class Launched:
             except subprocess.TimeoutExpired:
                 os.kill(self.process.pid, signal.SIGKILL)
                 self.process.wait()
+        if self.token is not None:
+            self.token.undeclare()
         close_quietly(self.session)
 
     def status(self) -> StatusReport | None:
@@ -95,6 +109,8 @@ class Launched:
         return "\n".join(parts)
 
     def no_orphans(self) -> bool:
-        """No process of this launch is left (each child's command line names the hub endpoint)."""
-        ps = subprocess.run(["ps", "-eo", "args"], capture_output=True, text=True).stdout
-        return not any(self.endpoint in line and "launch" not in line for line in ps.splitlines())
+        """No process of this launch is left: a forked child is named gs-<child> and has the launcher's command
+        line (which names the hub endpoint), a child in its own interpreter names the endpoint in its own."""
+        ps = subprocess.run(["ps", "-eo", "comm=,args="], capture_output=True, text=True).stdout
+        return not any(self.endpoint in line and (line.startswith("gs-") or " launch " not in line)
+                       for line in ps.splitlines())

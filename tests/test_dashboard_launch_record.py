@@ -42,12 +42,12 @@ def test_a_headless_launch_records_the_tracker_states_and_the_phase_changes(tmp_
     states: list[DroneState] = []
     phases: list[PhaseUpdate] = []
     ends: list[Event] = []
-    with Launched(MISSION, tmp_path, "--record", str(rrd_path), "--workers-per-process", "3") as run:
-        # the sim's first tick waits for the dashboard's token (seconds of imports): these are up long before
+    with Launched(MISSION, tmp_path, "--record", str(rrd_path), "--workers-per-process", "3", hold=True) as run:
         subs = [subscribe(run.session, keys.ALL_STATES, DroneState, lambda _k, s: states.append(s)),
                 subscribe(run.session, keys.MISSION_PHASE, PhaseUpdate, lambda _k, p: phases.append(p)),
                 subscribe(run.session, keys.EVENTS, Event,
                           lambda _k, e: e.kind == "mission_completed" and ends.append(e))]
+        run.release()  # the sim's first tick waits for this (and the dashboard's) token
         rc, output, summary = run.finish()
         for sub in subs:
             sub.undeclare()

@@ -18,7 +18,7 @@ GROUP = {"cf1": "red", "cf2": "red", "cf3": "blue", "cf4": "blue"}
 
 
 def test_groups_cross_without_sharing_plans(tmp_path):
-    with Launched("tests/data/e2e/crossing.yaml", tmp_path, "--workers-per-process", "2") as run:
+    with Launched("tests/data/e2e/crossing.yaml", tmp_path, "--workers-per-process", "2", hold=True) as run:
         seen: set[tuple[str, str, str]] = set()  # (key's group, key's drone, payload's drone)
         lock = threading.Lock()
 
@@ -27,6 +27,7 @@ def test_groups_cross_without_sharing_plans(tmp_path):
                 seen.add((*keys.owner_of_plan(key), plan.drone))
 
         sub = subscribe(run.session, keys.ALL_PLANS, Plan, on_plan)
+        run.release()  # every plan from the first tick on is seen
         rc, output, summary = run.finish()
         sub.undeclare()
     assert rc == 0, output + run.logs()

@@ -17,12 +17,13 @@ pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 
 def test_killed_drones_leave_the_swarm_and_the_rest_re_cover_then_ctrl_c_lands_everyone(tmp_path):
-    with Launched("tests/data/e2e/heal.yaml", tmp_path) as run:
+    with Launched("tests/data/e2e/heal.yaml", tmp_path, hold=True) as run:
         patterns: list[PatternUpdate] = []
         last_truth: list[SimTruth] = []
         lock = threading.Lock()
         subs = [subscribe(run.session, keys.MISSION_PATTERN, PatternUpdate, lambda _k, p: patterns.append(p)),
                 subscribe(run.session, keys.SIM_TRUTH, SimTruth, lambda _k, t: last_truth.__setitem__(slice(None), [t]))]
+        run.release()  # the heal phase's first pattern is seen
         run.wait_for(lambda s: s.phase == "heal" and all(d.alive for d in s.drones), what="the heal phase")
         land = run.gs("kill", "cf2")
         crash = run.gs("kill", "cf5", "--crash")

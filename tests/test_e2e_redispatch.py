@@ -20,7 +20,7 @@ pytestmark = [pytest.mark.e2e, pytest.mark.slow]
 
 def test_a_killed_workers_drones_are_redispatched_and_never_land(tmp_path):
     with Launched("tests/data/e2e/redispatch.yaml", tmp_path, "--workers-per-process", "2",
-                  "--spare-workers", "1") as run:
+                  "--spare-workers", "1", hold=True) as run:
         ticks: dict[str, list[int]] = {}
         heights: dict[str, list[tuple[float, float]]] = {}
         lock = threading.Lock()
@@ -36,6 +36,7 @@ def test_a_killed_workers_drones_are_redispatched_and_never_land(tmp_path):
 
         subs = [subscribe(run.session, keys.ALL_SETPOINTS, Setpoint, on_setpoint),
                 subscribe(run.session, keys.SIM_TRUTH, SimTruth, on_truth)]
+        run.release()
         before = run.wait_for(lambda s: s.phase == "heal" and all(d.alive for d in s.drones), what="the heal phase")
         victim = next(d.worker for d in before.drones if d.name == "cf3")
         orphans = [d.name for d in before.drones if d.worker == victim]

@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
 from typer.testing import CliRunner
 
-from groundstation.cli.main import app
+from groundstation.cli.main import app, main
 from groundstation.mission import load_mission
-from groundstation.processes.launch import LaunchOptions, Launcher, realtime_advice
+from groundstation.processes.launch import LaunchOptions, Launcher, check_wait_for, realtime_advice
 
 
 def _children(mission: str, **options) -> dict[str, list[str]]:
@@ -41,3 +42,12 @@ def test_a_wall_clock_run_with_more_worker_processes_than_the_cores_turn_around_
     assert "--samples" not in realtime_advice(drones=15, processes=15, samples=256, cores=2)
     assert realtime_advice(drones=15, processes=3, samples=256, cores=2) is None
     assert realtime_advice(drones=15, processes=15, samples=1024, cores=16) is None
+
+
+def test_processes_joining_from_outside_hold_the_first_tick_and_bad_names_are_refused(capsys):
+    sim = _children("mission_files/demo.yaml", wait_for=check_wait_for("observer, recorder"))["sim"]
+    assert sim[sim.index("--wait-for") + 1] == "radio,tracker,sequencer,observer,recorder"
+    with pytest.raises(SystemExit) as exit_:
+        main(["launch", "mission_files/demo.yaml", "--wait-for", "ok,9lives"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--wait-for" in err and "'9lives'" in err and "Traceback" not in err

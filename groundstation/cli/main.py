@@ -71,10 +71,11 @@ app.command("advance")(operator_cmd.advance)
 _err = Console(stderr=True)
 
 
-def main() -> None:
-    """Entry point: bad input is a message and exit code 2, never a traceback."""
+def main(args: list[str] | None = None) -> None:
+    """Entry point (args: the command line after `gs`, default sys.argv[1:]): bad input is a message and exit
+    code 2, never a traceback."""
     try:
-        app()
+        app(args=args)
     except InputError as exc:
         _err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
         sys.exit(2)

@@ -3,8 +3,10 @@
 The launcher validates the mission (exit 2 before anything starts), picks a free 127.0.0.1 port for
 the hub, spawns sim, radio, tracker, the planner workers (one per drone, or --workers-per-process
 drones each), the sequencer and the dashboard (not with --headless, unless --record: then it only
-records), each with --connect to the hub; with a dashboard the sim also waits for its token
-gs/alive/dashboard before its first tick, so that the recording holds the whole mission. Then it opens
+records), each with --connect to the hub, each forked from the launcher once it has imported their
+code (`--spawn exec`: each a new interpreter; groundstation.processes.forked says why). With a
+dashboard the sim also waits for its token gs/alive/dashboard before its first tick, so that the
+recording holds the whole mission (--wait-for adds processes joining from outside). Then it opens
 the hub session (listening on that port), serves gs/launch/kill/<worker> (SIGKILL of a worker process:
 a crash kill the sequencer asked for) and shows the mission's progress.
 
@@ -19,7 +21,6 @@ if the launcher itself dies (Linux parent-death signal), so none is left behind.
 
 from __future__ import annotations
 
-import ctypes
 import logging
 import math
 import os
@@ -29,6 +30,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 from rich.console import Console
@@ -43,6 +45,8 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import resolve_lockstep, setup_logging
+from groundstation.processes.forked import CHILD_MODULES, ForkedProcess, die_with_parent, fork_available, \
+    prepare_launcher, run_gs
 from groundstation.processes.hub_file import hub_file
 
 log = logging.getLogger("gs.launch")
@@ -51,7 +55,6 @@ STOP_GRACE_S = 15.0  # SIGTERM -> SIGKILL (a loaded 2-core machine takes its tim
 LAND_WAIT_S = 60.0  # wall time Ctrl-C waits for the sequencer to land everyone
 POLL_S = 0.1
 CORE_PROCESSES = ("sim", "radio", "tracker", "sequencer")
-_PR_SET_PDEATHSIG = 1
 
 
 @dataclass(frozen=True)
@@ -72,16 +75,23 @@ class LaunchOptions:
     worker_wait_s: float = 60.0
     timeout_s: float | None = None  # wall-clock limit of the whole mission (then land and stop)
     log_level: str = "info"
+    spawn: str = "fork" if fork_available() else "exec"  # see groundstation.processes.forked
+    wait_for: tuple[str, ...] = ()  # processes joining from outside (gs/alive/<name>) the sim's first tick waits for
 
 
 @dataclass
 class Child:
     name: str
-    argv: list[str]
+    args: list[str]  # of `gs`
     log_path: Path
-    process: subprocess.Popen | None = None
+    process: subprocess.Popen | ForkedProcess | None = None
     intended_kill: bool = False
     reported: bool = False
+
+    @property
+    def argv(self) -> list[str]:
+        """The command line that runs it in an interpreter of its own (--spawn exec)."""
+        return [sys.executable, "-m", "groundstation.cli.main", *self.args]
 
     @property
     def is_worker(self) -> bool:
@@ -102,12 +112,21 @@ def worker_slices(drones: tuple[str, ...], per_process: int, processes: int | No
     return [drones[i * per_process:(i + 1) * per_process] for i in range(count)]
 
 
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM when the launcher dies (Linux); a no-op elsewhere."""
+def check_spawn(spawn: str) -> str:
+    """--spawn: fork (where this platform can: forked.fork_available) or exec."""
+    if spawn not in ("fork", "exec"):
+        raise InputError(f"expected fork or exec, found {spawn!r}", where="--spawn")
+    if spawn == "fork" and not fork_available():
+        raise InputError("fork needs Linux (os.fork and os.pidfd_open); use exec", where="--spawn")
+    return spawn
+
+
+def check_wait_for(names: str) -> tuple[str, ...]:
+    """--wait-for: comma-separated process names, each one chunk of gs/alive/<name>."""
     try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    except OSError:
-        pass
+        return tuple(keys.check_name(n.strip(), "process") for n in names.split(",") if n.strip())
+    except ValueError as exc:
+        raise InputError(str(exc), where="--wait-for") from None
 
 
 def realtime_advice(drones: int, processes: int, samples: int, cores: int) -> str | None:
@@ -136,52 +155,57 @@ class Launcher:
         self.failure: str | None = None
 
     # -- children ---------------------------------------------------------------------------------
-    def _gs(self, *args: str) -> list[str]:
-        return [sys.executable, "-m", "groundstation.cli.main", *args]
-
     def plan_children(self) -> None:
         o, path = self.options, self.options.mission
         bus = ["--connect", self.endpoint, "--log-level", o.log_level]
         clock = [] if o.lockstep is None else ["--lockstep" if o.lockstep else "--realtime"]
         dashboard = o.record is not None or not o.headless
-        # the sim's default start set, plus the dashboard: its recording then starts before the first tick
-        waits = ["--wait-for", "radio,tracker,sequencer,dashboard"] if dashboard else []
+        # the sim's default start set, plus the dashboard (its recording then starts before the first tick) and
+        # whoever joins from outside and must see the mission from its start (--wait-for)
+        extra = (["dashboard"] if dashboard else []) + list(o.wait_for)
+        waits = ["--wait-for", ",".join(["radio", "tracker", "sequencer", *extra])] if extra else []
         # real drones (drivers.sim: false): the room is real and a mocap bridge publishes mocap/frame
-        specs = [("sim", self._gs("sim", path, *bus, *clock, *waits))] if self.mission.drivers.sim else []
-        specs += [("radio", self._gs("radio", path, *bus, *clock)),
-                  ("tracker", self._gs("tracker", path, *bus, *clock))]
+        specs = [("sim", ["sim", path, *bus, *clock, *waits])] if self.mission.drivers.sim else []
+        specs += [("radio", ["radio", path, *bus, *clock]),
+                  ("tracker", ["tracker", path, *bus, *clock])]
         slices = worker_slices(self.mission.drone_names, o.workers_per_process, o.workers)
         slices += [()] * o.spare_workers
         for i, drones in enumerate(slices, start=1):
-            argv = self._gs("worker", "--mission", path, "--worker-id", f"w{i}", "--device", o.device,
-                            "--workers-per-process", str(o.workers_per_process), *bus, *clock)
+            args = ["worker", "--mission", path, "--worker-id", f"w{i}", "--device", o.device,
+                    "--workers-per-process", str(o.workers_per_process), *bus, *clock]
             for d in drones:
-                argv += ["--drone", d]
+                args += ["--drone", d]
             if o.samples is not None:
-                argv += ["--samples", str(o.samples)]
+                args += ["--samples", str(o.samples)]
             if o.horizon is not None:
-                argv += ["--horizon", str(o.horizon)]
+                args += ["--horizon", str(o.horizon)]
             # realtime: the workers take turns over the planning period rather than all planning at once
-            argv += ["--phase", f"{(i - 1) / len(slices):.4f}"]
-            specs.append((f"w{i}", argv))
-        seq = self._gs("sequencer", path, *bus, *clock, "--worker-wait-s", str(o.worker_wait_s))
+            args += ["--phase", f"{(i - 1) / len(slices):.4f}"]
+            specs.append((f"w{i}", args))
+        seq = ["sequencer", path, *bus, *clock, "--worker-wait-s", str(o.worker_wait_s)]
         if o.summary:
             seq += ["--summary", o.summary]
         specs.append(("sequencer", seq))
         if dashboard:
             record = [] if o.record is None else ["--record", o.record]
-            specs.append(("dashboard", self._gs("dashboard", "--mission", path, "--connect", self.endpoint, *record)))
-        self.children = [Child(name, argv, self.log_dir / f"{name}.log") for name, argv in specs]
+            specs.append(("dashboard", ["dashboard", "--mission", path, "--connect", self.endpoint, *record]))
+        self.children = [Child(name, args, self.log_dir / f"{name}.log") for name, args in specs]
 
     def spawn(self) -> None:
-        """Start every child. Called before the launcher opens its session or starts a thread (preexec_fn)."""
+        """Start every child: forked (run `prepare_launcher` first) or each in a new interpreter (--spawn).
+        Called before the launcher opens its session or starts a thread: both forks (os.fork, Popen's
+        preexec_fn) copy only the calling thread."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         for child in self.children:
+            child.log_path.write_bytes(b"")
+            if self.options.spawn == "fork":
+                child.process = ForkedProcess(partial(run_gs, child.args), child.log_path, child.name)
+                continue
             with open(child.log_path, "wb") as out:
                 child.process = subprocess.Popen(child.argv, stdin=subprocess.DEVNULL, stdout=out,
                                                  stderr=subprocess.STDOUT, env=env, start_new_session=True,
-                                                 preexec_fn=_die_with_parent)
+                                                 preexec_fn=die_with_parent)
 
     def child_named(self, name: str) -> Child | None:
         return next((c for c in self.children if c.name == name), None)
@@ -385,6 +409,8 @@ class MissionProgress:
 
 def run(options: LaunchOptions) -> int:
     """gs launch: validate (InputError -> exit 2 before anything starts), then spawn and supervise."""
+    if options.spawn == "fork":
+        prepare_launcher(CHILD_MODULES)
     mission = load_mission(options.mission)
     worker_slices(mission.drone_names, options.workers_per_process, options.workers)  # refuse bad counts early
     setup_logging(options.log_level)
