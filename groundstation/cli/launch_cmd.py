@@ -39,8 +39,8 @@ def launch(
         "--timeout", min=1, help="wall-clock limit: then every drone lands and the launch exits 1")] = None,
     spawn: Annotated[Optional[str], typer.Option(
         "--spawn", metavar="fork|exec", help="fork: the children are forked from the launcher once it has imported "
-                                            "their code (seconds to start; Linux, the default there); exec: each "
-                                            "child a new interpreter")] = None,
+                                            "their code (seconds to start; the default on Linux with --device cpu); "
+                                            "exec: each child a new interpreter")] = None,
     wait_for: Annotated[str, typer.Option(
         "--wait-for", metavar="NAMES", help="comma-separated processes joining from outside (their tokens "
                                             "gs/alive/<name>: a recorder, a test's observer) that the sim's first "
@@ -62,5 +62,5 @@ def launch(
         device=check_device(device), workers_per_process=workers_per_process, workers=workers,
         spare_workers=spare_workers, samples=samples, horizon=horizon, listen=listen, log_dir=log_dir,
         worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level,
-        wait_for=process.check_wait_for(wait_for), **({} if spawn is None else {"spawn": process.check_spawn(spawn)}))
+        wait_for=process.check_wait_for(wait_for), spawn=process.check_spawn(spawn, device))
     raise typer.Exit(process.run(options))

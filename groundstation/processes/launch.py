@@ -112,12 +112,20 @@ def worker_slices(drones: tuple[str, ...], per_process: int, processes: int | No
     return [drones[i * per_process:(i + 1) * per_process] for i in range(count)]
 
 
-def check_spawn(spawn: str) -> str:
-    """--spawn: fork (where this platform can: forked.fork_available) or exec."""
+def check_spawn(spawn: str | None, device: str = "cpu") -> str:
+    """--spawn: fork or exec; None: fork where this platform can (forked.fork_available) and the planners run on the
+    CPU, else exec (checking a CUDA device initialises CUDA in the launcher, which its forked children cannot use)."""
+    cuda = device.startswith("cuda")
+    if spawn is None:
+        return "fork" if fork_available() and not cuda else "exec"
     if spawn not in ("fork", "exec"):
         raise InputError(f"expected fork or exec, found {spawn!r}", where="--spawn")
     if spawn == "fork" and not fork_available():
         raise InputError("fork needs Linux (os.fork and os.pidfd_open); use exec", where="--spawn")
+    if spawn == "fork" and cuda:
+        raise InputError(f"fork with --device {device}: the launcher's check of the device initialises CUDA, "
+                         "which its forked children could not use; use exec (the default with a CUDA device)",
+                         where="--spawn")
     return spawn
 
 
