@@ -68,16 +68,15 @@ app.command("land")(operator_cmd.land)
 app.command("emergency")(operator_cmd.emergency)
 app.command("advance")(operator_cmd.advance)
 
-_err = Console(stderr=True)
-
-
 def main(args: list[str] | None = None) -> None:
     """Entry point (args: the command line after `gs`, default sys.argv[1:]): bad input is a message and exit
     code 2, never a traceback."""
     try:
         app(args=args)
     except InputError as exc:
-        _err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
+        # a console made now: one made at import would keep the colours of the terminal of whoever imported it
+        # (a forked `gs launch` child writes to its log file)
+        Console(stderr=True).print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False)
         sys.exit(2)
 
 
