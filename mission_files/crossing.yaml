@@ -54,6 +54,13 @@ planner:                    # groundstation.planner.PlannerConfig (docs/planner.
   collision: {potential: cvar, alpha: 0.9, margin: 0.3, kappa_1: 50.0, kappa_2: 1000.0}   # uncertainty-aware
                             # avoidance of what mocap tracks, keeping 0.3 m clear of contact
 
+prediction:
+  # as in sysu.yaml: a neighbour re-plans every 0.1 s from where it is, so its shared plan is rolled forward
+  # with little growth; with the default (acceleration_std 1.0) the CVaR risk inside each group pushed two of
+  # its six drones out of the circle and the form phase hit its 30 s cap (session 12: coverage 0.942, pattern
+  # score 0.67; with these settings it converged 1.6 s after it started)
+  neighbours: {acceleration_std: 0.1, position_std: 0.02, velocity_std: 0.02}
+
 phases:
   - name: form
     pattern: circle
