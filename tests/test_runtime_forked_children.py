@@ -92,7 +92,6 @@ def test_forking_from_a_process_with_a_torch_thread_pool_is_refused(tmp_path):
 
 
 def test_the_launcher_forks_by_default_here_and_refuses_an_unknown_way_by_name():
-    assert LaunchOptions(mission="m.yaml").spawn == "fork"
     assert check_spawn("exec") == "exec" and check_spawn(None) == "fork" and check_spawn(None, "cuda:0") == "exec"
     with pytest.raises(InputError, match="--spawn: fork with --device cuda"):
         check_spawn("fork", "cuda")

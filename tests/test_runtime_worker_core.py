@@ -182,7 +182,7 @@ def test_a_worker_predicts_neighbours_with_the_missions_model_and_shares_its_cov
     sysu = load_mission("mission_files/sysu.yaml")
     tight = Predictor.for_mission(CFG, sysu, torch.device("cpu"))
     assert (tight.neighbour_config.acceleration_std, tight.neighbour_config.velocity_std) == (0.1, 0.02)
-    default = Predictor.for_mission(CFG, CROSSING, torch.device("cpu"))
+    default = Predictor.for_mission(CFG, load_mission("mission_files/aero.yaml"), torch.device("cpu"))
     assert default.neighbour_config == PREDICTOR.neighbour_config
     horizon_var = [p.own_covariance(1)[0, -1, 0, 0].item() for p in (tight, default)]
     assert horizon_var[0] < 0.1 * horizon_var[1]

@@ -29,7 +29,7 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -75,7 +75,7 @@ class LaunchOptions:
     worker_wait_s: float = 60.0
     timeout_s: float | None = None  # wall-clock limit of the whole mission (then land and stop)
     log_level: str = "info"
-    spawn: str = "fork" if fork_available() else "exec"  # see groundstation.processes.forked
+    spawn: str | None = None  # fork or exec (check_spawn; groundstation.processes.forked); None: what suits here
     wait_for: tuple[str, ...] = ()  # processes joining from outside (gs/alive/<name>) the sim's first tick waits for
 
 
@@ -207,7 +207,7 @@ class Launcher:
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
         for child in self.children:
             child.log_path.write_bytes(b"")
-            if self.options.spawn == "fork":
+            if check_spawn(self.options.spawn, self.options.device) == "fork":
                 child.process = ForkedProcess(partial(run_gs, child.args), child.log_path, child.name)
                 continue
             with open(child.log_path, "wb") as out:
@@ -417,6 +417,7 @@ class MissionProgress:
 
 def run(options: LaunchOptions) -> int:
     """gs launch: validate (InputError -> exit 2 before anything starts), then spawn and supervise."""
+    options = replace(options, spawn=check_spawn(options.spawn, options.device))
     if options.spawn == "fork":
         prepare_launcher(CHILD_MODULES)
     mission = load_mission(options.mission)
