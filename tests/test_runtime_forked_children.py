@@ -10,6 +10,7 @@ import sys
 import pytest
 import torch
 
+from groundstation.processes import forked
 from groundstation.processes.forked import ForkedProcess, fork_available, run_gs
 from groundstation.processes.launch import LaunchOptions, Launcher, check_spawn
 from groundstation.errors import InputError
@@ -127,3 +128,14 @@ def test_the_launcher_spawns_each_child_as_asked(tmp_path, spawn, kind):
     child = launcher.children[0].process
     assert isinstance(child, kind) and child.wait(timeout=60) == 0
     assert "demo" in (tmp_path / "w1.log").read_text()
+
+
+def test_a_child_whose_launcher_died_before_it_was_armed_runs_nothing(tmp_path):
+    """A child whose parent is not the launcher it was forked for any more (the launcher died before the child
+    armed its parent-death signal) exits at once: nothing would ever stop it."""
+    marker = tmp_path / "ran"
+    with open(tmp_path / "child.log", "ab") as log:
+        pid = os.fork()
+        if pid == 0:
+            forked._child(lambda: marker.write_text("ran") and 0, log.fileno(), "orphan", launcher=-1)
+    assert os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) == 1 and not marker.exists()

@@ -94,10 +94,11 @@ class ForkedProcess:
             raise RuntimeError("fork children only from a process whose torch runs on one thread (prepare_launcher)")
         for stream in (sys.stdout, sys.stderr):  # or the child would write the launcher's buffered output again
             stream.flush()
+        launcher = os.getpid()
         with open(log_path, "ab") as log:
             pid = os.fork()
             if pid == 0:
-                _child(target, log.fileno(), name)  # never returns
+                _child(target, log.fileno(), name, launcher)  # never returns
         self.pid = pid
         self.returncode: int | None = None
         self._pidfd = os.pidfd_open(pid)
@@ -133,13 +134,16 @@ class ForkedProcess:
         os.close(self._pidfd)
 
 
-def _child(target: Callable[[], int], log_fd: int, name: str) -> None:
+def _child(target: Callable[[], int], log_fd: int, name: str, launcher: int) -> None:
     """The forked child: detach as `Popen(start_new_session=True)` would, run target, exit without ever returning
     into the launcher's code (its `finally` blocks and exit handlers are the launcher's, not the child's)."""
     code = 1
     try:
+        atexit._clear()  # the launcher's exit handlers are not this process's
         os.setsid()  # a terminal's Ctrl-C reaches the launcher only, which lands the drones first
         die_with_parent()
+        if os.getppid() != launcher:  # it died before the parent-death signal was armed: nobody would stop this one
+            return
         ctypes.CDLL("libc.so.6").prctl(_PR_SET_NAME, f"gs-{name}"[:15].encode())  # its name in top and ps -L
         null = os.open(os.devnull, os.O_RDONLY)
         os.dup2(null, 0)
@@ -151,7 +155,6 @@ def _child(target: Callable[[], int], log_fd: int, name: str) -> None:
         # fresh line-buffered streams on the new descriptors (the launcher's may be a test runner's capture)
         sys.stdout = open(1, "w", buffering=1, closefd=False)  # noqa: SIM115 - they live as long as the process
         sys.stderr = open(2, "w", buffering=1, closefd=False)  # noqa: SIM115
-        atexit._clear()  # the launcher's exit handlers are not this process's
         code = target()
     except BaseException:  # noqa: BLE001 - whatever happens, the child ends here with its traceback in its log
         traceback.print_exc()
