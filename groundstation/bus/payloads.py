@@ -376,7 +376,8 @@ class RadioCommand(Payload):
 # --- operator side -------------------------------------------------------------------------------
 
 EventKind = Literal["phase_started", "phase_ended", "kill", "land", "crash", "emergency", "watchdog", "tracking_lost",
-                    "tracking_regained", "worker_joined", "worker_lost", "redispatch", "drone_lost", "mission_completed"]
+                    "tracking_regained", "worker_joined", "worker_lost", "redispatch", "drone_lost", "planner_slow",
+                    "mission_completed"]
 EVENT_KINDS: tuple[str, ...] = typing.get_args(EventKind)
 
 

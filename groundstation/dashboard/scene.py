@@ -193,6 +193,7 @@ _EVENT_LEVELS = {
     "tracking_lost": rr.TextLogLevel.WARN,
     "worker_lost": rr.TextLogLevel.WARN,
     "drone_lost": rr.TextLogLevel.WARN,
+    "planner_slow": rr.TextLogLevel.WARN,
 }
 
 

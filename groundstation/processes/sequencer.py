@@ -47,6 +47,7 @@ from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_l
 from groundstation.runtime.dispatch import Dispatch
 from groundstation.runtime.formation import (LOW_HOVER_M, FormationFigures, group_figures, hold_update, path_end_s,
                                              pattern_update, warm_metrics)
+from groundstation.runtime.slow_planners import SlowPlanners
 from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
 from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
 from groundstation.runtime.worker_core import CLIMB_SPEED_M_S
@@ -108,6 +109,7 @@ class Sequencer:
         self.states: dict[str, DroneState] = {}
         self.rates = RateAndLatency()
         self._rated: dict[str, int] = {}  # worker -> cycle of its last WorkerRate taken
+        self.slow_planners = SlowPlanners(mission.clock.planner_hz)  # wall-clock mode only
         self.newest_rates: LatestSubscriber[WorkerRate] | None = None  # from wire(); a status can be asked for before
         self.truth = TruthMonitor({r.name: mission.robot_type(r).radius for r in mission.drones})
         self.stage = "waiting"
@@ -608,6 +610,20 @@ class Sequencer:
                 self._rated[rate.worker] = rate.cycle
                 for drone in rate.drones:
                     self.rates.add_rate(drone, rate.planner_hz)
+                if not self.lockstep:
+                    self._follow_rate(rate)
+
+    def _follow_rate(self, rate: WorkerRate) -> None:
+        """Wall-clock mode: tell the operator when a worker plans under the mission's rate (runtime.slow_planners)."""
+        change = self.slow_planners.update(rate.worker, rate.planner_hz, rate.cycle)
+        target = self.slow_planners.target_hz
+        if change == "slow":
+            self._event("planner_slow", f"worker {rate.worker} plans at {rate.planner_hz:.1f} Hz, under the mission's "
+                                        f"{target:g} Hz: this machine is not keeping up and the drones may come closer "
+                                        f"than planned", worker=rate.worker, planner_hz=rate.planner_hz,
+                        drones=list(rate.drones))
+        elif change == "recovered":
+            self.log.info("worker %s plans at %.1f Hz again", rate.worker, rate.planner_hz)
 
     def summary(self) -> dict[str, Any]:
         self._take_rates()
