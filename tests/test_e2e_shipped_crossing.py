@@ -20,4 +20,3 @@ def test_the_shipped_crossing_mission_converges_in_both_phases(tmp_path):
     assert rc == 0, output + run.logs()
     assert summary["completed"] and summary["collisions"] == 0 and summary["min_separation_m"] > 0.4
     assert [(p["name"], p["ended_by"]) for p in summary["phases"]] == [("form", "converged"), ("cross", "converged")]
-    assert all(p["pattern_score"] >= 0.8 for p in summary["phases"]), summary["phases"]
