@@ -51,3 +51,10 @@ def test_processes_joining_from_outside_hold_the_first_tick_and_bad_names_are_re
         main(["launch", "mission_files/demo.yaml", "--wait-for", "ok,9lives"])
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and "--wait-for" in err and "'9lives'" in err and "Traceback" not in err
+
+
+def test_an_unknown_way_to_spawn_is_refused_by_name_before_anything_starts(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["launch", "mission_files/demo.yaml", "--spawn", "thread"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--spawn" in err and "'thread'" in err and "Traceback" not in err

@@ -62,5 +62,5 @@ def launch(
         device=check_device(device), workers_per_process=workers_per_process, workers=workers,
         spare_workers=spare_workers, samples=samples, horizon=horizon, listen=listen, log_dir=log_dir,
         worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level,
-        wait_for=process.check_wait_for(wait_for), spawn=process.check_spawn(spawn, device))
+        wait_for=process.check_wait_for(wait_for), spawn=spawn)
     raise typer.Exit(process.run(options))

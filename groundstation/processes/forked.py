@@ -47,15 +47,14 @@ def fork_available() -> bool:
     return hasattr(os, "fork") and hasattr(os, "pidfd_open")
 
 
-def prepare_launcher(kinds: Sequence[str]) -> None:
-    """Before the launcher loads the mission: torch on one thread (no OpenMP pool to fork), and the modules the
-    children of these kinds run imported (keys of CHILD_MODULES; others are ignored)."""
+def prepare_launcher() -> None:
+    """Before the launcher loads the mission: torch on one thread (no OpenMP pool to fork), and the modules its
+    children run (CHILD_MODULES) imported."""
     import torch
 
     torch.set_num_threads(1)
-    for kind in dict.fromkeys(kinds):
-        if kind in CHILD_MODULES:
-            importlib.import_module(CHILD_MODULES[kind])
+    for module in CHILD_MODULES.values():
+        importlib.import_module(module)
 
 
 def die_with_parent() -> None:
@@ -82,7 +81,7 @@ def run_gs(args: Sequence[str]) -> int:
 
 
 class ForkedProcess:
-    """A child forked to run `target()` (its return value is the exit code), output appended to `log_path`.
+    """A child forked to run `target()` (its return value is the exit code), its output written to `log_path`.
 
     Like subprocess.Popen: `returncode` is None while it runs, then its exit code, or -N after signal N.
     """
@@ -95,7 +94,7 @@ class ForkedProcess:
         for stream in (sys.stdout, sys.stderr):  # or the child would write the launcher's buffered output again
             stream.flush()
         launcher = os.getpid()
-        with open(log_path, "ab") as log:
+        with open(log_path, "wb") as log:
             pid = os.fork()
             if pid == 0:
                 _child(target, log.fileno(), name, launcher)  # never returns
@@ -150,8 +149,8 @@ def _child(target: Callable[[], int], log_fd: int, name: str, launcher: int) -> 
         os.dup2(log_fd, 1)
         os.dup2(log_fd, 2)
         os.close(null)
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, signal.default_int_handler if sig == signal.SIGINT else signal.SIG_DFL)
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # what a new interpreter starts with
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
         # fresh line-buffered streams on the new descriptors (the launcher's may be a test runner's capture)
         sys.stdout = open(1, "w", buffering=1, closefd=False)  # noqa: SIM115 - they live as long as the process
         sys.stderr = open(2, "w", buffering=1, closefd=False)  # noqa: SIM115

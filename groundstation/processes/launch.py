@@ -45,8 +45,7 @@ from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import resolve_lockstep, setup_logging
-from groundstation.processes.forked import CHILD_MODULES, ForkedProcess, die_with_parent, fork_available, \
-    prepare_launcher, run_gs
+from groundstation.processes.forked import ForkedProcess, die_with_parent, fork_available, prepare_launcher, run_gs
 from groundstation.processes.hub_file import hub_file
 
 log = logging.getLogger("gs.launch")
@@ -205,9 +204,9 @@ class Launcher:
         preexec_fn) copy only the calling thread."""
         self.log_dir.mkdir(parents=True, exist_ok=True)
         env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+        fork = check_spawn(self.options.spawn, self.options.device) == "fork"
         for child in self.children:
-            child.log_path.write_bytes(b"")
-            if check_spawn(self.options.spawn, self.options.device) == "fork":
+            if fork:
                 child.process = ForkedProcess(partial(run_gs, child.args), child.log_path, child.name)
                 continue
             with open(child.log_path, "wb") as out:
@@ -419,7 +418,7 @@ def run(options: LaunchOptions) -> int:
     """gs launch: validate (InputError -> exit 2 before anything starts), then spawn and supervise."""
     options = replace(options, spawn=check_spawn(options.spawn, options.device))
     if options.spawn == "fork":
-        prepare_launcher(CHILD_MODULES)
+        prepare_launcher()
     mission = load_mission(options.mission)
     worker_slices(mission.drone_names, options.workers_per_process, options.workers)  # refuse bad counts early
     setup_logging(options.log_level)
