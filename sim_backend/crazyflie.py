@@ -211,6 +211,7 @@ class VirtualCrazyflie:
         self._segment_kind = ""
         self._disarm_after_segment = False
         self._setpoint: FullStateSetpoint | PositionSetpoint | VelocityWorldSetpoint | None = None
+        self._setpoint_reference: Reference | None = None
         self._last_setpoint_t = 0.0
         self._notify_stop_at: float | None = None
         self._hold: Reference | None = None
@@ -292,12 +293,9 @@ class VirtualCrazyflie:
 
     def step(self, t: float, dt: float) -> None:
         """Handle the packets that arrived, run the watchdog, then integrate from t to t + dt."""
-        while True:
-            try:
-                raw = self._inbox.get_nowait()
-            except queue.Empty:
-                break
-            self._handle(raw, t)
+        inbox = self._inbox
+        while not inbox.empty():  # one consumer: not empty means get_nowait has a packet (no exception per step)
+            self._handle(inbox.get_nowait(), t)
         self._watchdog(t)
         if self.motors_on:
             reference, use_position = self._reference(t, dt)
@@ -367,6 +365,7 @@ class VirtualCrazyflie:
         if isinstance(msg, VelocityWorldSetpoint) and not isinstance(self._setpoint, VelocityWorldSetpoint):
             self._yaw_ref = self.yaw
         self._setpoint = msg
+        self._setpoint_reference = self._streamed_reference(msg)
         self._last_setpoint_t = t
         self._notify_stop_at = None
         self._segment = None
@@ -456,14 +455,22 @@ class VirtualCrazyflie:
             return self._hl_reference(t), True
         if self.mode is Mode.HOLD and self._hold is not None:
             return self._hold, True
+        if self._setpoint_reference is not None:
+            return self._setpoint_reference, True
         sp = self._setpoint
-        if isinstance(sp, PositionSetpoint):
-            return Reference((sp.x, sp.y, sp.z), _ZERO, _ZERO, math.radians(sp.yaw_deg)), True
-        if isinstance(sp, FullStateSetpoint):
-            return Reference(sp.position, sp.velocity, sp.acceleration, quaternion_yaw(sp.orientation)), True
         assert isinstance(sp, VelocityWorldSetpoint)
         self._yaw_ref = wrap_angle(self._yaw_ref + math.radians(sp.yaw_rate_deg_s) * dt)
         return Reference(tuple(self.position), (sp.vx, sp.vy, sp.vz), _ZERO, self._yaw_ref), False  # type: ignore[arg-type]
+
+    @staticmethod
+    def _streamed_reference(sp: FullStateSetpoint | PositionSetpoint | VelocityWorldSetpoint) -> Reference | None:
+        """The fixed reference of a position or full-state setpoint, built once when it arrives rather than at each
+        of the physics steps it is tracked for; None for a velocity setpoint (its reference moves with the drone)."""
+        if isinstance(sp, PositionSetpoint):
+            return Reference((sp.x, sp.y, sp.z), _ZERO, _ZERO, math.radians(sp.yaw_deg))
+        if isinstance(sp, FullStateSetpoint):
+            return Reference(sp.position, sp.velocity, sp.acceleration, quaternion_yaw(sp.orientation))
+        return None
 
     # ------------------------------------------------------------------ physics
     def _cut_motors(self) -> None:
@@ -476,24 +483,31 @@ class VirtualCrazyflie:
             self.acceleration = [0.0, 0.0, 0.0]
 
     def _track(self, ref: Reference, dt: float, use_position: bool) -> None:
+        # per axis in scalars: 15 drones at 480 Hz make this the sim's innermost loop
         c = self.config
         kp = c.position_gain if use_position else 0.0
+        kd = c.velocity_gain
         p, v, a = self.position, self.velocity, self.acceleration
-        cmd = [ref.acceleration[i] + kp * (ref.position[i] - p[i]) + c.velocity_gain * (ref.velocity[i] - v[i]) for i in range(3)]
-        norm = math.hypot(*cmd)
+        rp, rv, ra = ref.position, ref.velocity, ref.acceleration
+        cx = ra[0] + kp * (rp[0] - p[0]) + kd * (rv[0] - v[0])
+        cy = ra[1] + kp * (rp[1] - p[1]) + kd * (rv[1] - v[1])
+        cz = ra[2] + kp * (rp[2] - p[2]) + kd * (rv[2] - v[2])
+        norm = math.hypot(cx, cy, cz)
         if norm > c.max_acceleration:
-            cmd = [x * c.max_acceleration / norm for x in cmd]
+            scale = c.max_acceleration / norm
+            cx, cy, cz = cx * scale, cy * scale, cz * scale
         alpha = _response(dt, c.response_time_s)
-        for i in range(3):
-            a[i] += alpha * (cmd[i] - a[i])
+        for i, cmd in ((0, cx), (1, cy), (2, cz)):
+            a[i] += alpha * (cmd - a[i])
             v[i] += a[i] * dt
             p[i] += v[i] * dt
         if p[2] < c.floor_z:
             p[2] = c.floor_z
             v[2] = max(v[2], 0.0)
             a[2] = max(a[2], 0.0)
-        beta = _response(dt, c.yaw_response_time_s)
-        self.yaw = wrap_angle(self.yaw + beta * wrap_angle(ref.yaw - self.yaw))
+        if ref.yaw != self.yaw:  # already there: nothing to turn (and no two atan2 per step)
+            beta = _response(dt, c.yaw_response_time_s)
+            self.yaw = wrap_angle(self.yaw + beta * wrap_angle(ref.yaw - self.yaw))
 
     def _fall(self, dt: float) -> None:
         if self.mode is Mode.IDLE:

@@ -139,3 +139,12 @@ def test_a_child_whose_launcher_died_before_it_was_armed_runs_nothing(tmp_path):
         if pid == 0:
             forked._child(lambda: marker.write_text("ran") and 0, log.fileno(), "orphan", launcher=-1)
     assert os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1]) == 1 and not marker.exists()
+
+
+def test_the_launcher_leaves_what_its_imports_made_out_of_the_childrens_garbage_collections():
+    code = ("import gc; from groundstation.processes.forked import prepare_launcher; before = gc.get_freeze_count(); "
+            "prepare_launcher(); print(before, gc.get_freeze_count())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    before, frozen = map(int, out.stdout.split())
+    assert before == 0 and frozen > 100_000
+

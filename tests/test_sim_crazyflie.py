@@ -123,6 +123,16 @@ def test_low_level_setpoints_are_tracked_and_take_priority_over_high_level():
     assert _dist(cf.position, (1.0, 0.5, 1.0)) < 0.02
 
 
+def test_each_streamed_setpoint_replaces_the_last_whatever_its_kind():
+    world, (cf,), (link,) = _setup()
+    _stream(world, link, PositionSetpoint(0.5, 0.5, 1.0, 0.0), 3.0)
+    assert _dist(cf.position, (0.5, 0.5, 1.0)) < 0.02
+    _stream(world, link, VelocityWorldSetpoint(0.5, 0.0, 0.0, 0.0), 2.0)  # no position term: it flies on in x
+    assert cf.velocity[0] == pytest.approx(0.5, abs=0.02) and cf.position[0] > 1.3
+    _stream(world, link, PositionSetpoint(-0.5, 0.0, 1.2, 90.0), 3.0)
+    assert _dist(cf.position, (-0.5, 0.0, 1.2)) < 0.02 and cf.yaw == pytest.approx(math.pi / 2, abs=0.01)
+
+
 def test_notify_setpoints_stop_hands_over_after_the_remain_valid_time_or_at_the_next_command():
     world, (cf,), (link,) = _setup()
     _stream(world, link, PositionSetpoint(0.0, 0.0, 1.0), 3.0)

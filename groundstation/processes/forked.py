@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import atexit
 import ctypes
+import gc
 import importlib
 import os
 import select
@@ -48,13 +49,17 @@ def fork_available() -> bool:
 
 
 def prepare_launcher() -> None:
-    """Before the launcher loads the mission: torch on one thread (no OpenMP pool to fork), and the modules its
-    children run (CHILD_MODULES) imported."""
+    """Before the launcher loads the mission: torch on one thread (no OpenMP pool to fork), the modules its
+    children run (CHILD_MODULES) imported, and what they made frozen out of the garbage collector."""
     import torch
 
     torch.set_num_threads(1)
     for module in CHILD_MODULES.values():
         importlib.import_module(module)
+    # the ~200k objects of the imported modules live as long as the process: a child's full collection walked
+    # them all (314 ms once in a wall-clock sequencer), and writing their collector fields un-shares the
+    # children's copy-on-write pages (what the Python docs advise for fork without exec)
+    gc.freeze()
 
 
 def die_with_parent() -> None:
