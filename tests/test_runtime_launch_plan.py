@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections import Counter
+
 import pytest
 from typer.testing import CliRunner
 
@@ -29,6 +31,19 @@ def test_real_drones_get_no_sim_and_workers_batch_as_asked():
     assert [a for a in children["w2"] if a.startswith("cf")] == ["cf4", "cf5", "cf6"]
     # realtime: the worker processes take turns over the planning period
     assert [children[w][children[w].index("--phase") + 1] for w in ("w1", "w2")] == ["0.0000", "0.5000"]
+
+
+def test_each_worker_process_gets_drones_of_one_group_dealt_over_the_radios():
+    aero = _children("mission_files/aero.yaml", workers_per_process=5)
+    mission = load_mission("mission_files/aero.yaml")
+    radio = {r.name: r.radio_uri.dongle for r in mission.drones}
+    hosted = [[a for a in aero[w] if a.startswith("cf")] for w in ("w1", "w2", "w3")]
+    assert sorted(d for drones in hosted for d in drones) == sorted(radio)
+    # a worker's five setpoints leave together: over the three radios, at most two wait on one
+    assert all(max(Counter(radio[d] for d in drones).values()) == 2 for drones in hosted)
+    crossing = _children("mission_files/crossing.yaml", workers_per_process=6)
+    group = {r.name: r.group for r in load_mission("mission_files/crossing.yaml").drones}
+    assert [{group[a] for a in crossing[w] if a.startswith("cf")} for w in ("w1", "w2")] == [{"red"}, {"blue"}]
 
 
 def test_a_worker_phase_outside_the_period_is_refused_by_name():

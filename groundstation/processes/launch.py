@@ -97,18 +97,31 @@ class Child:
         return self.name not in CORE_PROCESSES and self.name != "dashboard"
 
 
-def worker_slices(drones: tuple[str, ...], per_process: int, processes: int | None) -> list[tuple[str, ...]]:
-    """The drones each spawned worker process plans from the start: mission order, per_process each.
+def worker_slices(mission: Mission, per_process: int, processes: int | None) -> list[tuple[str, ...]]:
+    """The drones each spawned worker process plans from the start, per_process each.
 
-    processes limits how many are spawned (the drones beyond them wait for workers that join later).
+    Group by group (a worker of one group hears only that group's plans), and within a group dealt over
+    its Crazyradios in turn: a worker puts its drones' setpoints together, and a radio sends one packet
+    at a time (about 1 ms each at 2M), so five setpoints on one radio wait 0-4 ms where five over three
+    radios wait 0-1 ms. processes limits how many are spawned (the drones beyond them wait for workers
+    that join later).
     """
     if per_process < 1:
         raise InputError(f"expected at least 1, found {per_process}", where="--workers-per-process")
-    needed = math.ceil(len(drones) / per_process)
+    order: list[str] = []
+    for group in mission.group_names:
+        by_radio: dict[int, list[str]] = {}
+        for robot in mission.drones:
+            if robot.group == group:
+                by_radio.setdefault(robot.radio_uri.dongle, []).append(robot.name)
+        queues = list(by_radio.values())
+        for turn in range(max(map(len, queues), default=0)):
+            order += [q[turn] for q in queues if turn < len(q)]
+    needed = math.ceil(len(order) / per_process)
     count = needed if processes is None else processes
     if count < 0:
         raise InputError(f"expected 0 or more, found {count}", where="--workers")
-    return [drones[i * per_process:(i + 1) * per_process] for i in range(count)]
+    return [tuple(order[i * per_process:(i + 1) * per_process]) for i in range(count)]
 
 
 def check_spawn(spawn: str | None, device: str = "cpu") -> str:
@@ -175,7 +188,7 @@ class Launcher:
         specs = [("sim", ["sim", path, *bus, *clock, *waits])] if self.mission.drivers.sim else []
         specs += [("radio", ["radio", path, *bus, *clock]),
                   ("tracker", ["tracker", path, *bus, *clock])]
-        slices = worker_slices(self.mission.drone_names, o.workers_per_process, o.workers)
+        slices = worker_slices(self.mission, o.workers_per_process, o.workers)
         slices += [()] * o.spare_workers
         for i, drones in enumerate(slices, start=1):
             args = ["worker", "--mission", path, "--worker-id", f"w{i}", "--device", o.device,
@@ -420,7 +433,7 @@ def run(options: LaunchOptions) -> int:
     if options.spawn == "fork":
         prepare_launcher()
     mission = load_mission(options.mission)
-    worker_slices(mission.drone_names, options.workers_per_process, options.workers)  # refuse bad counts early
+    worker_slices(mission, options.workers_per_process, options.workers)  # refuse bad counts early
     setup_logging(options.log_level)
     return Launcher(mission, options).run()
 
