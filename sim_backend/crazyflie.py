@@ -211,7 +211,7 @@ class VirtualCrazyflie:
         self._segment_kind = ""
         self._disarm_after_segment = False
         self._setpoint: FullStateSetpoint | PositionSetpoint | VelocityWorldSetpoint | None = None
-        self._setpoint_reference: Reference | None = None
+        self._setpoint_reference: Reference | None = None  # _setpoint's while it streams (None: a velocity setpoint)
         self._last_setpoint_t = 0.0
         self._notify_stop_at: float | None = None
         self._hold: Reference | None = None

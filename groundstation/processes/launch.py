@@ -31,6 +31,7 @@ import threading
 import time
 from dataclasses import dataclass, replace
 from functools import partial
+from itertools import zip_longest
 from pathlib import Path
 
 from rich.console import Console
@@ -114,9 +115,7 @@ def worker_slices(mission: Mission, per_process: int, processes: int | None) -> 
         for robot in mission.drones:
             if robot.group == group:
                 by_radio.setdefault(robot.radio_uri.dongle, []).append(robot.name)
-        queues = list(by_radio.values())
-        for turn in range(max(map(len, queues), default=0)):
-            order += [q[turn] for q in queues if turn < len(q)]
+        order += [name for turn in zip_longest(*by_radio.values()) for name in turn if name is not None]
     needed = math.ceil(len(order) / per_process)
     count = needed if processes is None else processes
     if count < 0:
