@@ -11,6 +11,7 @@ import torch
 from groundstation.bus.payloads import DroneState, ObstacleTrack, ObstacleTracks, Plan
 from groundstation.mission import load_mission
 from groundstation.planner import PlannerConfig
+from groundstation.planner.sampled_pattern import SampledPattern
 from groundstation.runtime.formation import pattern_update
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
                                                planning_problem, setpoints, shared_plans)
@@ -160,6 +161,19 @@ def test_a_drone_keeps_its_warm_start_when_the_hosted_set_changes():
     planner._reorder(("cf2", "cf3"))
     assert torch.equal(planner.planner.nominal[0], cf2_nominal)
     assert torch.count_nonzero(planner.planner.nominal[1]) == 0
+
+
+def test_a_warm_up_builds_what_a_first_cycle_builds_and_leaves_the_cycles_after_it_as_they_were(monkeypatch):
+    problem = planning_problem(["cf1", "cf2"], _view(), INFO, 0.0, PREDICTOR)
+    sampled = []
+    sample = SampledPattern.sample
+    monkeypatch.setattr(SampledPattern, "sample", staticmethod(lambda *a, **k: sampled.append(1) or sample(*a, **k)))
+    cold, warm = HostedPlanner(CFG, "cpu"), HostedPlanner(CFG, "cpu")
+    warm.warm_up(problem)
+    assert len(sampled) == 1 and warm.planner.nominal is None  # the pattern's SDF sampled; no warm start kept
+    for _ in range(3):
+        assert torch.equal(cold.plan(problem).controls, warm.plan(problem).controls)  # the same samples drawn
+    assert len(sampled) == 2  # the cold planner's first cycle; the warm one kept its sampled SDF
 
 
 def test_a_moving_pattern_is_given_where_it_will_be_over_the_horizon_and_a_static_one_is_not():

@@ -87,6 +87,16 @@ class GrfMppi:
         noise = sample_perturbations(b, n, self.cfg.samples, self.cfg.horizon, self.noise_std, self.generator)
         return self.optimise(state, context, nominal.unsqueeze(3) + noise)
 
+    def warm_up(self, state: Tensor, context: PlanningContext) -> None:
+        """A cycle that leaves no trace on the cycles after it, only what a first cycle builds: torch's first run
+        of each kernel and the pattern's sampled SDF (a process's first cycle takes 10-40 ms longer than the
+        next on 2 cores). No sample is drawn (the K candidates are the warm start itself) and the warm start
+        is put back."""
+        kept = self.nominal
+        nominal = self._nominal(*state.shape[:2])
+        self.optimise(state, context, nominal.unsqueeze(3).expand(-1, -1, -1, self.cfg.samples, -1).clone())
+        self.nominal = kept
+
     def optimise(self, state: Tensor, context: PlanningContext, candidates: Tensor) -> Plan:
         """Score given candidate sequences and update (the deterministic part of a cycle).
 

@@ -43,7 +43,7 @@ from groundstation.planner import PlannerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.processes.work_queue import WorkQueue
 from groundstation.runtime.clock_estimate import ClockEstimate
-from groundstation.runtime.formation import LOW_HOVER_M, hold_update
+from groundstation.runtime.formation import LOW_HOVER_M, full_size_update, hold_update
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
                                                planning_problem, setpoints, shared_plans)
 
@@ -130,6 +130,7 @@ class Worker:
         self.cycle = 0
         self.heights: dict[str, float] = {}  # drone -> z of its last setpoint
         self.landing: dict[str, GroupPattern] = {}  # drone told to land -> the disc it holds while it descends
+        self.warmed: tuple[str, ...] = ()  # the hosted drones the planner was warmed up for (_warm_up)
         self.cycle_times: deque[float] = deque(maxlen=RATE_WINDOW)
         self.rate_reported = -math.inf  # the cycle time (as in cycle_times) of the last WorkerRate
         self.started_s = time.time()
@@ -339,6 +340,7 @@ class Worker:
         commanded = [(keys.setpoint(sp.drone), sp) for sp in commands]
         if not self.lockstep:  # the setpoints are the latency path (mocap frame -> drone): out before the plans
             self._put(commanded)
+
         shared = shared_plans(problem, plan, self.info, self.predictor, cycle=self.cycle, tick=tick_index, now_s=now_s,
                               planner_hz=hz, heights=heights)
         self.cycle += 1
@@ -360,6 +362,30 @@ class Worker:
         for key, payload in messages:
             self._publisher(key).put(payload.encode())
 
+    def _warm_up(self) -> None:
+        """Before the first phase (the takeoff leaves the time): plan the hosted drones once on its pattern, off
+        the record (HostedPlanner.warm_up), and declare their publishers. Otherwise the first streamed cycle
+        pays for both, 10-40 ms more than a cycle in a wall-clock run, on the latency path from the mocap frame
+        to the drone."""
+        with self.lock:
+            if self.pattern is not None or tuple(self.hosted) == self.warmed:
+                return
+            self._refresh()
+            if any(d not in self.states for d in self.hosted):
+                return  # their states are not in yet
+            self.warmed = tuple(self.hosted)
+            first = full_size_update(self.mission, 0, time.time())
+            drones = [d for d in self.hosted if self.info.group_of[d] in first.groups]
+            view = BusView(states=dict(self.states), plans={}, tracks=dict(self.tracks),
+                           swarm=frozenset(self.states), pattern=first)
+        if drones:
+            now_s = max(view.states[d].stamp_s for d in drones)
+            self.planner.warm_up(planning_problem(drones, view, self.info, now_s, self.predictor))
+        for d in self.warmed:
+            self._publisher(keys.setpoint(d))
+            self._publisher(keys.plan(self.info.group_of[d], d))
+        self.log.info("planner warmed up for %s", ", ".join(drones) or "no drone of the first phase")
+
     def _heights(self, drones: list[str], view: BusView) -> dict[str, tuple[float, float]]:
         """Each drone's setpoint (z, vz): from where it is when it starts streaming, towards its group's height."""
         out = {}
@@ -380,6 +406,7 @@ class Worker:
 
     def run_lockstep(self) -> None:
         while not self.rt.stopping:
+            self._warm_up()
             ticks = self.ticks.take(timeout=0.02)
             if not ticks:
                 with self.control:  # a phase started: the sequencer holds its tick until these tokens are up
@@ -409,6 +436,7 @@ class Worker:
 
         next_t = next_due()
         while not self.rt.stopping:
+            self._warm_up()
             self.rt.wait(max(0.0, next_t - time.time()))
             with self.state_arrived:  # the cycle is due: plan on the next motion-capture snapshot (at most a period)
                 seen = snapshots()

@@ -160,12 +160,18 @@ def group_figures(positions: Sequence[Sequence[float]] | np.ndarray, group: Grou
     return formation_figures(points, base_pattern(group).scaled(group.scale))
 
 
+def full_size_update(mission: Mission, phase_index: int, start_s: float) -> PatternUpdate:
+    """mission/pattern of phase `phase_index` with every drone of the mission in the swarm (what the phase
+    starts with when nobody was lost before it)."""
+    everyone = {g: len(mission.group_members(g)) for g in mission.group_names}
+    return pattern_update(mission, phase_index, everyone, start_s, start_s)
+
+
 def warm_metrics(mission: Mission) -> None:
     """Build the metric lattice of every phase's full-size pattern now (hundreds of ms each), so that a
     phase start does not stall the process that measures it."""
-    everyone = {g: len(mission.group_members(g)) for g in mission.group_names}
     for index in range(len(mission.phases)):
-        update = pattern_update(mission, index, everyone, 0.0, 0.0)
+        update = full_size_update(mission, index, 0.0)
         for group in update.groups.values():
             group_figures(np.zeros((1, 2)), group, 0.0)
 

@@ -358,6 +358,11 @@ class HostedPlanner:
         self._reorder(problem.drones)
         return self.planner.step(problem.state, problem.context)
 
+    def warm_up(self, problem: PlanningProblem) -> None:
+        """Plan `problem` once, keeping nothing of it but what a first cycle builds (GrfMppi.warm_up)."""
+        self._reorder(problem.drones)
+        self.planner.warm_up(problem.state, problem.context)
+
     def _reorder(self, drones: tuple[str, ...]) -> None:
         nominal = self.planner.nominal
         if drones == self.order or nominal is None:
