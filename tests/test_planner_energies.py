@@ -49,6 +49,25 @@ def test_unoccupied_points_are_inside_and_away_from_every_agent():
     assert sorted(map(tuple, points.tolist())) == sorted(expected)
 
 
+def test_a_patterns_inside_nodes_are_found_once_while_the_swarm_moves(monkeypatch):
+    from groundstation.planner import unoccupied
+    calls = []
+    sdf = unoccupied.sdf_per_problem
+    monkeypatch.setattr(unoccupied, "sdf_per_problem", lambda *a: calls.append(1) or sdf(*a))
+    square, same_square = Box((0.0, 0.0), (0.5, 0.5)), Box((0.0, 0.0), (0.5, 0.5))
+    for x in (-0.5, 0.0, 0.3):  # the swarm moves; the pattern object stays
+        occupants = torch.tensor([[[x, -0.5]]])
+        grid = unoccupied_grid(square, occupants, None, r_occupy=0.45, spacing=0.25, margin=0.5)
+        points = grid.points[grid.unoccupied[0].flatten()]
+        expected = [(gx, gy) for gx in (-0.25, 0.0, 0.25) for gy in (-0.25, 0.0, 0.25)
+                    if math.hypot(gx - x, gy + 0.5) > 0.45]
+        assert sorted(map(tuple, points.tolist())) == sorted(expected)
+    assert len(calls) == 1
+    unoccupied_grid(same_square, occupants, None, r_occupy=0.45, spacing=0.25, margin=0.5)  # an equal, new object
+    unoccupied_grid(square, occupants, None, r_occupy=0.45, spacing=0.1, margin=0.5)  # another grid
+    assert len(calls) == 3
+
+
 @pytest.mark.parametrize("method", ["exact", "field"])
 def test_attraction_is_eq_psi_attract(method):
     square = Box((0.0, 0.0), (0.5, 0.5))

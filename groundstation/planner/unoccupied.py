@@ -81,19 +81,58 @@ def unoccupied_grid(
     xmin, ymin, xmax, ymax = pattern.bounds
     ix0, ix1 = math.floor((xmin - margin) / spacing), math.ceil((xmax + margin) / spacing)
     iy0, iy1 = math.floor((ymin - margin) / spacing), math.ceil((ymax + margin) / spacing)
+    batch = occupants.shape[0]
+    nodes = _nodes(pattern, (ix0, ix1, iy0, iy1, spacing, batch), device, dtype)
+    unoccupied = nodes.inside.flatten(1).clone()  # [B, G]
+    if occupants.shape[1]:
+        d2 = torch.cdist(nodes.points.expand(batch, -1, -1), occupants)[:, nodes.candidates].square_()  # [B, C, M]
+        if occupant_valid is not None:
+            d2.masked_fill_(~occupant_valid.unsqueeze(1), math.inf)
+        unoccupied[:, nodes.candidates] &= ~(d2 <= r_occupy**2).any(dim=-1)
+    return UnoccupiedGrid(xs=nodes.xs, ys=nodes.ys, spacing=spacing, unoccupied=unoccupied.reshape(nodes.inside.shape),
+                          rows=rows)
+
+
+@dataclass(frozen=True)
+class _Nodes:
+    """The candidate grid of a pattern: xs [Gx], ys [Gy], points [1, G, 2] (row-major), inside [B, Gy, Gx] (Phi < 0)
+    and candidates [C]: the nodes inside some problem's pattern, the only ones that can be unoccupied."""
+
+    xs: Tensor
+    ys: Tensor
+    points: Tensor
+    inside: Tensor
+    candidates: Tensor
+
+
+_NODES_KEPT = 8
+_nodes_kept: list[tuple[tuple[object, ...], tuple, _Nodes]] = []  # newest first: (patterns, geometry, nodes)
+
+
+def _nodes(pattern: Region, geometry: tuple[int, int, int, int, float, int], device: torch.device,
+           dtype: torch.dtype) -> _Nodes:
+    """The grid of `pattern` over geometry (ix0, ix1, iy0, iy1, spacing, batch), kept for the last few patterns.
+
+    A pattern's inside nodes do not move with the swarm, yet Phi at every node (about 7 400 for a letter with
+    the field's margin) was a tenth of a planning cycle, every cycle. Kept by the pattern objects' identity
+    (patterns are immutable, and kept alive here, so an identity cannot be reused while its entry stands)."""
+    members = pattern.patterns if isinstance(pattern, PatternBatch) else (pattern,)
+    key = (*geometry, device, dtype)
+    for kept, kept_key, nodes in _nodes_kept:
+        if kept_key == key and len(kept) == len(members) and all(a is b for a, b in zip(kept, members)):
+            return nodes
+    ix0, ix1, iy0, iy1, spacing, batch = geometry
     # nodes in float64, like groundstation.patterns.inside_lattice, so the inside set does not depend on dtype
     xs = torch.arange(ix0, ix1 + 1, device=device, dtype=torch.float64) * spacing
     ys = torch.arange(iy0, iy1 + 1, device=device, dtype=torch.float64) * spacing
     gy, gx = torch.meshgrid(ys, xs, indexing="ij")
-    nodes = torch.stack((gx, gy), dim=-1)  # [Gy, Gx, 2]
-    batch = occupants.shape[0]
-    inside = sdf_per_problem(pattern, nodes, batch) < 0  # [B, Gy, Gx]
-    xs, ys, nodes = xs.to(dtype), ys.to(dtype), nodes.to(dtype)
-    d2 = torch.cdist(nodes.reshape(1, -1, 2).expand(batch, -1, -1), occupants).square()  # [B, G, M]
-    if occupant_valid is not None:
-        d2 = d2.masked_fill(~occupant_valid.unsqueeze(1), math.inf)
-    occupied = (d2 <= r_occupy**2).any(dim=-1).reshape(inside.shape) if occupants.shape[1] else torch.zeros_like(inside)
-    return UnoccupiedGrid(xs=xs, ys=ys, spacing=spacing, unoccupied=inside & ~occupied, rows=rows)
+    grid = torch.stack((gx, gy), dim=-1)  # [Gy, Gx, 2]
+    inside = sdf_per_problem(pattern, grid, batch) < 0  # [B, Gy, Gx]
+    nodes = _Nodes(xs=xs.to(dtype), ys=ys.to(dtype), points=grid.to(dtype).reshape(1, -1, 2), inside=inside,
+                   candidates=inside.flatten(1).any(dim=0).nonzero().squeeze(1))
+    _nodes_kept.insert(0, (members, key, nodes))
+    del _nodes_kept[_NODES_KEPT:]
+    return nodes
 
 
 def distinct_problems(pattern: Region, occupants: Tensor, occupant_valid: Tensor | None
