@@ -340,7 +340,6 @@ class Worker:
         commanded = [(keys.setpoint(sp.drone), sp) for sp in commands]
         if not self.lockstep:  # the setpoints are the latency path (mocap frame -> drone): out before the plans
             self._put(commanded)
-
         shared = shared_plans(problem, plan, self.info, self.predictor, cycle=self.cycle, tick=tick_index, now_s=now_s,
                               planner_hz=hz, heights=heights)
         self.cycle += 1
