@@ -14,7 +14,7 @@ from groundstation.planner import PlannerConfig
 from groundstation.planner.sampled_pattern import SampledPattern
 from groundstation.runtime.formation import pattern_update
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
-                                               planning_problem, plans_before_tick, setpoints, shared_plans)
+                                               planning_problem, setpoints, shared_plans)
 
 CROSSING = load_mission("mission_files/crossing.yaml")  # red cf1-cf6, blue cf7-cf12
 INFO = SwarmInfo.of(CROSSING)
@@ -161,17 +161,6 @@ def test_a_drone_keeps_its_warm_start_when_the_hosted_set_changes():
     planner._reorder(("cf2", "cf3"))
     assert torch.equal(planner.planner.nominal[0], cf2_nominal)
     assert torch.count_nonzero(planner.planner.nominal[1]) == 0
-
-
-def test_a_lockstep_tick_plans_on_the_neighbours_plans_of_the_ticks_before_it():
-    def plan(drone: str, tick: int | None) -> Plan:
-        return dataclasses.replace(_plan(drone, "red", (0.0, 0.0), (0.0, 0.0), 0.1 * (tick or 0)), tick=tick)
-
-    newest = {"cf1": plan("cf1", 4), "cf2": plan("cf2", 5), "cf3": plan("cf3", 5), "cf4": plan("cf4", None)}
-    earlier = {"cf2": plan("cf2", 4), "cf3": plan("cf3", 5)}
-    chosen = plans_before_tick(newest, earlier, 5)  # cf2 and cf3 planned tick 5 before this worker did
-    assert {d: p.tick for d, p in chosen.items()} == {"cf1": 4, "cf2": 4, "cf4": None}
-    assert plans_before_tick(newest, earlier, None) == newest  # wall clock: the newest of each
 
 
 def test_a_warm_up_builds_what_a_first_cycle_builds_and_leaves_the_cycles_after_it_as_they_were(monkeypatch):

@@ -186,21 +186,6 @@ class Predictor:
         return self._own_cov.expand(plans, *self._own_cov.shape[1:])
 
 
-def plans_before_tick(newest: Mapping[str, Plan], earlier: Mapping[str, Plan], tick: int | None) -> dict[str, Plan]:
-    """The neighbours' plans a cycle may use: drone -> its newest plan, or in lockstep tick k (tick given) its
-    newest plan of a tick before k (`earlier`: the plan before the newest). Every cycle of tick k then sees the
-    plans of tick k-1, whether or not a faster neighbour's plan of tick k came in first; otherwise what a worker
-    planned depended on the other workers' speed, and two runs of a lockstep mission differed."""
-    if tick is None:
-        return dict(newest)
-    out = {}
-    for drone, plan in newest.items():
-        usable = plan if plan.tick is None or plan.tick < tick else earlier.get(drone)
-        if usable is not None and (usable.tick is None or usable.tick < tick):
-            out[drone] = usable
-    return out
-
-
 def plan_age(plan: Plan, now_s: float, dt_s: float) -> int:
     """Planning cycles since `plan` was made (0 or more), counted in steps of dt_s."""
     return max(0, int(round((now_s - plan.stamp_s) / dt_s)))
