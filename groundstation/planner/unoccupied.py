@@ -85,6 +85,8 @@ def unoccupied_grid(
     nodes = _nodes(pattern, (ix0, ix1, iy0, iy1, spacing, batch), device, dtype)
     unoccupied = nodes.inside.flatten(1).clone()  # [B, G]
     if occupants.shape[1]:
+        # the distances of every node, then the candidates': cdist over the candidates alone is a differently shaped
+        # product whose rounding may differ, and the unoccupied set (so every result) would then not be as before
         d2 = torch.cdist(nodes.points.expand(batch, -1, -1), occupants)[:, nodes.candidates].square_()  # [B, C, M]
         if occupant_valid is not None:
             d2.masked_fill_(~occupant_valid.unsqueeze(1), math.inf)
