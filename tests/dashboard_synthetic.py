@@ -160,7 +160,8 @@ def synthetic_run(mission: Mission, *, ticks: int = 60, phase_ticks: Sequence[in
                     p[:2] += GAIN * (targets[i] - p[:2])
                 traj.append(p)
             messages.append((keys.plan(keys.DEFAULT_GROUP, name), Plan(
-                drone=name, group=keys.DEFAULT_GROUP, cycle=k, tick=k, stamp_s=t, dt_s=dt, trajectory=np.array(traj),
+                drone=name, group=keys.DEFAULT_GROUP, worker=f"w{i + 1}", cycle=k, tick=k, stamp_s=t, dt_s=dt,
+                trajectory=np.array(traj),
                 covariance=np.tile(np.eye(3) * 1e-3, (horizon + 1, 1, 1)), planner_hz=1 / dt - 0.05 * (i % 5))))
             messages.append((keys.setpoint(name), Setpoint(
                 drone=name, cycle=k, tick=k, stamp_s=t + 0.004 + 0.001 * (i % 3), frame_id=frame, frame_stamp_s=t,

@@ -21,7 +21,7 @@ def _examples() -> dict[type[Payload], Payload]:
     return {
         P.DroneState: state,
         P.DroneStates: P.DroneStates(stamp_s=12.5, frame_id=1500, states=[state]),
-        P.Plan: P.Plan(drone="cf1", group="red", cycle=7, tick=70, stamp_s=7.0, dt_s=0.1,
+        P.Plan: P.Plan(drone="cf1", group="red", worker="w1", cycle=7, tick=70, stamp_s=7.0, dt_s=0.1,
                        trajectory=rng.normal(size=(16, 3)), covariance=np.tile(np.eye(3) * 0.01, (16, 1, 1)),
                        planner_hz=9.8),
         P.Setpoint: P.Setpoint(drone="cf1", cycle=7, tick=None, stamp_s=7.01, frame_id=840, frame_stamp_s=7.0,
@@ -169,7 +169,8 @@ def test_construction_validates_like_decoding():
         P.Setpoint(drone="cf1", cycle=0, tick=None, stamp_s=0.0, frame_id=0, frame_stamp_s=0.0,
                    position=[np.nan, 0, 0], velocity=[0, 0, 0], acceleration=[0, 0, 0], yaw=0.0)
     with pytest.raises(PayloadError, match="Plan.covariance: expected 16 steps"):
-        P.Plan(drone="cf1", group="g", cycle=0, tick=None, stamp_s=0.0, dt_s=0.1, trajectory=np.zeros((16, 3)),
+        P.Plan(drone="cf1", group="g", worker="w1", cycle=0, tick=None, stamp_s=0.0, dt_s=0.1,
+               trajectory=np.zeros((16, 3)),
                covariance=np.zeros((15, 3, 3)), planner_hz=10.0)
 
 

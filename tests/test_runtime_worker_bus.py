@@ -89,7 +89,8 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
         put_states(0.5)
         # no token before a phase runs: the drones are still taking off
         assert not alive.wait_for(lambda up: up, 1.0)
-        session.put(keys.MISSION_PATTERN, pattern_update(mission, 0, {"default": 6}, 0.5, 0.5).encode(),
+        # published while the sequencer stepped tick 4: the workers plan on it from tick 5 on
+        session.put(keys.MISSION_PATTERN, pattern_update(mission, 0, {"default": 6}, 0.4, 0.4).encode(),
                     **qos(keys.MISSION_PATTERN, **lockstep).kwargs())
         assert alive.wait_for(lambda up: up == {keys.alive("cf1"), keys.alive("cf2")}, 10.0)
 

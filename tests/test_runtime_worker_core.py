@@ -35,7 +35,7 @@ def _states(t: float = 0.0) -> dict[str, DroneState]:
 def _plan(name: str, group: str, start, velocity, stamp_s: float) -> Plan:
     steps = np.arange(CFG.horizon + 1)[:, None] * CFG.dt
     xy = np.asarray(start) + steps * np.asarray(velocity)
-    return Plan(drone=name, group=group, cycle=0, tick=0, stamp_s=stamp_s, dt_s=CFG.dt,
+    return Plan(drone=name, group=group, worker="w1", cycle=0, tick=0, stamp_s=stamp_s, dt_s=CFG.dt,
                 trajectory=np.c_[xy, np.ones(len(xy))], covariance=np.tile(np.eye(3) * 1e-4, (len(xy), 1, 1)),
                 planner_hz=10.0)
 
@@ -140,10 +140,11 @@ def test_payloads_share_the_plan_and_set_the_half_step_reference():
     planner = HostedPlanner(CFG, "cpu")
     plan = planner.plan(problem)
     heights = {"cf1": (0.96, -0.4), "cf4": (1.0, 0.0)}
-    shared, _ = shared_plans(problem, plan, INFO, PREDICTOR, cycle=4, tick=30, now_s=3.0, planner_hz=9.5,
+    shared, _ = shared_plans(problem, plan, INFO, PREDICTOR, worker="w3", cycle=4, tick=30, now_s=3.0, planner_hz=9.5,
                              heights=heights)
     setpoint, _ = setpoints(problem, plan, PREDICTOR, cycle=4, tick=30, now_s=3.0, heights=heights)
-    assert shared.drone == "cf1" and shared.group == "red" and shared.tick == 30 and shared.stamp_s == 3.0
+    assert shared.drone == "cf1" and shared.group == "red" and shared.worker == "w3"
+    assert shared.tick == 30 and shared.stamp_s == 3.0
     assert shared.trajectory.shape == (CFG.horizon + 1, 3) and np.all(shared.trajectory[:, 2] == 0.96)
     traces = np.trace(shared.covariance[:, :2, :2], axis1=1, axis2=2)
     assert np.all(np.diff(traces) > 0)  # uncertainty grows along the horizon

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import typing
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from groundstation.bus.codec import Payload, PayloadError, Record, array
 
@@ -78,13 +78,17 @@ class Plan(Payload):
 
     trajectory [H+1, 3] m, index 0 = the state it planned from, step dt_s apart,
     starting at stamp_s; covariance [H+1, 3, 3] m^2 per step (paper eq:ukf_neighbor
-    rolls it forward one step on the receiving side). cycle counts this worker's
-    planning cycles for the drone; tick is the lockstep tick (None in realtime);
-    planner_hz is the measured planning rate.
+    rolls it forward one step on the receiving side). worker: who planned it (in
+    lockstep its stage of a tick follows from the name: groundstation.runtime.stages);
+    cycle counts this worker's planning cycles for the drone; tick is the lockstep tick
+    (None in realtime); planner_hz is the measured planning rate.
     """
+
+    VERSION: ClassVar[int] = 2  # v2: worker
 
     drone: str
     group: str
+    worker: str
     cycle: int
     tick: int | None
     stamp_s: float

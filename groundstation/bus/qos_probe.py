@@ -46,7 +46,7 @@ def _child(port: int) -> None:
 
 
 def _plan(i: int, rng: np.random.Generator) -> bytes:
-    return Plan(drone="cf1", group="probe", cycle=i, tick=i, stamp_s=0.1 * i, dt_s=0.1,
+    return Plan(drone="cf1", group="probe", worker="probe", cycle=i, tick=i, stamp_s=0.1 * i, dt_s=0.1,
                 trajectory=rng.normal(size=(16, 3)), covariance=rng.normal(size=(16, 3, 3)), planner_hz=10.0).encode()
 
 

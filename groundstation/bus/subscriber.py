@@ -111,19 +111,23 @@ class LatestSubscriber(DecodingSubscriber[P]):
     snapshots): decoding every sample on arrival would spend its time on values it never uses.
     on_arrival(key) runs on zenoh's thread for every sample (to wake a waiting reader). A malformed
     payload is counted and logged when `latest()` meets it; the key keeps its last good value.
-    `received` counts samples that arrived.
+    `received` counts samples that arrived. keep: how many unread samples a key holds (the newest ones), for a
+    reader that must see each of the last few (`news()`).
     """
 
     def __init__(self, payload_type: type[P], on_arrival: Callable[[str], None] | None = None, *,
-                 logger: logging.Logger = log) -> None:
+                 logger: logging.Logger = log, keep: int = 1) -> None:
         super().__init__(payload_type, lambda key, payload: None, logger=logger)
         self.on_arrival = on_arrival
-        self._unread: dict[str, bytes] = {}
+        self.keep = keep
+        self._unread: dict[str, list[bytes]] = {}
         self._decoded: dict[str, P] = {}
 
     def _take(self, key: str, data: bytes) -> None:
         with self._lock:
-            self._unread[key] = data
+            unread = self._unread.setdefault(key, [])
+            unread.append(data)
+            del unread[:-self.keep]
             self.received[key] = self.received.get(key, 0) + 1
         if self.on_arrival is not None:
             self.on_arrival(key)
@@ -138,17 +142,26 @@ class LatestSubscriber(DecodingSubscriber[P]):
 
         With `wanted`, only keys it accepts are decoded and returned; what arrived on the others since the
         last call is dropped undecoded (a worker's own plans, echoed back by its group's subscription)."""
-        with self._lock:
-            unread, self._unread = self._unread, {}
-        for key, data in unread.items():
-            if wanted is not None and not wanted(key):
-                continue
-            payload = self._decode(key, data)
-            if payload is not None:
-                self._decoded[key] = payload
+        self.news(wanted)
         if wanted is None:
             return dict(self._decoded)
         return {key: payload for key, payload in self._decoded.items() if wanted(key)}
+
+    def news(self, wanted: Callable[[str], bool] | None = None) -> dict[str, list[P]]:
+        """key -> the well-formed payloads that arrived since the last call (at most `keep`, oldest first), decoded
+        now; `wanted` as for `latest()`."""
+        with self._lock:
+            unread, self._unread = self._unread, {}
+        out: dict[str, list[P]] = {}
+        for key, datas in unread.items():
+            if wanted is not None and not wanted(key):
+                continue
+            for data in datas:
+                payload = self._decode(key, data)
+                if payload is not None:
+                    self._decoded[key] = payload
+                    out.setdefault(key, []).append(payload)
+        return out
 
 
 class Subscription(Generic[P]):
@@ -179,10 +192,10 @@ class Subscription(Generic[P]):
 
 def subscribe_latest(session: zenoh.Session, key_expr: str, payload_type: type[P],
                      on_arrival: Callable[[str], None] | None = None, *, logger: logging.Logger = log,
-                     direct: bool = False) -> tuple[Subscription[P], LatestSubscriber[P]]:
-    """A subscriber keeping the newest sample per key, decoded when asked: (subscription, its LatestSubscriber).
-    direct as for `subscribe` (the order of arrival across direct subscribers)."""
-    decoder = LatestSubscriber(payload_type, on_arrival, logger=logger)
+                     direct: bool = False, keep: int = 1) -> tuple[Subscription[P], LatestSubscriber[P]]:
+    """A subscriber keeping the newest sample per key (the newest `keep`), decoded when asked: (subscription, its
+    LatestSubscriber). direct as for `subscribe` (the order of arrival across direct subscribers)."""
+    decoder = LatestSubscriber(payload_type, on_arrival, logger=logger, keep=keep)
     handler = zenoh.handlers.Callback(decoder, indirect=False) if direct else decoder
     return Subscription(session.declare_subscriber(key_expr, handler), decoder), decoder
 

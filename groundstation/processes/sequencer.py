@@ -692,6 +692,13 @@ class Sequencer:
             pending.stepped_at = wall
             if self.stage == "waiting":  # nothing flies yet: go no faster than real time
                 pending.not_before = pending.received + pending.tick.dt_s
+        if self.stage == "waiting" and pending.tick.t_s == self.first_clock_s \
+                and wall - pending.stepped_at < self._takeoff_hold_s():
+            # hold the clock on the first tick until the takeoff can go: on which tick the drones take off must
+            # not depend on how fast the workers came up, or two runs of a mission differ from there on
+            self.step(pending.tick.t_s)
+            if self.stage == "waiting":
+                return
         if wall < pending.not_before:
             return
         if self.await_tokens and not self._tokens_up():
@@ -703,6 +710,11 @@ class Sequencer:
         self._put(keys.SEQUENCER_ACK, TickAck(tick=pending.tick.tick, source="sequencer", drones=(),
                                               commands=pending.commands))
         self.pending = None
+
+    def _takeoff_hold_s(self) -> float:
+        """Wall time a lockstep tick is held for the takeoff: the worker wait, within half the sim's tick timeout
+        (after which the sim would go on without the sequencer); then the clock runs on at real time."""
+        return min(self.options.worker_wait_s, self.mission.clock.tick_timeout_s / 2)
 
     def _handle(self, kind: str, item: Any) -> None:
         if kind == "worker_up":

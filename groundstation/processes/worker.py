@@ -44,6 +44,7 @@ from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_l
 from groundstation.processes.work_queue import WorkQueue
 from groundstation.runtime.clock_estimate import ClockEstimate
 from groundstation.runtime.formation import LOW_HOVER_M, full_size_update, hold_update
+from groundstation.runtime.stages import awaited, plans_for_tick, stage
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
                                                planning_problem, setpoints, shared_plans)
 
@@ -117,9 +118,11 @@ class Worker:
         self.epoch = 0
         self.states: dict[str, DroneState] = {}
         self.plans: dict[str, Plan] = {}
+        self.earlier_plans: dict[str, Plan] = {}  # drone -> the plan before its newest (plans_for_tick)
         self.plans_received: Counter[str] = Counter()  # plan key -> plans heard on it by closed subscriptions
         self.tracks: dict[str, ObstacleTracks] = {}  # group -> obstacles/<group>/tracks
         self.pattern: PatternUpdate | None = None
+        self.previous_pattern: PatternUpdate | None = None  # the one before it (_pattern_of)
         self.ticks: WorkQueue[ClockTick] = WorkQueue(supersedes=lambda _tick: "tick")  # behind: the newest tick only
         self.sensed = ClockEstimate()  # now on the clock of the states and tracks (heard when decoded)
         self.state_arrived = threading.Condition(self.lock)
@@ -149,7 +152,8 @@ class Worker:
         if self.lockstep:
             self.subs.append(subscribe(s, keys.SIM_CLOCK, ClockTick, lambda _k, tick: self.ticks.put(tick),
                                        logger=self.log, direct=True))
-        self.swarm = LivelinessWatcher(s, keys.ALL_ALIVE, logger=self.log)
+        # a drone leaving the swarm wakes a lockstep cycle waiting for its plan (_states_ready)
+        self.swarm = LivelinessWatcher(s, keys.ALL_ALIVE, lambda _k, _up: self._wake(), logger=self.log)
         with self.control:
             self._follow_groups()
         self.queryables = [
@@ -194,8 +198,11 @@ class Worker:
             self.sensed.heard(tracks.stamp_s)
         hosted = set(self.hosted)
         for _, newest in self.plan_subs.values():
-            self.plans.update((plan.drone, plan) for plan in
-                              newest.latest(lambda k: keys.owner_of_plan(k)[1] not in hosted).values())
+            for plans in newest.news(lambda k: keys.owner_of_plan(k)[1] not in hosted).values():
+                for plan in plans:
+                    if plan.drone in self.plans:
+                        self.earlier_plans[plan.drone] = self.plans[plan.drone]
+                    self.plans[plan.drone] = plan
 
     def _plans_heard(self) -> Counter[str]:
         """Plans heard by the open plan subscriptions, per key (the worker's own included)."""
@@ -206,7 +213,7 @@ class Worker:
 
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:
-            self.pattern = update
+            self.previous_pattern, self.pattern = self.pattern, update
         self.log.info("pattern of phase %s (%s)", update.phase_name,
                       ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
 
@@ -246,6 +253,7 @@ class Worker:
             self.hosted = [d for d in self.hosted if d not in request.drones]
             for d in request.drones:
                 self.plans.pop(d, None)
+                self.earlier_plans.pop(d, None)
                 self.heights.pop(d, None)
                 self.landing.pop(d, None)
             return answer(True, "revoked")
@@ -275,8 +283,10 @@ class Worker:
         with self.lock:
             groups = {self.info.group_of[d] for d in self.hosted if self.info.share_plans[self.info.group_of[d]]}
         for group in groups - set(self.plan_subs):
-            self.plan_subs[group] = subscribe_latest(self.session, keys.group_plans(group), Plan, logger=self.log,
-                                                     direct=True)
+            # the last two per drone: a lockstep tick may plan on a neighbour's plan of the tick before it, which
+            # the neighbour's plan of this tick may already have followed (plans_for_tick)
+            self.plan_subs[group] = subscribe_latest(self.session, keys.group_plans(group), Plan,
+                                                     lambda _k: self._wake(), logger=self.log, direct=True, keep=2)
         for group in set(self.plan_subs) - groups:
             sub, newest = self.plan_subs.pop(group)
             sub.undeclare()
@@ -314,18 +324,31 @@ class Worker:
             self._sync_tokens()
             self._plan_and_publish(tick, due_s)
 
+    def _pattern_of(self, tick: ClockTick | None) -> PatternUpdate | None:
+        """The pattern a cycle plans on: the newest, or in lockstep the newest published before the tick's time.
+        The sequencer publishes a phase's pattern while it steps tick k, and a worker may hear it before or after
+        tick k: from tick k + 1 on every worker plans on it alike, else two runs of a mission differ. Holds the
+        lock."""
+        if tick is None or self.pattern is None or self.pattern.stamp_s < tick.t_s - 1e-9:
+            return self.pattern
+        return self.previous_pattern
+
     def _plan_and_publish(self, tick: ClockTick | None, due_s: float | None) -> None:
         with self.lock:
-            drones = self._active()
+            pattern = self._pattern_of(tick)
+            groups = pattern.groups if pattern is not None else {}
+            drones = [d for d in self._active() if d in self.landing or self.info.group_of[d] in groups]
             if not drones:
                 return
             now_s = max([tick.t_s if tick is not None else time.time()]
                         + ([self.states[d].stamp_s for d in drones] if tick is not None else []))
             # realtime: states and tracks are stamped on the sim's (motion capture's) clock, not on Unix time
             sensed_s = None if tick is not None else self.sensed.now()
-            view = BusView(states=dict(self.states), plans=dict(self.plans), tracks=dict(self.tracks),
+            plans = self.plans if tick is None else plans_for_tick(self.plans, self.earlier_plans, tick.tick,
+                                                                   stage(self.name, tick.tick))
+            view = BusView(states=dict(self.states), plans=plans, tracks=dict(self.tracks),
                            swarm=frozenset(keys.drone_of_alive(k) for k in self.swarm.alive) | set(drones),
-                           pattern=self.pattern, landing=dict(self.landing))
+                           pattern=pattern, landing=dict(self.landing))
         problem = planning_problem(drones, view, self.info, now_s, self.predictor, sensed_s=sensed_s)
         plan = self.planner.plan(problem)
         # realtime: on the grid the cycles are due on, since each starts on the first motion-capture snapshot after
@@ -340,8 +363,8 @@ class Worker:
         commanded = [(keys.setpoint(sp.drone), sp) for sp in commands]
         if not self.lockstep:  # the setpoints are the latency path (mocap frame -> drone): out before the plans
             self._put(commanded)
-        shared = shared_plans(problem, plan, self.info, self.predictor, cycle=self.cycle, tick=tick_index, now_s=now_s,
-                              planner_hz=hz, heights=heights)
+        shared = shared_plans(problem, plan, self.info, self.predictor, worker=self.name, cycle=self.cycle,
+                              tick=tick_index, now_s=now_s, planner_hz=hz, heights=heights)
         self.cycle += 1
         with self.lock:
             self.plans.update((p.drone, p) for p in shared)
@@ -396,12 +419,22 @@ class Worker:
         return out
 
     def _states_ready(self, tick: ClockTick) -> bool:
-        """Every active drone has a state of this tick (stamped at or after t_k), and its group's obstacle tracks
-        too once the tracker publishes them (it does once per tick, with the states). Holds the lock."""
+        """Every active drone has a state of this tick (stamped at or after t_k), its group's obstacle tracks too
+        once the tracker publishes them (it does once per tick, with the states), and the neighbours' plans this
+        worker's stage plans on (groundstation.runtime.stages): a plan travels to this worker on another path
+        than the tick, and planning before it came in would differ from run to run. Holds the lock."""
         active = self._active()
+        if not active:  # nothing to plan (and the plans it still holds may be of groups it no longer hears)
+            return True
         groups = {self.info.group_of[d] for d in active}
         return (all(self.states[d].stamp_s >= tick.t_s - 1e-9 for d in active)
-                and all(self.tracks[g].stamp_s >= tick.t_s - 1e-9 for g in groups if g in self.tracks))
+                and all(self.tracks[g].stamp_s >= tick.t_s - 1e-9 for g in groups if g in self.tracks)
+                and not self._awaited(tick))
+
+    def _awaited(self, tick: ClockTick) -> list[str]:
+        """The drones whose plans the cycle of `tick` has yet to hear (stages.awaited). Holds the lock."""
+        flying = {keys.drone_of_alive(k) for k in self.swarm.alive} - set(self.hosted)
+        return awaited(self.plans, flying, tick.tick, stage(self.name, tick.tick))
 
     def run_lockstep(self) -> None:
         while not self.rt.stopping:
@@ -416,9 +449,10 @@ class Worker:
                 self._sync_tokens()
             with self.state_arrived:
                 if not self.state_arrived.wait_for(lambda: self._states_ready(tick) or self.rt.stopping, STATE_WAIT_S):
-                    self.log.warning("tick %d: no state of tick for %s after %.1f s; planning with the last ones",
-                                     tick.tick, ", ".join(d for d in self._active()
-                                                          if self.states[d].stamp_s < tick.t_s), STATE_WAIT_S)
+                    self.log.warning("tick %d: after %.1f s no state of the tick for %s and no plan awaited from %s; "
+                                     "planning with the last ones", tick.tick, STATE_WAIT_S,
+                                     ", ".join(d for d in self._active() if self.states[d].stamp_s < tick.t_s) or "-",
+                                     ", ".join(self._awaited(tick)) or "-")
             self.plan_cycle(tick)
 
     def run_realtime(self) -> None:

@@ -413,11 +413,11 @@ def setpoints(problem: PlanningProblem, plan: PlannerPlan, predictor: Predictor,
     return out
 
 
-def shared_plans(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predictor: Predictor, *, cycle: int,
-                 tick: int | None, now_s: float, planner_hz: float,
+def shared_plans(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, predictor: Predictor, *, worker: str,
+                 cycle: int, tick: int | None, now_s: float, planner_hz: float,
                  heights: Mapping[str, tuple[float, float]]) -> list[Plan]:
     """The Plan each planned drone shares: the optimal trajectory [H+1, 3] (at its setpoint's height, heights as
-    for `setpoints`) with a covariance growing along the horizon."""
+    for `setpoints`) with a covariance growing along the horizon; worker: who planned it."""
     cfg = predictor.cfg
     positions, _ = _planned(plan, predictor)
     cov = predictor.own_covariance(len(problem.drones)).cpu().numpy()
@@ -428,6 +428,6 @@ def shared_plans(problem: PlanningProblem, plan: PlannerPlan, info: SwarmInfo, p
         cov3 = np.zeros((cov.shape[1], 3, 3))
         cov3[:, :2, :2] = cov[b]
         cov3[:, 2, 2] = predictor.neighbour_config.position_std ** 2
-        out.append(Plan(drone=drone, group=info.group_of[drone], cycle=cycle, tick=tick, stamp_s=now_s, dt_s=cfg.dt,
-                        trajectory=traj3, covariance=cov3, planner_hz=planner_hz))
+        out.append(Plan(drone=drone, group=info.group_of[drone], worker=worker, cycle=cycle, tick=tick, stamp_s=now_s,
+                        dt_s=cfg.dt, trajectory=traj3, covariance=cov3, planner_hz=planner_hz))
     return out
