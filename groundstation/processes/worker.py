@@ -122,7 +122,7 @@ class Worker:
         self.plans_received: Counter[str] = Counter()  # plan key -> plans heard on it by closed subscriptions
         self.tracks: dict[str, ObstacleTracks] = {}  # group -> obstacles/<group>/tracks
         self.pattern: PatternUpdate | None = None
-        self.previous_pattern: PatternUpdate | None = None  # the one before it (_pattern_of)
+        self.previous_pattern: PatternUpdate | None = None  # the newest stamped before it (_pattern_of)
         self.ticks: WorkQueue[ClockTick] = WorkQueue(supersedes=lambda _tick: "tick")  # behind: the newest tick only
         self.sensed = ClockEstimate()  # now on the clock of the states and tracks (heard when decoded)
         self.state_arrived = threading.Condition(self.lock)
@@ -213,7 +213,10 @@ class Worker:
 
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
         with self.lock:
-            self.previous_pattern, self.pattern = self.pattern, update
+            if self.pattern is not None and self.pattern.stamp_s < update.stamp_s:
+                # a rescale publishes one pattern per drone lost, all stamped alike: keep the last one before them
+                self.previous_pattern = self.pattern
+            self.pattern = update
         self.log.info("pattern of phase %s (%s)", update.phase_name,
                       ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
 
@@ -327,8 +330,8 @@ class Worker:
     def _pattern_of(self, tick: ClockTick | None) -> PatternUpdate | None:
         """The pattern a cycle plans on: the newest, or in lockstep the newest published before the tick's time.
         The sequencer publishes a phase's pattern while it steps tick k, and a worker may hear it before or after
-        tick k: from tick k + 1 on every worker plans on it alike, else two runs of a mission differ. Holds the
-        lock."""
+        it plans tick k: from tick k + 1 on every worker plans on it alike, else two runs of a mission differ.
+        Holds the lock."""
         if tick is None or self.pattern is None or self.pattern.stamp_s < tick.t_s - 1e-9:
             return self.pattern
         return self.previous_pattern
@@ -337,7 +340,10 @@ class Worker:
         with self.lock:
             pattern = self._pattern_of(tick)
             groups = pattern.groups if pattern is not None else {}
-            drones = [d for d in self._active() if d in self.landing or self.info.group_of[d] in groups]
+            # a land request comes while the sequencer steps tick k, like a pattern: from tick k + 1 on (its disc
+            # starts at the drone's state of t_k)
+            landing = {d: disc for d, disc in self.landing.items() if tick is None or disc.start_s < tick.t_s - 1e-9}
+            drones = [d for d in self._active() if d in landing or self.info.group_of[d] in groups]
             if not drones:
                 return
             now_s = max([tick.t_s if tick is not None else time.time()]
@@ -348,7 +354,7 @@ class Worker:
                                                                    stage(self.name, tick.tick))
             view = BusView(states=dict(self.states), plans=plans, tracks=dict(self.tracks),
                            swarm=frozenset(keys.drone_of_alive(k) for k in self.swarm.alive) | set(drones),
-                           pattern=pattern, landing=dict(self.landing))
+                           pattern=pattern, landing=landing)
         problem = planning_problem(drones, view, self.info, now_s, self.predictor, sensed_s=sensed_s)
         plan = self.planner.plan(problem)
         # realtime: on the grid the cycles are due on, since each starts on the first motion-capture snapshot after
