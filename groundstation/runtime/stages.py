@@ -8,11 +8,11 @@ Workers plan a lockstep tick k in STAGES stages. A worker's stage at tick k is d
 
 Before this order, each worker planned on whatever plans had reached it, which depended on the other workers'
 speed: two runs of a lockstep mission differed. Planning every drone on its neighbours' plans of tick k-1
-alone (all workers in one stage) made runs repeatable but had more contacts: in the crossing mission a pair of
-drones, each planning on the other's plan of the tick before, kept steering into the same gap (docs/runtime.md,
-"Clock modes"). With two stages about half the pairs of neighbours plan one after the other at each tick, as
-the race used to give them, and the stage adds one hop on the bus to a tick's wall time, not a planner call:
-the workers of one stage still plan side by side.
+alone (all workers in one stage) made runs repeatable but had more contacts: in the crossing mission two drones
+flew side by side at 0.41 m, each planning to within 0.4 m of the other's plan of the tick before, until they
+touched (docs/runtime.md, "Clock modes"). With two stages about half the pairs of neighbours plan one after the
+other at each tick, as the race gave some of them, and a stage adds one hop on the bus to a tick's wall time,
+not a planner call: the workers of one stage still plan side by side.
 """
 
 from __future__ import annotations
