@@ -21,6 +21,7 @@ from groundstation.bus.session import close_quietly, free_tcp_port, open_session
 from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import load_mission
 from groundstation.runtime.formation import pattern_update
+from groundstation.runtime.stages import stage
 
 pytestmark = pytest.mark.e2e
 MISSION = "mission_files/demo.yaml"
@@ -123,3 +124,86 @@ def test_worker_takes_assignments_holds_tokens_and_answers_ticks(hub):
             process.wait()
         for sub in subs:
             sub.undeclare()
+
+
+def _stationary_plan(drone: str, worker: str, tick: int, xy, horizon: int) -> Plan:
+    trajectory = np.tile([*xy, 1.0], (horizon + 1, 1))
+    return Plan(drone=drone, group="default", worker=worker, cycle=tick, tick=tick, stamp_s=0.1 * tick, dt_s=0.1,
+                trajectory=trajectory, covariance=np.tile(np.eye(3) * 1e-4, (horizon + 1, 1, 1)), planner_hz=10.0)
+
+
+def _setpoint_of_tick(endpoint_session, endpoint: str, tick: int, before: list[Plan], after: list[Plan]) -> Setpoint:
+    """cf1's setpoint of lockstep `tick` from a fresh worker `wt` hosting it: the plans in `before` are published
+    before the tick, those in `after` right after it."""
+    session = endpoint_session
+    mission = load_mission(MISSION)
+    lockstep = dict(lockstep=True)
+    alive = LivelinessWatcher(session, keys.ALL_ALIVE)
+    got: list[Setpoint] = []
+    arrived = threading.Condition()
+
+    def on_setpoint(_key, setpoint):
+        with arrived:
+            got.append(setpoint)
+            arrived.notify_all()
+
+    sub = subscribe(session, keys.setpoint("cf1"), Setpoint, on_setpoint)
+    # cf2 and cf3 fly, planned elsewhere: the test holds their tokens
+    tokens = [session.liveliness().declare_token(keys.alive(d)) for d in ("cf2", "cf3")]
+    process = subprocess.Popen([sys.executable, "-m", "groundstation.cli.main", "worker", "--mission", MISSION,
+                                "--worker-id", "wt", "--drone", "cf1", "--samples", "64", "--horizon", "5",
+                                "--connect", endpoint], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        t = 0.1 * tick
+        snapshot = DroneStates(stamp_s=t, frame_id=int(round(t * 120)), states=[
+            DroneState(drone=r.name, stamp_s=t, frame_id=int(round(t * 120)),
+                       position=[*r.initial_position[:2], 1.0], velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4,
+                       lost=False) for r in mission.drones])
+        assert alive.wait_for(lambda up: keys.alive("cf2") in up, 10.0)
+        plans_seen = LivelinessWatcher(session, keys.ALL_WORKERS)
+        assert plans_seen.wait_for(lambda up: keys.worker("wt") in up, START_S), "the worker never came up"
+        session.put(keys.STATES, snapshot.encode(), **qos(keys.STATES, **lockstep).kwargs())
+        session.put(keys.MISSION_PATTERN, pattern_update(mission, 0, {"default": 6}, t - 0.1, t - 0.1).encode(),
+                    **qos(keys.MISSION_PATTERN, **lockstep).kwargs())
+        assert alive.wait_for(lambda up: keys.alive("cf1") in up, 30.0)
+        for plan in before:
+            session.put(keys.plan("default", plan.drone), plan.encode(), **qos(keys.ALL_PLANS, **lockstep).kwargs())
+        session.put(keys.SIM_CLOCK, ClockTick(tick=tick, t_s=t, dt_s=0.1).encode(),
+                    **qos(keys.SIM_CLOCK, **lockstep).kwargs())
+        for plan in after:
+            session.put(keys.plan("default", plan.drone), plan.encode(), **qos(keys.ALL_PLANS, **lockstep).kwargs())
+        with arrived:
+            assert arrived.wait_for(lambda: got, 30.0), process.stdout.read1().decode(errors="replace")
+        return got[0]
+    finally:
+        process.send_signal(signal.SIGTERM)
+        try:
+            process.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        for token in tokens:
+            token.undeclare()
+        sub.undeclare()
+        alive.undeclare()
+        plans_seen.undeclare()
+
+
+def test_a_lockstep_cycle_plans_on_the_same_neighbour_plans_whichever_came_in_first(hub):
+    """cf1's worker plans tick k in stage 1. cf2 (a stage-1 neighbour) counts with its plan of tick k-1, even when
+    its plan of tick k is in first; cf3 (stage 0) with its plan of tick k, which the cycle waits for. Two fresh
+    workers that hear those plans in opposite orders publish the same setpoint."""
+    session, endpoint = hub
+    tick = next(k for k in range(10, 100) if stage("wt", k) == 1)
+    same = next(f"w{i}" for i in range(100) if stage(f"w{i}", tick) == 1)
+    early = next(f"w{i}" for i in range(100) if stage(f"w{i}", tick) == 0)
+    horizon = 5
+    # all within the 0.7 m the collision term keeps from cf1 at (1.2, 0): the plan each cycle uses shows
+    cf2 = [_stationary_plan("cf2", same, tick - 1, (1.7, 0.0), horizon),
+           _stationary_plan("cf2", same, tick, (1.2, 0.5), horizon)]
+    cf3 = [_stationary_plan("cf3", early, tick - 1, (0.7, 0.0), horizon),
+           _stationary_plan("cf3", early, tick, (1.2, -0.5), horizon)]
+    first = _setpoint_of_tick(session, endpoint, tick, before=[*cf2, cf3[0]], after=[cf3[1]])
+    second = _setpoint_of_tick(session, endpoint, tick, before=[cf2[0], *cf3], after=[])
+    assert first.tick == second.tick == tick
+    assert np.array_equal(first.position, second.position) and np.array_equal(first.velocity, second.velocity)
