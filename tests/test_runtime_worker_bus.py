@@ -132,13 +132,13 @@ def _stationary_plan(drone: str, worker: str, tick: int, xy, horizon: int) -> Pl
                 trajectory=trajectory, covariance=np.tile(np.eye(3) * 1e-4, (horizon + 1, 1, 1)), planner_hz=10.0)
 
 
-def _setpoint_of_tick(endpoint_session, endpoint: str, tick: int, before: list[Plan], after: list[Plan]) -> Setpoint:
+def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], after: list[Plan]) -> Setpoint:
     """cf1's setpoint of lockstep `tick` from a fresh worker `wt` hosting it: the plans in `before` are published
     before the tick, those in `after` right after it."""
-    session = endpoint_session
     mission = load_mission(MISSION)
     lockstep = dict(lockstep=True)
     alive = LivelinessWatcher(session, keys.ALL_ALIVE)
+    workers = LivelinessWatcher(session, keys.ALL_WORKERS)
     got: list[Setpoint] = []
     arrived = threading.Condition()
 
@@ -160,8 +160,7 @@ def _setpoint_of_tick(endpoint_session, endpoint: str, tick: int, before: list[P
                        position=[*r.initial_position[:2], 1.0], velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4,
                        lost=False) for r in mission.drones])
         assert alive.wait_for(lambda up: keys.alive("cf2") in up, 10.0)
-        plans_seen = LivelinessWatcher(session, keys.ALL_WORKERS)
-        assert plans_seen.wait_for(lambda up: keys.worker("wt") in up, START_S), "the worker never came up"
+        assert workers.wait_for(lambda up: keys.worker("wt") in up, START_S), "the worker never came up"
         session.put(keys.STATES, snapshot.encode(), **qos(keys.STATES, **lockstep).kwargs())
         session.put(keys.MISSION_PATTERN, pattern_update(mission, 0, {"default": 6}, t - 0.1, t - 0.1).encode(),
                     **qos(keys.MISSION_PATTERN, **lockstep).kwargs())
@@ -186,7 +185,7 @@ def _setpoint_of_tick(endpoint_session, endpoint: str, tick: int, before: list[P
             token.undeclare()
         sub.undeclare()
         alive.undeclare()
-        plans_seen.undeclare()
+        workers.undeclare()
 
 
 def test_a_lockstep_cycle_plans_on_the_same_neighbour_plans_whichever_came_in_first(hub):
