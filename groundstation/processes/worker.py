@@ -33,7 +33,7 @@ import zenoh
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, DroneStates,
                                         GroupPattern, MissionFile, ObstacleTracks, PatternUpdate, Plan, Setpoint,
-                                        WorkerAnnouncement, WorkerRate)
+                                        TickAck, WorkerAnnouncement, WorkerRate)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, Subscription, subscribe, subscribe_latest
@@ -124,6 +124,7 @@ class Worker:
         self.pattern: PatternUpdate | None = None
         self.previous_pattern: PatternUpdate | None = None  # the newest stamped before it (_pattern_of)
         self.ticks: WorkQueue[ClockTick] = WorkQueue(supersedes=lambda _tick: "tick")  # behind: the newest tick only
+        self.sequencer_done = -1  # the newest lockstep tick the sequencer has stepped (sequencer/ack)
         self.sensed = ClockEstimate()  # now on the clock of the states and tracks (heard when decoded)
         self.state_arrived = threading.Condition(self.lock)
         self.tokens: dict[str, zenoh.LivelinessToken] = {}
@@ -150,8 +151,12 @@ class Worker:
         self.subs = [states, tracks,
                      subscribe(s, keys.MISSION_PATTERN, PatternUpdate, self._on_pattern, logger=self.log, direct=True)]
         if self.lockstep:
-            self.subs.append(subscribe(s, keys.SIM_CLOCK, ClockTick, lambda _k, tick: self.ticks.put(tick),
-                                       logger=self.log, direct=True))
+            self.subs += [subscribe(s, keys.SIM_CLOCK, ClockTick, lambda _k, tick: self.ticks.put(tick),
+                                    logger=self.log, direct=True),
+                          subscribe(s, keys.SEQUENCER_ACK, TickAck, self._on_sequencer_ack, logger=self.log,
+                                    direct=True)]
+        self.sequencer = LivelinessWatcher(s, keys.process_alive("sequencer"), lambda _k, _up: self._wake(),
+                                           logger=self.log)
         # a drone leaving the swarm wakes a lockstep cycle waiting for its plan (_states_ready)
         self.swarm = LivelinessWatcher(s, keys.ALL_ALIVE, lambda _k, _up: self._wake(), logger=self.log)
         with self.control:
@@ -177,9 +182,14 @@ class Worker:
         # everything undeclared before the session closes: zenoh objects left to the garbage collector at
         # interpreter exit can hang it
         plan_subs = [sub for sub, _ in self.plan_subs.values()]
-        for entity in (self.worker_token, *self.queryables, *self.subs, *plan_subs, self.swarm,
+        for entity in (self.worker_token, *self.queryables, *self.subs, *plan_subs, self.swarm, self.sequencer,
                        *self.publishers.values()):
             entity.undeclare()
+
+    def _on_sequencer_ack(self, _key: str, ack: TickAck) -> None:
+        with self.state_arrived:
+            self.sequencer_done = max(self.sequencer_done, ack.tick)
+            self.state_arrived.notify_all()
 
     def _wake(self) -> None:
         with self.state_arrived:
@@ -217,6 +227,7 @@ class Worker:
                 # a rescale publishes one pattern per drone lost, all stamped alike: keep the last one before them
                 self.previous_pattern = self.pattern
             self.pattern = update
+        self._wake()  # a lockstep cycle waiting for the sequencer may now have tokens to declare (run_lockstep)
         self.log.info("pattern of phase %s (%s)", update.phase_name,
                       ", ".join(f"{g}: {p.agents} drones, scale {p.scale:.2f}" for g, p in update.groups.items()))
 
@@ -428,14 +439,21 @@ class Worker:
         """Every active drone has a state of this tick (stamped at or after t_k), its group's obstacle tracks too
         once the tracker publishes them (it does once per tick, with the states), and the neighbours' plans this
         worker's stage plans on (groundstation.runtime.stages): a plan travels to this worker on another path
-        than the tick, and planning before it came in would differ from run to run. Holds the lock."""
+        than the tick, and planning before it came in would differ from run to run. And, while there is a
+        sequencer, its ack of the tick: what it does in its step of tick k (a pattern, a land request, a revoke
+        and the token it drops) is then in before the tick is planned. Holds the lock."""
         active = self._active()
         if not active:  # nothing to plan (and the plans it still holds may be of groups it no longer hears)
             return True
         groups = {self.info.group_of[d] for d in active}
         return (all(self.states[d].stamp_s >= tick.t_s - 1e-9 for d in active)
                 and all(self.tracks[g].stamp_s >= tick.t_s - 1e-9 for g in groups if g in self.tracks)
-                and not self._awaited(tick))
+                and not self._awaited(tick)
+                and (self.sequencer_done >= tick.tick or not self.sequencer.alive))
+
+    def _tokens_behind(self) -> bool:
+        """The drones that stream differ from the tokens held (a phase started, a drone came or went)."""
+        return set(self._active()) != set(self.tokens)
 
     def _awaited(self, tick: ClockTick) -> list[str]:
         """The drones whose plans the cycle of `tick` has yet to hear (stages.awaited). Holds the lock."""
@@ -451,14 +469,21 @@ class Worker:
                     self._sync_tokens()
                 continue
             tick = ticks[-1]
-            with self.control:
-                self._sync_tokens()
-            with self.state_arrived:
-                if not self.state_arrived.wait_for(lambda: self._states_ready(tick) or self.rt.stopping, STATE_WAIT_S):
-                    self.log.warning("tick %d: after %.1f s no state of the tick for %s and no plan awaited from %s; "
-                                     "planning with the last ones", tick.tick, STATE_WAIT_S,
-                                     ", ".join(d for d in self._active() if self.states[d].stamp_s < tick.t_s) or "-",
-                                     ", ".join(self._awaited(tick)) or "-")
+            while True:
+                with self.control:
+                    self._sync_tokens()
+                with self.state_arrived:
+                    ready = self.state_arrived.wait_for(
+                        lambda: self._states_ready(tick) or self.rt.stopping or self._tokens_behind(), STATE_WAIT_S)
+                    if ready and not self._states_ready(tick) and not self.rt.stopping:
+                        continue  # tokens to declare first: the sequencer holds a phase's first tick for them
+                    if not ready:
+                        self.log.warning("tick %d: after %.1f s no state of the tick for %s, no plan awaited from %s, "
+                                         "sequencer %s; planning with the last ones", tick.tick, STATE_WAIT_S,
+                                         ", ".join(d for d in self._active() if self.states[d].stamp_s < tick.t_s)
+                                         or "-", ", ".join(self._awaited(tick)) or "-",
+                                         "done" if self.sequencer_done >= tick.tick else "not done")
+                break
             self.plan_cycle(tick)
 
     def run_realtime(self) -> None:
