@@ -44,13 +44,13 @@ def test_a_later_stage_plans_on_the_earlier_stages_plans_of_the_tick_and_on_the_
     # this tick is in (the same stage), cf3's of the tick before; a wall-clock plan (tick None) is never mixed in;
     # nothing of this tick from drones that did not plan the tick before (cf5's first plan, cf6 back after a gap):
     # they are not waited for, so their plan may or may not have come in
-    chosen = plans_for_tick(newest, earlier, TICK, stage(late, TICK))
+    chosen = plans_for_tick(newest, earlier, TICK, late)
     assert {d: p.tick for d, p in chosen.items()} == {"cf1": TICK, "cf2": TICK - 1, "cf3": TICK - 1, "cf6": TICK - 5}
     # stage 0 plans on the tick before for every neighbour
-    chosen = plans_for_tick(newest, earlier, TICK, stage(early, TICK))
+    chosen = plans_for_tick(newest, earlier, TICK, early)
     assert {d: p.tick for d, p in chosen.items()} == {"cf1": TICK - 1, "cf2": TICK - 1, "cf3": TICK - 1,
                                                        "cf6": TICK - 5}
-    assert plans_for_tick(newest, earlier, None, 0) == newest  # wall clock: the newest of each
+    assert plans_for_tick(newest, earlier, None, late) == newest  # wall clock: the newest of each
 
 
 def test_a_cycle_waits_for_the_plans_it_plans_on_from_drones_that_plan_every_tick():
@@ -65,5 +65,5 @@ def test_a_cycle_waits_for_the_plans_it_plans_on_from_drones_that_plan_every_tic
         "cf6": _plan("cf6", early, TICK - 1),   # not in the swarm any more
     }
     flying = {"cf1", "cf2", "cf3", "cf4", "cf5"}
-    assert awaited(newest, flying, TICK, stage(late, TICK)) == ["cf1", "cf3"]
-    assert awaited(newest, flying, TICK, stage(early, TICK)) == ["cf3"]
+    assert awaited(newest, flying, TICK, late) == ["cf1", "cf3"]
+    assert awaited(newest, flying, TICK, early) == ["cf3"]

@@ -44,7 +44,7 @@ from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_l
 from groundstation.processes.work_queue import WorkQueue
 from groundstation.runtime.clock_estimate import ClockEstimate
 from groundstation.runtime.formation import LOW_HOVER_M, full_size_update, hold_update
-from groundstation.runtime.stages import awaited, plans_for_tick, stage
+from groundstation.runtime.stages import awaited, plans_for_tick
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
                                                planning_problem, setpoints, shared_plans)
 
@@ -361,10 +361,9 @@ class Worker:
                         + ([self.states[d].stamp_s for d in drones] if tick is not None else []))
             # realtime: states and tracks are stamped on the sim's (motion capture's) clock, not on Unix time
             sensed_s = None if tick is not None else self.sensed.now()
-            plans = self.plans if tick is None else plans_for_tick(self.plans, self.earlier_plans, tick.tick,
-                                                                   stage(self.name, tick.tick))
+            plans = plans_for_tick(self.plans, self.earlier_plans, None if tick is None else tick.tick, self.name)
             view = BusView(states=dict(self.states), plans=plans, tracks=dict(self.tracks),
-                           swarm=frozenset(keys.drone_of_alive(k) for k in self.swarm.alive) | set(drones),
+                           swarm=frozenset(self._in_swarm() | set(drones)),
                            pattern=pattern, landing=landing)
         problem = planning_problem(drones, view, self.info, now_s, self.predictor, sensed_s=sensed_s)
         plan = self.planner.plan(problem)
@@ -457,8 +456,11 @@ class Worker:
 
     def _awaited(self, tick: ClockTick) -> list[str]:
         """The drones whose plans the cycle of `tick` has yet to hear (stages.awaited). Holds the lock."""
-        flying = {keys.drone_of_alive(k) for k in self.swarm.alive} - set(self.hosted)
-        return awaited(self.plans, flying, tick.tick, stage(self.name, tick.tick))
+        return awaited(self.plans, self._in_swarm() - set(self.hosted), tick.tick, self.name)
+
+    def _in_swarm(self) -> set[str]:
+        """The drones whose swarm/alive token is up (planned by a living worker, this one's included)."""
+        return {keys.drone_of_alive(k) for k in self.swarm.alive}
 
     def run_lockstep(self) -> None:
         while not self.rt.stopping:

@@ -36,13 +36,14 @@ def usable_tick(plan: Plan, tick: int, my_stage: int) -> int:
 
 
 def plans_for_tick(newest: Mapping[str, Plan], earlier: Mapping[str, Plan], tick: int | None,
-                   my_stage: int) -> dict[str, Plan]:
-    """drone -> the plan a cycle plans on: in wall-clock mode (tick None) the newest; in lockstep tick k the newest
-    of a tick up to usable_tick (`earlier`: each drone's plan before its newest). Drones with neither are left
-    out. A plan of tick k counts only after the drone's plan of tick k-1: on its first tick a drone is not
-    waited for (`awaited`), so whether its plan came in first would differ from run to run."""
+                   worker: str) -> dict[str, Plan]:
+    """drone -> the plan a cycle of `worker` plans on: in wall-clock mode (tick None) the newest; in lockstep tick k
+    the newest of a tick up to usable_tick (`earlier`: each drone's plan before its newest). Drones with neither
+    are left out. A plan of tick k counts only after the drone's plan of tick k-1: on its first tick a drone is
+    not waited for (`awaited`), so whether its plan came in first would differ from run to run."""
     if tick is None:
         return dict(newest)
+    my_stage = stage(worker, tick)
     out = {}
     for drone, plan in newest.items():
         before = earlier.get(drone)
@@ -54,8 +55,10 @@ def plans_for_tick(newest: Mapping[str, Plan], earlier: Mapping[str, Plan], tick
     return out
 
 
-def awaited(newest: Mapping[str, Plan], flying: Collection[str], tick: int, my_stage: int) -> list[str]:
-    """The drones (of `flying`: in the swarm, planned elsewhere) whose plan a cycle of tick k must wait for: each
-    one that planned tick k-2 or later (so it plans every tick) and whose plan of usable_tick is not in yet."""
+def awaited(newest: Mapping[str, Plan], flying: Collection[str], tick: int, worker: str) -> list[str]:
+    """The drones (of `flying`: in the swarm, planned elsewhere) whose plan a cycle of `worker` for tick k must wait
+    for: each one that planned tick k-2 or later (so it plans every tick) and whose plan of usable_tick is not in
+    yet."""
+    my_stage = stage(worker, tick)
     return [d for d, plan in newest.items() if d in flying and plan.tick is not None
             and tick - 2 <= plan.tick < usable_tick(plan, tick, my_stage)]
