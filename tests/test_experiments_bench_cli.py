@@ -1,4 +1,4 @@
-"""`gs bench formation` end to end on a tiny protocol, and its errors."""
+"""`gs bench formation` end to end on a tiny protocol, and the benches' errors."""
 
 import json
 import sys
@@ -35,10 +35,17 @@ def test_formation_smoke_writes_results_with_the_evaluation_fields(tmp_path, mon
     assert str(out / "formation.json") in res.output.replace("\n", "")
 
 
-@pytest.mark.parametrize(("args", "flag"), [(["--patterns", "circle,hexagon"], "--patterns"), (["--trials", "0"], "--trials"),
-                                           (["--methods", "magic"], "--methods")])
-def test_bad_flags_exit_2_naming_the_flag(monkeypatch, capsys, args, flag):
-    monkeypatch.setattr(sys, "argv", ["gs", "bench", "formation", *args])
+BAD_FLAGS = [
+    ("formation", ["--patterns", "circle,hexagon"], "--patterns"), ("formation", ["--trials", "0"], "--trials"),
+    ("formation", ["--methods", "magic"], "--methods"),
+    ("coverage", ["--patterns", "U,hexagon"], "--patterns"), ("coverage", ["--starts", "0"], "--starts"),
+    ("coverage", ["--area-per-agent", "-1"], "--area-per-agent"),
+]
+
+
+@pytest.mark.parametrize(("bench", "args", "flag"), BAD_FLAGS)
+def test_bad_flags_exit_2_naming_the_flag(monkeypatch, capsys, bench, args, flag):
+    monkeypatch.setattr(sys, "argv", ["gs", "bench", bench, *args])
     with pytest.raises(SystemExit) as done:
         main()
     assert done.value.code == 2

@@ -249,3 +249,7 @@ from groundstation.cli.bench_mission_cmd import fixedwing, sysu  # noqa: E402  (
 
 app.command("sysu")(sysu)
 app.command("fixedwing")(fixedwing)
+
+from groundstation.cli.bench_coverage_cmd import coverage  # noqa: E402  (the metric's reference arrangements)
+
+app.command("coverage")(coverage)
