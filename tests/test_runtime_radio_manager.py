@@ -202,6 +202,24 @@ def test_a_tick_missing_a_drone_goes_out_after_tick_wait_s_of_wall_time():
     assert _of(out, keys.RADIO_ACK, TickAck) == [TickAck(tick=0, source="radio", drones=("cf1",))]
 
 
+def test_tick_0_waits_start_wait_s_longer_for_the_sequencer_which_holds_it_for_the_takeoff():
+    mission = load_mission(DEMO)
+    wall = [0.0]
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=True, pose_hz=0.0, tick_wait_s=5.0, start_wait_s=60.0,
+                                                       require_takeoff=False), wall=lambda: wall[0])
+    manager.on_sequencer(True)
+    manager.on_tick(ClockTick(tick=0, t_s=0.0, dt_s=DT))
+    wall[0] = 64.9
+    assert not manager.poll().messages
+    wall[0] = 65.0
+    assert _of(manager.poll(), keys.RADIO_ACK, TickAck) == [TickAck(tick=0, source="radio", drones=())]
+    manager.on_tick(ClockTick(tick=1, t_s=DT, dt_s=DT))
+    wall[0] = 69.9
+    assert not manager.poll().messages
+    wall[0] = 70.0  # the other ticks: tick_wait_s
+    assert _of(manager.poll(), keys.RADIO_ACK, TickAck) == [TickAck(tick=1, source="radio", drones=())]
+
+
 def test_wrong_or_unencodable_setpoints_are_counted():
     loop = Loop(require_takeoff=False)
     loop.open_tick()

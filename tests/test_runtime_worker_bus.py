@@ -14,7 +14,7 @@ import pytest
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, DroneState, DroneStates, Plan,
-                                        Setpoint, WorkerAnnouncement, WorkerRate)
+                                        Setpoint, TickAck, WorkerAnnouncement, WorkerRate)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
@@ -132,9 +132,11 @@ def _stationary_plan(drone: str, worker: str, tick: int, xy, horizon: int) -> Pl
                 trajectory=trajectory, covariance=np.tile(np.eye(3) * 1e-4, (horizon + 1, 1, 1)), planner_hz=10.0)
 
 
-def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], after: list[Plan]) -> Setpoint:
+def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], after: list[Plan], *,
+                      tokens_of=("cf2", "cf3"), sequencer_swarm: tuple[str, ...] | None = None) -> Setpoint:
     """cf1's setpoint of lockstep `tick` from a fresh worker `wt` hosting it: the plans in `before` are published
-    before the tick, those in `after` right after it."""
+    before the tick, those in `after` right after it; the test holds the swarm/alive tokens of `tokens_of`. With
+    `sequencer_swarm`, a sequencer lives and acknowledges the tick listing those drones as the swarm."""
     mission = load_mission(MISSION)
     lockstep = dict(lockstep=True)
     alive = LivelinessWatcher(session, keys.ALL_ALIVE)
@@ -148,8 +150,10 @@ def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], aft
             arrived.notify_all()
 
     sub = subscribe(session, keys.setpoint("cf1"), Setpoint, on_setpoint)
-    # cf2 and cf3 fly, planned elsewhere: the test holds their tokens
-    tokens = [session.liveliness().declare_token(keys.alive(d)) for d in ("cf2", "cf3")]
+    # the drones planned elsewhere: the test holds their tokens
+    tokens = [session.liveliness().declare_token(keys.alive(d)) for d in tokens_of]
+    if sequencer_swarm is not None:
+        tokens.append(session.liveliness().declare_token(keys.process_alive("sequencer")))
     process = subprocess.Popen([sys.executable, "-m", "groundstation.cli.main", "worker", "--mission", MISSION,
                                 "--worker-id", "wt", "--drone", "cf1", "--samples", "64", "--horizon", "5",
                                 "--connect", endpoint], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
@@ -159,7 +163,7 @@ def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], aft
             DroneState(drone=r.name, stamp_s=t, frame_id=int(round(t * 120)),
                        position=[*r.initial_position[:2], 1.0], velocity=[0, 0, 0], covariance=np.eye(6) * 1e-4,
                        lost=False) for r in mission.drones])
-        assert alive.wait_for(lambda up: keys.alive("cf2") in up, 10.0)
+        assert alive.wait_for(lambda up: {keys.alive(d) for d in tokens_of} <= up, 10.0)
         assert workers.wait_for(lambda up: keys.worker("wt") in up, START_S), "the worker never came up"
         session.put(keys.STATES, snapshot.encode(), **qos(keys.STATES, **lockstep).kwargs())
         session.put(keys.MISSION_PATTERN, pattern_update(mission, 0, {"default": 6}, t - 0.1, t - 0.1).encode(),
@@ -171,6 +175,9 @@ def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], aft
                     **qos(keys.SIM_CLOCK, **lockstep).kwargs())
         for plan in after:
             session.put(keys.plan("default", plan.drone), plan.encode(), **qos(keys.ALL_PLANS, **lockstep).kwargs())
+        if sequencer_swarm is not None:
+            session.put(keys.SEQUENCER_ACK, TickAck(tick=tick, source="sequencer", drones=sequencer_swarm).encode(),
+                        **qos(keys.SEQUENCER_ACK, **lockstep).kwargs())
         with arrived:
             assert arrived.wait_for(lambda: got, 30.0), process.stdout.read1().decode(errors="replace")
         return got[0]
@@ -206,3 +213,21 @@ def test_a_lockstep_cycle_plans_on_the_same_neighbour_plans_whichever_came_in_fi
     second = _setpoint_of_tick(session, endpoint, tick, before=[cf2[0], *cf3], after=[])
     assert first.tick == second.tick == tick
     assert np.array_equal(first.position, second.position) and np.array_equal(first.velocity, second.velocity)
+
+
+def test_a_lockstep_cycle_plans_with_the_swarm_the_sequencer_lists_whatever_tokens_it_holds(hub):
+    """A drone the sequencer revoked at tick k is out of cf1's swarm at k, though its dropped token has not reached
+    cf1's worker yet: the cycle plans as if the token were gone. The same ack listing the drone puts it back."""
+    session, endpoint = hub
+    tick = next(k for k in range(10, 100) if stage("wt", k) == 1)
+    same = next(f"w{i}" for i in range(100) if stage(f"w{i}", tick) == 1)  # its plan of tick k-1 is not waited on
+    # cf2's shared plan holds it 0.45 m from cf1 at (1.2, 0), within the collision term's 0.7 m; it stands
+    # elsewhere by its state, as a drone that left the swarm is seen
+    cf2 = [_stationary_plan("cf2", same, tick - 1, (1.2, 0.45), 5)]
+    revoked = _setpoint_of_tick(session, endpoint, tick, before=cf2, after=[], sequencer_swarm=("cf1", "cf3"))
+    gone = _setpoint_of_tick(session, endpoint, tick, before=cf2, after=[], tokens_of=("cf3",),
+                             sequencer_swarm=("cf1", "cf3"))
+    listed = _setpoint_of_tick(session, endpoint, tick, before=cf2, after=[], sequencer_swarm=("cf1", "cf2", "cf3"))
+    assert revoked.tick == gone.tick == listed.tick == tick
+    assert np.array_equal(revoked.position, gone.position) and np.array_equal(revoked.velocity, gone.velocity)
+    assert not np.array_equal(revoked.position, listed.position)

@@ -287,8 +287,11 @@ class TickAck(Payload):
     Radio: once per tick, after that tick's sim/air packets (external poses included): drones
     whose setpoint for `tick` it has handled (on air, or held back by its flight rules);
     commands: how many radio/cmd tagged with `tick` it has put on air. Sequencer: it is done with `tick`; commands: how many radio/cmd
-    it tagged with `tick` (the sim waits until the radio acknowledged as many).
+    it tagged with `tick` (the sim waits until the radio acknowledged as many); drones: the drones in the swarm after its
+    step, in mission order (planned by a living worker, flying or descending), which lockstep workers plan `tick` with.
     """
+
+    VERSION: ClassVar[int] = 2  # v2: the sequencer's drones
 
     tick: int
     source: str

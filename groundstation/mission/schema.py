@@ -57,6 +57,9 @@ class Clock:
     physics_hz: float = spec(480.0, gt=0, doc="sim physics rate (at least planner_hz)")
     tick_timeout_s: float = spec(10.0, gt=0, doc="lockstep: wall-clock time the sim waits for a tick's answers "
                                                   "before it logs who is missing and goes on")
+    start_timeout_s: float = spec(60.0, gt=0, doc="lockstep: wall-clock time the sequencer holds the first tick for "
+                                                   "the takeoff (the workers' start-up); the sim and the radio manager "
+                                                   "wait this much longer for tick 0 than for the others")
 
     @property
     def dt_s(self) -> float:

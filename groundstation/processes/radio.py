@@ -44,7 +44,8 @@ def run(options: RadioOptions) -> int:
     config = RadioManagerConfig(lockstep=lockstep, require_takeoff=options.require_takeoff, pose_hz=options.pose_hz,
                                 stats_period_s=options.stats_period_s, broadcast_repeats=options.broadcast_repeats,
                                 fallback_lead=options.fallback_lead,
-                                tick_wait_s=mission.clock.tick_timeout_s / 2)  # before the sim's own timeout
+                                tick_wait_s=mission.clock.tick_timeout_s / 2,  # before the sim's own timeouts
+                                start_wait_s=mission.clock.start_timeout_s)
     with ProcessRuntime("radio", options.bus, log_level=options.log_level) as rt:
         manager = RadioManager(mission, config, seed=options.seed)
         rt.on_exit(manager.close)

@@ -671,6 +671,14 @@ class Sequencer:
                             pattern_score=None if f is None else f.pattern_score, drones=tuple(drones))
 
     # -- the main loop ----------------------------------------------------------------------------
+    def _members(self) -> tuple[str, ...]:
+        """The drones in the swarm after this step, in mission order, for the workers (sequencer/ack): planned by
+        a living worker, flying or descending, with the swarm/alive token this sequencer has seen. A drone it
+        revoked in the step is out at once, wherever its dropped token has reached."""
+        alive = {keys.drone_of_alive(k) for k in self.alive.alive}
+        planned = set(self.dispatch.owner) | set(self.descending)
+        return tuple(d for d in self.mission.drone_names if d in planned and d in alive)
+
     def _tokens_up(self) -> bool:
         alive = {keys.drone_of_alive(k) for k in self.alive.alive}
         return all(d in alive for d in self.await_tokens if d in self.flying)
@@ -707,14 +715,15 @@ class Sequencer:
             self.log.warning("tick %d: no swarm/alive token for %s after %.0f s; going on", pending.tick.tick,
                              ", ".join(sorted(self.await_tokens)), TOKEN_WAIT_S)
         self.await_tokens.clear()
-        self._put(keys.SEQUENCER_ACK, TickAck(tick=pending.tick.tick, source="sequencer", drones=(),
+        self._put(keys.SEQUENCER_ACK, TickAck(tick=pending.tick.tick, source="sequencer", drones=self._members(),
                                               commands=pending.commands))
         self.pending = None
 
     def _takeoff_hold_s(self) -> float:
-        """Wall time a lockstep tick is held for the takeoff: the worker wait, within half the sim's tick timeout
-        (after which the sim would go on without the sequencer); then the clock runs on at real time."""
-        return min(self.options.worker_wait_s, self.mission.clock.tick_timeout_s / 2)
+        """Wall time a lockstep tick is held for the takeoff: the worker wait, within the mission's start timeout
+        (the sim and the radio manager wait that much longer for tick 0, so the sequencer's ack always comes
+        first); then the clock runs on at real time."""
+        return min(self.options.worker_wait_s, self.mission.clock.start_timeout_s)
 
     def _handle(self, kind: str, item: Any) -> None:
         if kind == "worker_up":

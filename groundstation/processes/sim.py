@@ -228,7 +228,9 @@ class SimProcess:
 
     def _wait_for_answers(self) -> bool:
         """Until tick `self.tick` is answered (True), its timeout passed (True, logged) or a stop request (False)."""
-        deadline = time.monotonic() + self.tick_timeout_s
+        # tick 0 waits for the takeoff too: the sequencer holds it up to clock.start_timeout_s
+        timeout_s = self.tick_timeout_s + (self.mission.clock.start_timeout_s if self.tick == 0 else 0.0)
+        deadline = time.monotonic() + timeout_s
         with self.cond:
             while not self.barrier.complete:
                 if self.rt.stopping:
@@ -237,7 +239,7 @@ class SimProcess:
                 if remaining <= 0:
                     self.timeouts += 1
                     self.log.warning("tick %d (t=%.2f s): no answer after %.1f s from %s; going on", self.tick,
-                                     self.world.time, self.tick_timeout_s, self.barrier.missing().describe())
+                                     self.world.time, timeout_s, self.barrier.missing().describe())
                     return True
                 self.cond.wait(min(remaining, WAIT_SLICE_S))
         return True

@@ -51,6 +51,7 @@ from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor
 RATE_WINDOW = 20  # planning cycles over which planner_hz is measured
 RATE_REPORT_S = 0.5  # wall time between two WorkerRate reports (the sequencer's status goes out once a second)
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for its states before planning with what is there
+MEMBERS_KEPT = 4  # lockstep: ticks of the sequencer's swarm lists kept behind its newest ack
 MISSION_FETCH_S = 30.0  # wall time a worker without --mission waits for the sequencer's mission/file
 
 
@@ -125,6 +126,7 @@ class Worker:
         self.previous_pattern: PatternUpdate | None = None  # the newest stamped before it (_pattern_of)
         self.ticks: WorkQueue[ClockTick] = WorkQueue(supersedes=lambda _tick: "tick")  # behind: the newest tick only
         self.sequencer_done = -1  # the newest lockstep tick the sequencer has stepped (sequencer/ack)
+        self.members: dict[int, frozenset[str]] = {}  # lockstep tick -> the drones in the swarm (sequencer/ack)
         self.sensed = ClockEstimate()  # now on the clock of the states and tracks (heard when decoded)
         self.state_arrived = threading.Condition(self.lock)
         self.tokens: dict[str, zenoh.LivelinessToken] = {}
@@ -134,6 +136,7 @@ class Worker:
         self.cycle = 0
         self.heights: dict[str, float] = {}  # drone -> z of its last setpoint
         self.landing: dict[str, GroupPattern] = {}  # drone told to land -> the disc it holds while it descends
+        self.to_land: set[str] = set()  # told to land, its disc not placed yet (the next cycle places it)
         self.warmed: tuple[str, ...] = ()  # the hosted drones the planner was warmed up for (_warm_up)
         self.cycle_times: deque[float] = deque(maxlen=RATE_WINDOW)
         self.rate_reported = -math.inf  # the cycle time (as in cycle_times) of the last WorkerRate
@@ -189,6 +192,9 @@ class Worker:
     def _on_sequencer_ack(self, _key: str, ack: TickAck) -> None:
         with self.state_arrived:
             self.sequencer_done = max(self.sequencer_done, ack.tick)
+            self.members[ack.tick] = frozenset(ack.drones)
+            for tick in [t for t in self.members if t < ack.tick - MEMBERS_KEPT]:
+                del self.members[tick]
             self.state_arrived.notify_all()
 
     def _wake(self) -> None:
@@ -270,6 +276,7 @@ class Worker:
                 self.earlier_plans.pop(d, None)
                 self.heights.pop(d, None)
                 self.landing.pop(d, None)
+                self.to_land.discard(d)
             return answer(True, "revoked")
         if request.action == "land":
             self._refresh()
@@ -277,11 +284,7 @@ class Worker:
             if missing:
                 return answer(False, f"cannot land what it does not plan: {', '.join(missing)}")
             self.epoch = request.epoch
-            floor = self.mission.arena.floor + LOW_HOVER_M
-            for d in request.drones:
-                group = self.info.group_of[d]
-                hold = hold_update({group: {d: self.states[d].position}}, 0, self.states[d].stamp_s, height=floor)
-                self.landing[d] = hold.groups[group]
+            self.to_land.update(request.drones)
             return answer(True, "landing")
         wanted = [d for d in request.drones if d not in self.hosted]
         if len(self.hosted) + len(wanted) > self.options.capacity:
@@ -310,10 +313,11 @@ class Worker:
     # -- which drones stream ----------------------------------------------------------------------
     def _active(self) -> list[str]:
         """Hosted drones with a state and something to form: their group's pattern (a phase runs) or their
-        landing disc. Holds the lock."""
+        landing disc (placed or to be placed by the next cycle). Holds the lock."""
         self._refresh()
         groups = self.pattern.groups if self.pattern is not None else {}
-        return [d for d in self.hosted if d in self.states and (d in self.landing or self.info.group_of[d] in groups)]
+        return [d for d in self.hosted if d in self.states
+                and (d in self.landing or d in self.to_land or self.info.group_of[d] in groups)]
 
     def _sync_tokens(self) -> None:
         """swarm/alive/<id> held exactly for the hosted drones that stream setpoints. Holds control."""
@@ -347,13 +351,24 @@ class Worker:
             return self.pattern
         return self.previous_pattern
 
+    def _place_landing_discs(self) -> None:
+        """The disc of each drone told to land: where the drone is at the first cycle after the request, which
+        descends on it at once. The request comes while the sequencer steps tick k, before or after this worker
+        heard the tick's states, and a lockstep worker plans tick k after the sequencer's ack: the disc is that of
+        the state of t_k in every run. Holds the lock."""
+        floor = self.mission.arena.floor + LOW_HOVER_M
+        for d in sorted(self.to_land):
+            group = self.info.group_of[d]
+            hold = hold_update({group: {d: self.states[d].position}}, 0, self.states[d].stamp_s, height=floor)
+            self.landing[d] = hold.groups[group]
+        self.to_land.clear()
+
     def _plan_and_publish(self, tick: ClockTick | None, due_s: float | None) -> None:
         with self.lock:
+            self._place_landing_discs()
             pattern = self._pattern_of(tick)
             groups = pattern.groups if pattern is not None else {}
-            # a land request comes while the sequencer steps tick k, like a pattern: from tick k + 1 on (its disc
-            # starts at the drone's state of t_k)
-            landing = {d: disc for d, disc in self.landing.items() if tick is None or disc.start_s < tick.t_s - 1e-9}
+            landing = dict(self.landing)
             drones = [d for d in self._active() if d in landing or self.info.group_of[d] in groups]
             if not drones:
                 return
@@ -363,7 +378,7 @@ class Worker:
             sensed_s = None if tick is not None else self.sensed.now()
             plans = plans_for_tick(self.plans, self.earlier_plans, None if tick is None else tick.tick, self.name)
             view = BusView(states=dict(self.states), plans=plans, tracks=dict(self.tracks),
-                           swarm=frozenset(self._in_swarm() | set(drones)),
+                           swarm=frozenset(self._in_swarm(tick) | set(drones)),
                            pattern=pattern, landing=landing)
         problem = planning_problem(drones, view, self.info, now_s, self.predictor, sensed_s=sensed_s)
         plan = self.planner.plan(problem)
@@ -455,11 +470,19 @@ class Worker:
         return set(self._active()) != set(self.tokens)
 
     def _awaited(self, tick: ClockTick) -> list[str]:
-        """The drones whose plans the cycle of `tick` has yet to hear (stages.awaited). Holds the lock."""
-        return awaited(self.plans, self._in_swarm() - set(self.hosted), tick.tick, self.name)
+        """The drones whose plans the cycle of `tick` has yet to hear (stages.awaited): in the swarm, planned
+        elsewhere and with their token up here (a drone whose worker died sends no more plans, whatever the ack
+        says). Holds the lock."""
+        planned_elsewhere = (self._in_swarm(tick) & self._in_swarm(None)) - set(self.hosted)
+        return awaited(self.plans, planned_elsewhere, tick.tick, self.name)
 
-    def _in_swarm(self) -> set[str]:
-        """The drones whose swarm/alive token is up (planned by a living worker, this one's included)."""
+    def _in_swarm(self, tick: ClockTick | None) -> set[str]:
+        """The drones planned by a living worker (this one's included): in lockstep, as the sequencer's ack of the
+        tick lists them, once it came; else those whose swarm/alive token is up. A token that drops reaches each
+        worker at its own time, and one worker would plan tick k with a drone that another plans without. Holds
+        the lock."""
+        if tick is not None and tick.tick in self.members:
+            return set(self.members[tick.tick])
         return {keys.drone_of_alive(k) for k in self.swarm.alive}
 
     def run_lockstep(self) -> None:

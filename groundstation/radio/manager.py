@@ -109,6 +109,7 @@ class RadioManagerConfig:
     """lockstep: acknowledge ticks; require_takeoff: see FlightGate; pose_hz: external-pose rate (0: none);
     stats_period_s: radio/stats period on the manager's clock; broadcast_repeats: sends per broadcast command;
     tick_wait_s: wall time a lockstep tick's traffic waits for missing drones before it goes out anyway;
+    start_wait_s: how much longer tick 0 waits (the sequencer holds it for the takeoff: clock.start_timeout_s);
     fallback_lead: (s, s^2) by which a position-only setpoint leads the reference's velocity and acceleration
     where the full-state setpoint cannot carry it (see PositionFold)."""
 
@@ -119,6 +120,7 @@ class RadioManagerConfig:
     broadcast_repeats: int = 3
     watchdog_s: float = 0.5
     tick_wait_s: float = 5.0
+    start_wait_s: float = 0.0
     fallback_lead: PositionFold = field(default_factory=PositionFold)
 
     def __post_init__(self) -> None:
@@ -475,13 +477,14 @@ class RadioManager:
         out = Outbox()
         now = self.clock.wall()
         for tick in sorted(self._pending):
-            if now - self._pending[tick].first_wall >= self.config.tick_wait_s:
+            wait_s = self.config.tick_wait_s + (self.config.start_wait_s if tick == 0 else 0.0)
+            if now - self._pending[tick].first_wall >= wait_s:
                 traffic = self._pending[tick]
                 missing = sorted(self._expected - set(traffic.setpoints)) if tick == self._open_tick else []
                 if tick == self._open_tick and self._wait_for_sequencer and traffic.sequencer_commands is None:
                     missing.append("the sequencer")
                 log.warning("tick %d: sending without %s after %.1f s", tick,
-                            ", ".join(missing) or "the sim's tick or the sequencer's commands", self.config.tick_wait_s)
+                            ", ".join(missing) or "the sim's tick or the sequencer's commands", wait_s)
                 self._flush(tick, out)
         return out
 
