@@ -2,9 +2,9 @@
 
 Six worker processes, one drone each, race each other every tick: whose plan of tick k reaches whom before they
 plan tick k, who hears a phase's pattern before the tick it was published on, how fast the workers come up before
-the takeoff. The drones start inside the distance the collision term keeps, so every cycle plans on the
-neighbours' shared plans. Lockstep must make none of that show: the sim's true positions of every tick are
-compared, bit for bit."""
+the takeoff, when a killed drone's land request and its dropped token reach each worker. The drones start inside
+the distance the collision term keeps, so every cycle plans on the neighbours' shared plans. Lockstep must make
+none of that show: the sim's true positions of every tick are compared, bit for bit."""
 
 from __future__ import annotations
 
@@ -43,6 +43,7 @@ def _run(tmp_path) -> tuple[dict, dict[int, dict[str, np.ndarray]]]:
 def test_two_lockstep_runs_of_a_mission_fly_the_same_trajectories(tmp_path):
     (first, first_truth), (second, second_truth) = _run(tmp_path / "first"), _run(tmp_path / "second")
     assert first["completed"] and second["completed"]
+    assert [k["drone"] for k in first["kills"]] == ["cf2"]
     assert first["sim_time_s"] == second["sim_time_s"]
     # sim/truth may drop a sample under load (DROP): compare the ticks both runs heard, most of the flight
     for truth in (first_truth, second_truth):

@@ -1,5 +1,6 @@
 # Six drones start 0.6-0.7 m apart (inside the 0.7 m the collision term keeps) and re-form twice, so that
-# every tick each one plans on its neighbours' shared plans: the reproducibility test's mission.
+# every tick each one plans on its neighbours' shared plans, and one lands by kill-agent in the second phase
+# (its disc, its revoke when low, the swarm without it): the reproducibility test's mission.
 name: e2e_dense
 description: 6 drones packed close form a circle, then a square, each planning around the others (end-to-end tests).
 
@@ -36,3 +37,8 @@ phases:
     pattern: square
     centre: [-0.8, 0.0]
     trigger: {type: timeout, after_s: 5.0}
+
+events:
+  - at_s: 6.5
+    kill: [cf2]
+    mode: land
