@@ -652,7 +652,7 @@ class Sequencer:
         self._take_rates()
         with self.lock:
             states = dict(self.states)
-        alive = {keys.drone_of_alive(k) for k in self.alive.alive} if hasattr(self, "alive") else set()
+        alive = self._tokens_seen() if hasattr(self, "alive") else set()
         drones = []
         for d in self.mission.drone_names:
             st = states.get(d)
@@ -675,12 +675,16 @@ class Sequencer:
         """The drones in the swarm after this step, in mission order, for the workers (sequencer/ack): planned by
         a living worker, flying or descending, with the swarm/alive token this sequencer has seen. A drone it
         revoked in the step is out at once, wherever its dropped token has reached."""
-        alive = {keys.drone_of_alive(k) for k in self.alive.alive}
+        alive = self._tokens_seen()
         planned = set(self.dispatch.owner) | set(self.descending)
         return tuple(d for d in self.mission.drone_names if d in planned and d in alive)
 
+    def _tokens_seen(self) -> set[str]:
+        """The drones whose swarm/alive token this sequencer sees up."""
+        return {keys.drone_of_alive(k) for k in self.alive.alive}
+
     def _tokens_up(self) -> bool:
-        alive = {keys.drone_of_alive(k) for k in self.alive.alive}
+        alive = self._tokens_seen()
         return all(d in alive for d in self.await_tokens if d in self.flying)
 
     def _states_of(self, tick: ClockTick) -> bool:
