@@ -40,6 +40,8 @@ BAD_FLAGS = [
     ("formation", ["--methods", "magic"], "--methods"),
     ("coverage", ["--patterns", "U,hexagon"], "--patterns"), ("coverage", ["--starts", "0"], "--starts"),
     ("coverage", ["--area-per-agent", "-1"], "--area-per-agent"),
+    ("wallclock", ["--runs", "0"], "--runs"), ("wallclock", ["--latency-target-ms", "-5"], "--latency-target-ms"),
+    ("wallclock", ["--mission", "tests/data/bad_missions/clock_start_timeout_negative.yaml"], "clock.start_timeout_s"),
 ]
 
 

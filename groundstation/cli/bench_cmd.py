@@ -253,3 +253,7 @@ app.command("fixedwing")(fixedwing)
 from groundstation.cli.bench_coverage_cmd import coverage  # noqa: E402  (the metric's reference arrangements)
 
 app.command("coverage")(coverage)
+
+from groundstation.cli.bench_wallclock_cmd import wallclock_bench  # noqa: E402  (the runtime's wall-clock target)
+
+app.command("wallclock")(wallclock_bench)
