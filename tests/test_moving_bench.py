@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 from typer.testing import CliRunner
 
 from groundstation.cli.main import app
@@ -47,6 +48,7 @@ def test_gs_bench_sysu_writes_one_row_per_phase_with_pattern_and_coverage(tmp_pa
     assert [(r["first_step"], r["last_step"]) for r in rows] == [(0, 10), (11, 18)]
     for r in rows:
         assert 0.0 <= r["coverage_mean"] <= 1.0 and r["trials"] == 2 and "coverage_phase_mean" in r
+        assert len(r["coverage_trials"]) == 2 and sum(r["coverage_trials"]) / 2 == pytest.approx(r["coverage_mean"])
     assert data["summary"]["obstacles"] == 1 and 0.0 <= data["summary"]["survival_mean"] <= 1.0
     assert [p["coverage_mean"] for p in data["paper"][:4]] == [0.986, 0.970, 0.969, 0.998]
     assert "98.6" in (out / "sysu.md").read_text()

@@ -61,6 +61,7 @@ def phase_rows(run: MissionRun, final_steps: int) -> list[dict[str, Any]]:
             "last_step": span.last,
             "coverage_mean": float(cover.mean()),
             "coverage_std": _std(cover),
+            "coverage_trials": [float(c) for c in cover],  # each trial's final-window mean, trial 0 first
             "coverage_phase_mean": float(r.coverage[whole].double().mean()),
             "coverage_min_in_window": float(r.coverage[window].min()),
             "uniformity_mean": float(r.uniformity[window].double().mean()),
