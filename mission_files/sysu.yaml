@@ -78,11 +78,12 @@ planner:
   dynamics: {model: double_integrator, max_speed: 2.0, max_accel: 3.0}   # the pattern travels at 0.9-1.0 m/s
   # r_occupy just under the coverage metric's r_cover (0.58 m at 0.6 m^2 per drone), so that every point the
   # metric counts as uncovered attracts, and a 5 cm boundary margin, so that the two rows of drones in a stroke of
-  # S or U cover it to its edges (r_occupy 0.6 and margin 0.1 left slivers along the edges uncovered); gain 4,
-  # because after Y the drones crowd the S's upper bowl, and with gain 2 its lower hook filled too slowly (S2 at
-  # the waypoint 95.6-96.8 % instead of 98-99 %)
+  # S or U cover it to its edges (r_occupy 0.6 and margin 0.1 left slivers along the edges uncovered); gain 5,
+  # because the Y leaves about two thirds of the drones in its upper half and the S after it needs half there:
+  # with gain 4 the lower bowl was still filling at the waypoint (S2 96.4 +- 2.1 % over 10 trials, 5 of them
+  # under the paper's 96.9; gain 5: 98.6 +- 0.6, results.md)
   boundary: {weight: 1.0, kappa: 10.0, linear: 5.0, margin: 0.05}
-  attraction: {gain: 4.0, bandwidth: 0.6, r_occupy: 0.55, grid_spacing: 0.1}
+  attraction: {gain: 5.0, bandwidth: 0.6, r_occupy: 0.55, grid_spacing: 0.1}
   control_effort: {weight: 0.05}
   velocity: {weight: 5.0, scale: 1.0}   # relative to the moving pattern: settle in its frame
   collision: {potential: cvar, alpha: 0.9, samples: 16, margin: 0.15, kappa_1: 100.0, kappa_2: 2000.0}

@@ -26,7 +26,7 @@ def _steps(mission_path: Path) -> int:
 
 def sysu(
     mission: Path = typer.Option(sysu_exp.DEFAULT_MISSION, help="The S-Y-S-U mission file."),
-    trials: int = typer.Option(3, help="Trials in the batch (they differ by process and measurement noise)."),
+    trials: int = typer.Option(10, help="Trials in the batch (they differ by process and measurement noise)."),
     samples: int | None = typer.Option(None, help="K per agent and cycle (default: the mission's planner.samples)."),
     final_steps: int = typer.Option(10, help="Steps at the end of each phase whose coverage is averaged."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
