@@ -128,8 +128,10 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
         ["run", "completed (coverage per phase)", "planner Hz min", "latency ms p50 / p95", "collisions (min sep. m)",
          "steal", "met"],
         [[str(r["run"]), ("yes: " if r["completed"] else "no: ") + (r["failure"] or coverage(r)),
-          number(r.get("planner_hz_min")), f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}",
-          f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal(r), "yes" if r["met"] else "no"]
+          number(r.get("planner_hz_min")),
+          f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}",
+          f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal(r),
+          "yes" if r["met"] else "no"]
          for r in rows])
     s = run_summary(rows)
     return (f"# Wall clock: {protocol.mission}\n\n`{command}`\n\n{table}\n\n"
