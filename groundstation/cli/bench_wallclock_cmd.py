@@ -9,6 +9,7 @@ import typer
 from groundstation.cli.bench_cmd import _device, _out, _positive, _progress
 from groundstation.experiments import wallclock
 from groundstation.experiments.results import invoked_command, number
+from groundstation.mission import load_mission
 
 
 def wallclock_bench(
@@ -27,17 +28,17 @@ def wallclock_bench(
         workers_per_process=_positive(workers_per_process, "--workers-per-process"),
         samples=None if samples == 0 else _positive(samples, "--samples"),
         device=_device(device), latency_target_ms=latency_target_ms, timeout_s=timeout))
+    loaded = load_mission(protocol.mission)  # a bad mission file: exit 2 before any run
 
     def report(row: dict) -> None:
-        steal = "–" if row["steal"] is None else f"{100 * row['steal']:.1f} %"
         _out.print(f"run {row['run']}: {'met' if row['met'] else 'missed'}, planner Hz min "
                    f"{number(row.get('planner_hz_min'))}, latency p50 / p95 {number(row.get('latency_ms_p50'), 1)} / "
-                   f"{number(row.get('latency_ms_p95'), 1)} ms, steal {steal}"
+                   f"{number(row.get('latency_ms_p95'), 1)} ms, steal {wallclock.steal_text(row['steal'])}"
                    + (f" ({row['failure']})" if row["failure"] else ""))
         progress.advance(task)
 
     with _progress() as progress:
         task = progress.add_task("wallclock", total=protocol.runs)
-        payload = wallclock.bench(protocol, out, command=invoked_command(), on_run=report)
+        payload = wallclock.bench(protocol, loaded, out, command=invoked_command(), on_run=report)
     s = payload["summary"]
     _out.print(f"met in {s['met']} of {s['runs']} runs; wrote {out / 'wallclock.json'} and {out / 'wallclock.md'}")

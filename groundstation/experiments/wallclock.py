@@ -21,7 +21,7 @@ from typing import Any
 
 from groundstation.errors import InputError
 from groundstation.experiments.results import markdown_table, number, write_results
-from groundstation.mission import load_mission
+from groundstation.mission import Mission
 
 DEFAULT_MISSION = Path("mission_files/aero.yaml")
 PROC_STAT = Path("/proc/stat")
@@ -94,9 +94,10 @@ def run_row(run: int, summary: dict[str, Any] | None, steal: float | None, plann
     latency = summary.get("latency_ms") or {}
     p95 = latency.get("p95")
     hz_min = hz.get("min")
-    met = (bool(summary.get("completed")) and hz_min is not None and hz_min >= planner_hz * (1 - RATE_TOLERANCE)
+    completed = bool(summary.get("completed"))
+    met = (completed and hz_min is not None and hz_min >= planner_hz * (1 - RATE_TOLERANCE)
            and p95 is not None and p95 <= latency_target_ms)
-    return {"run": run, "completed": bool(summary.get("completed")), "failure": failure,
+    return {"run": run, "completed": completed, "failure": failure,
             "phases": [{"name": p.get("name"), "coverage": p.get("coverage")} for p in summary.get("phases", [])],
             "planner_hz_min": hz_min, "planner_hz_mean": hz.get("mean"),
             "latency_ms_p50": latency.get("p50"), "latency_ms_p95": p95,
@@ -117,10 +118,12 @@ def run_summary(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
             "steal_median": _median([r["steal"] for r in rows])}
 
 
-def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtocol, command: str) -> str:
-    def steal(r: dict[str, Any]) -> str:
-        return "–" if r["steal"] is None else f"{100 * r['steal']:.1f} %"
+def steal_text(steal: float | None) -> str:
+    """A run's steal as a percentage, '–' where there is no reading."""
+    return "–" if steal is None else f"{100 * steal:.1f} %"
 
+
+def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtocol, command: str) -> str:
     def coverage(r: dict[str, Any]) -> str:
         return ", ".join(f"{p['name']} {number(p['coverage'], 3)}" for p in r.get("phases", [])) or "–"
 
@@ -130,7 +133,7 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
         [[str(r["run"]), ("yes: " if r["completed"] else "no: ") + (r["failure"] or coverage(r)),
           number(r.get("planner_hz_min")),
           f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}",
-          f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal(r),
+          f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal_text(r["steal"]),
           "yes" if r["met"] else "no"]
          for r in rows])
     s = run_summary(rows)
@@ -139,12 +142,11 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
             f"Met in {s['met']} of {s['runs']} runs; median p95 {number(s['latency_ms_p95_median'], 1)} ms.\n")
 
 
-def bench(protocol: WallclockProtocol, out: Path, *, command: str,
+def bench(protocol: WallclockProtocol, mission: Mission, out: Path, *, command: str,
           on_run: Callable[[dict[str, Any]], None] | None = None) -> dict[str, Any]:
-    """Fly the runs one after another and write DIR/wallclock.json and DIR/wallclock.md -> the payload.
-
-    Each run's summary and process logs stay in DIR/runs/<n>/."""
-    mission = load_mission(protocol.mission)  # a bad mission fails here, before any run
+    """Fly `mission` (loaded from protocol.mission) the protocol's runs, one after another, and write
+    DIR/wallclock.json and DIR/wallclock.md -> the payload. Each run's summary and process logs stay in
+    DIR/runs/<n>/."""
     began = time.perf_counter()
     rows = []
     for run in range(1, protocol.runs + 1):
@@ -183,8 +185,7 @@ def _read_summary(path: Path) -> tuple[dict[str, Any] | None, str | None]:
 
 
 def check_protocol(protocol: WallclockProtocol) -> WallclockProtocol:
-    """Bad flags as the CLI names them, and a bad mission file, before anything is started."""
-    load_mission(protocol.mission)
+    """Bad flags as the CLI names them, before anything is started."""
     if not protocol.latency_target_ms > 0:
         raise InputError(f"expected a positive number, found {protocol.latency_target_ms}", where="--latency-target-ms")
     if not protocol.timeout_s >= 1:
