@@ -25,7 +25,8 @@ def _examples() -> dict[type[Payload], Payload]:
                        trajectory=rng.normal(size=(16, 3)), covariance=np.tile(np.eye(3) * 0.01, (16, 1, 1)),
                        planner_hz=9.8),
         P.Setpoint: P.Setpoint(drone="cf1", cycle=7, tick=None, stamp_s=7.01, frame_id=840, frame_stamp_s=7.0,
-                               position=[1, 2, 1], velocity=[0.1, 0, 0], acceleration=[0, 0, 0], yaw=0.0),
+                               position=[1, 2, 1], velocity=[0.1, 0, 0], acceleration=[0, 0, 0], yaw=0.0,
+                               planning_ms=9.5),
         P.ObstacleTracks: P.ObstacleTracks(stamp_s=3.0, frame_id=360, tracks=[
             P.ObstacleTrack(id="entry", position=[-2, 0.5], velocity=[0, 0.8], covariance=np.eye(4) * 0.01, radius=0.2)]),
         P.WorkerAnnouncement: P.WorkerAnnouncement(worker="w1", host="lab-pc", pid=4242, capacity=4, device="cpu",
@@ -44,7 +45,8 @@ def _examples() -> dict[type[Payload], Payload]:
         P.TickAck: P.TickAck(tick=10, source="radio", drones=["cf1", "cf2"]),
         P.SimTruth: P.SimTruth(tick=10, t_s=1.0, positions={"cf1": [0, 0, 1], "cf2": [1, 0, 1]}, crashed=["cf2"]),
         P.RadioStats: P.RadioStats(radio="radio://0/80/2M", stamp_s=5.0, window_s=1.0, packets_per_s=310.0,
-                                   budget_used=0.31, links=[link]),
+                                   budget_used=0.31, links=[link], run_stages=[
+                                       P.LatencyStage(stage="tracking", p50_ms=4.0, p95_ms=9.0)]),
         P.RadioCommand: P.RadioCommand(action="go_to", drones=["cf1"], stamp_s=2.0, position=[0, 0, 1], yaw=0.0,
                                        duration_s=2.0),
         P.Event: P.Event(kind="kill", stamp_s=7.5, source="sequencer", message="cf3 lands", drone="cf3",

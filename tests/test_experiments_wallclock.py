@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from groundstation.experiments.wallclock import (CpuTimes, WallclockProtocol, launch_argv, read_cpu_times, run_row,
-                                                 run_summary, steal_share)
+                                                 run_summary, steal_share, wallclock_markdown)
 
 PROC_STAT = "cpu  4705 356 584 3699176 23060 0 277 120 0 0\ncpu0 1393280 32966 572056 13343292 0 0 0 0 0 0\n"
 
@@ -34,7 +34,9 @@ def test_steal_is_the_hypervisors_share_of_the_cpu_time_between_two_readings():
 def _summary(p95: float, hz_min: float, completed: bool = True) -> dict:
     return {"completed": completed, "phases": [{"name": "A", "coverage": 0.95}], "collisions": 0,
             "min_separation_m": 0.6, "wall_time_s": 25.0, "planner_hz": {"min": hz_min, "mean": 10.0},
-            "latency_ms": {"p50": 25.0, "p95": p95}}
+            "latency_ms": {"p50": 25.0, "p95": p95, "stages": {"tracking": {"p50": 4.0, "p95": 8.0},
+                                                             "planning": {"p50": 11.0, "p95": 19.0},
+                                                             "delivery": {"p50": 6.0, "p95": 9.5}}}}
 
 
 @pytest.mark.parametrize(("p95", "hz_min", "completed", "met"), [
@@ -45,12 +47,21 @@ def test_a_run_meets_the_target_only_when_complete_at_the_rate_and_under_the_lat
     assert row["met"] is met
     assert (row["run"], row["latency_ms_p95"], row["planner_hz_min"], row["steal"]) == (3, p95, hz_min, 0.01)
     assert row["phases"] == [{"name": "A", "coverage": 0.95}]
+    assert row["latency_stages_ms_p95"] == {"tracking": 8.0, "planning": 19.0, "delivery": 9.5}
 
 
 def test_a_run_without_a_summary_is_kept_with_the_reason():
     row = run_row(1, None, None, planner_hz=10.0, latency_target_ms=50.0, failure="gs launch exited 2")
     assert row == {"run": 1, "completed": False, "failure": "gs launch exited 2", "steal": None, "met": False}
     assert run_summary([row, run_row(2, _summary(40.0, 10.0), 0.0, 10.0, 50.0)])["met"] == 1
+
+
+def test_the_table_shows_each_runs_p95_by_stage_and_dashes_where_a_run_has_none():
+    rows = [run_row(1, _summary(40.0, 10.0), 0.0, 10.0, 50.0),
+            run_row(2, None, None, 10.0, 50.0, failure="gs launch exited 2")]
+    lines = wallclock_markdown(rows, WallclockProtocol(), "gs bench wallclock").splitlines()
+    assert "tracking / planning / delivery" in lines[4]
+    assert "| 8.0 / 19.0 / 9.5 |" in lines[6] and "| – / – / – |" in lines[7]
 
 
 def test_each_run_is_a_realtime_headless_launch_with_the_protocols_flags(tmp_path):
@@ -79,5 +90,8 @@ def test_one_wall_clock_run_end_to_end_writes_its_figures(tmp_path, monkeypatch)
     assert data["experiment"] == "wallclock" and data["protocol"]["planner_hz"] == 10
     assert row["failure"] is None, (out / "runs" / "1" / "launch.log").read_text()
     assert row["planner_hz_min"] > 0 and 0 < row["latency_ms_p50"] <= row["latency_ms_p95"]
+    stages = row["latency_stages_ms_p95"]  # each stage measured, none longer than the whole
+    assert set(stages) == {"tracking", "planning", "delivery"}
+    assert all(0 < ms <= row["latency_ms_p95"] for ms in stages.values()), stages
     assert row["steal"] is None or 0.0 <= row["steal"] < 1.0
     assert (out / "runs" / "1" / "summary.json").exists() and (out / "wallclock.md").read_text().startswith("# Wall")

@@ -308,6 +308,31 @@ def test_latency_and_link_statistics():
     assert stats.packets_per_s == pytest.approx(6 / 0.6) and stats.budget_used == pytest.approx(10 / 1000)
     idle = next(link for link in stats.links if link.drone == "cf2")
     assert idle.sent == 0 and idle.ack_rate is None and idle.frame_latency_ms_p50 is None
+    assert stats.run_stages == ()  # lockstep setpoints carry no planning time: the latency is not split
+
+
+def test_realtime_latency_is_split_into_tracking_planning_and_delivery():
+    wall, unix = [50.0], [1000.0]
+    manager = RadioManager(load_mission(DEMO), RadioManagerConfig(lockstep=False, require_takeoff=False),
+                           wall=lambda: wall[0], unix=lambda: unix[0])
+    manager.on_frame(MocapFrame(60, 5.0, ()))  # the sim's clock reads 5.0 now
+    assert not manager.poll()  # the first stats window opens
+    for _ in range(3):
+        wall[0] += 0.030
+        unix[0] += 0.030  # 30 ms after the frame the setpoint reaches the radio manager
+        sp = Setpoint(drone="cf1", cycle=1, tick=None, stamp_s=unix[0] - 0.018, frame_id=60,
+                      frame_stamp_s=manager.clock.now() - 0.030, position=[0, 0, 0.5], velocity=[0, 0, 0],
+                      acceleration=[0, 0, 0], yaw=0.0, planning_ms=9.0)  # states read 12 ms after the frame
+        manager.on_setpoint("cf1", sp)
+    (tracking, planning, delivery) = manager.run_stages.stages()
+    p50, _ = manager.run_frame_latency.percentiles()
+    assert (tracking.stage, planning.stage, delivery.stage) == ("tracking", "planning", "delivery")
+    assert tracking.p50_ms == pytest.approx(12.0) and planning.p50_ms == pytest.approx(9.0)
+    # delivery: the 9 ms from the setpoint to this process, then the mock's air time and latency (about 3 ms)
+    assert delivery.p50_ms == pytest.approx(p50 - 21.0) and 1.0 < delivery.p50_ms - 9.0 < 6.0
+    wall[0] += 1.0
+    radios = _of(manager.poll(), keys.RADIO_STATS, RadioStats)  # one per radio, each with the run's stages
+    assert radios and all(stats.run_stages == (tracking, planning, delivery) for stats in radios)
 
 
 def test_poses_go_out_packed_on_the_broadcast_address_at_each_tick():

@@ -28,7 +28,7 @@ __all__ = [
     "WorkerAnnouncement", "WorkerRate", "AssignmentRequest", "AssignmentReply",
     "GroupPattern", "PatternUpdate", "PhaseUpdate", "MissionFile",
     "ClockTick", "TickAck", "SimTruth",
-    "LinkStats", "RadioStats", "RadioCommand",
+    "LinkStats", "LatencyStage", "RadioStats", "RadioCommand",
     "Event", "EVENT_KINDS", "KillCommand", "DronesCommand", "CommandReply", "DroneStatus", "StatusReport",
     "PAYLOAD_TYPES",
 ]
@@ -110,10 +110,16 @@ class Setpoint(Payload):
     """swarm/<drone>/setpoint, by the planner worker, for the radio manager (CRTP full-state setpoint).
 
     position [3] m, velocity [3] m/s, acceleration [3] m/s^2, yaw rad. frame_id and
-    frame_stamp_s name the mocap frame the plan started from, stamp_s when the
-    setpoint was made: the radio manager's send time minus frame_stamp_s is the
-    mocap-to-radio latency. tick: the lockstep tick it answers (None in realtime).
+    frame_stamp_s name the mocap frame the plan started from: the setpoint's
+    arrival at the drone minus frame_stamp_s is the mocap-to-drone latency. tick:
+    the lockstep tick it answers (None in realtime). stamp_s: when the cycle that
+    made it read the states (lockstep: the tick's time; realtime: Unix time).
+    planning_ms (realtime; None in lockstep): wall time from that read to this
+    setpoint (the problem, GRF-MPPI, the setpoint). The radio manager splits the
+    latency into its stages with the two (LatencyStage).
     """
+
+    VERSION: ClassVar[int] = 2  # v2: planning_ms
 
     drone: str
     cycle: int
@@ -125,6 +131,7 @@ class Setpoint(Payload):
     velocity: array(3)
     acceleration: array(3)
     yaw: float
+    planning_ms: float | None = None
 
 
 @dataclass(**_PAYLOAD)
@@ -335,6 +342,20 @@ class LinkStats(Record):
 
 
 @dataclass(**_PAYLOAD)
+class LatencyStage(Record):
+    """One stage of the mocap-frame-to-drone latency over the run, ms: p50 and p95 of its samples.
+
+    stage: "tracking" (frame -> the worker's cycle reading the state: the tracker, the snapshot's way to the
+    worker, the wait for the cycle), "planning" (-> the setpoint built: Setpoint.planning_ms) or "delivery" (->
+    its arrival at the drone: the bus to the radio manager, its queue, the air). Realtime setpoints only.
+    """
+
+    stage: Literal["tracking", "planning", "delivery"]
+    p50_ms: float
+    p95_ms: float
+
+
+@dataclass(**_PAYLOAD)
 class RadioStats(Payload):
     """radio/stats, by the radio manager, once per window_s for each radio (e.g. "radio://0/80/2M").
 
@@ -343,9 +364,13 @@ class RadioStats(Payload):
     above 10 ms unicast latency (shared/CRAZYFLIE-NOTES.md). frame_latency_ms_*:
     mocap frame -> setpoint at the drone over this radio's links in the window;
     run_frame_latency_ms_*: the same over every drone of the radio manager since
-    it started (the run summary's numbers). dropped_payloads: malformed payloads
-    the radio manager has dropped since it started (every key).
+    it started (the run summary's numbers), and run_stages the same split into
+    its stages (LatencyStage; empty in lockstep and before the first realtime
+    setpoint). dropped_payloads: malformed payloads the radio manager has
+    dropped since it started (every key).
     """
+
+    VERSION: ClassVar[int] = 2  # v2: run_stages
 
     radio: str
     stamp_s: float
@@ -357,6 +382,7 @@ class RadioStats(Payload):
     frame_latency_ms_p95: float | None = None
     run_frame_latency_ms_p50: float | None = None
     run_frame_latency_ms_p95: float | None = None
+    run_stages: tuple[LatencyStage, ...] = ()
     dropped_payloads: int = 0
 
 

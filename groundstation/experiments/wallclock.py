@@ -27,6 +27,7 @@ DEFAULT_MISSION = Path("mission_files/aero.yaml")
 PROC_STAT = Path("/proc/stat")
 # the rate is measured over windows of 20 cycles on the grid they are due on: 10.00 Hz reads 9.99-10.01
 RATE_TOLERANCE = 0.005
+STAGES = ("tracking", "planning", "delivery")  # of the latency, in its order (LatencyStage)
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,7 @@ def run_row(run: int, summary: dict[str, Any] | None, steal: float | None, plann
             "phases": [{"name": p.get("name"), "coverage": p.get("coverage")} for p in summary.get("phases", [])],
             "planner_hz_min": hz_min, "planner_hz_mean": hz.get("mean"),
             "latency_ms_p50": latency.get("p50"), "latency_ms_p95": p95,
+            "latency_stages_ms_p95": {stage: v.get("p95") for stage, v in (latency.get("stages") or {}).items()},
             "collisions": summary.get("collisions"), "min_separation_m": summary.get("min_separation_m"),
             "mission_wall_time_s": summary.get("wall_time_s"), "steal": steal, "met": met}
 
@@ -127,12 +129,16 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
     def coverage(r: dict[str, Any]) -> str:
         return ", ".join(f"{p['name']} {number(p['coverage'], 3)}" for p in r.get("phases", [])) or "–"
 
+    def stages(r: dict[str, Any]) -> str:
+        p95 = r.get("latency_stages_ms_p95") or {}
+        return " / ".join(number(p95.get(stage), 1) for stage in STAGES)
+
     table = markdown_table(
-        ["run", "completed (coverage per phase)", "planner Hz min", "latency ms p50 / p95", "collisions (min sep. m)",
-         "steal", "met"],
+        ["run", "completed (coverage per phase)", "planner Hz min", "latency ms p50 / p95",
+         "p95 by stage ms: tracking / planning / delivery", "collisions (min sep. m)", "steal", "met"],
         [[str(r["run"]), ("yes: " if r["completed"] else "no: ") + (r["failure"] or coverage(r)),
           number(r.get("planner_hz_min")),
-          f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}",
+          f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}", stages(r),
           f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal_text(r["steal"]),
           "yes" if r["met"] else "no"]
          for r in rows])

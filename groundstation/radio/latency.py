@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from groundstation.bus.payloads import LatencyStage
+
 
 class LatencySamples:
     """Append samples in ms; `percentiles()` -> (p50, p95) or (None, None) without samples."""
@@ -33,3 +35,23 @@ class LatencySamples:
 
     def clear(self) -> None:
         self._values.clear()
+
+
+class StageSamples:
+    """The mocap-frame-to-drone latency of realtime setpoints by stage (LatencyStage), ms over the run."""
+
+    def __init__(self) -> None:
+        self._samples = {stage: LatencySamples() for stage in ("tracking", "planning", "delivery")}
+
+    def add(self, tracking_ms: float, planning_ms: float, delivery_ms: float) -> None:
+        for stage, ms in zip(self._samples, (tracking_ms, planning_ms, delivery_ms)):
+            self._samples[stage].add(ms)
+
+    def stages(self) -> tuple[LatencyStage, ...]:
+        """p50 and p95 of each stage; () before the first sample."""
+        out = []
+        for stage, samples in self._samples.items():
+            p50, p95 = samples.percentiles()
+            if p50 is not None and p95 is not None:  # all three or none: each setpoint adds to every stage
+                out.append(LatencyStage(stage=stage, p50_ms=p50, p95_ms=p95))  # type: ignore[arg-type]
+        return tuple(out)

@@ -46,6 +46,10 @@ and the older localization one).
 Latency: for each setpoint, its mocap frame's stamp -> arrival at the drone
 (mock) or send (cflib), mission-clock ms, per link and per radio over each
 window and over the run (RadioStats.frame_latency_ms_*, run_frame_latency_ms_*).
+In realtime, over the run also by stage (RadioStats.run_stages): tracking = until
+the worker's cycle read the states (Unix time Setpoint.stamp_s, on the one clock
+the processes of a host share), planning = Setpoint.planning_ms, delivery = the
+rest (the bus to this process, its queue, the air).
 In lockstep a window holds whole ticks: it closes when the sim opens the tick
 at its end, before that tick's traffic, so its counts never depend on how the
 bus batched the messages.
@@ -72,7 +76,7 @@ from groundstation.bus.payloads import ClockTick, Event, LinkStats, Payload, Rad
 from groundstation.errors import InputError
 from groundstation.mission import Mission, RadioLink
 from groundstation.radio.flight_gate import FlightGate
-from groundstation.radio.latency import LatencySamples
+from groundstation.radio.latency import LatencySamples, StageSamples
 from groundstation.runtime.clock_estimate import ClockEstimate
 
 log = logging.getLogger("gs.radio")
@@ -270,10 +274,12 @@ class RadioManager:
     """Links to every drone of the mission and the rules above. One thread calls it (the process's main loop)."""
 
     def __init__(self, mission: Mission, config: RadioManagerConfig, *, seed: int = 0,
-                 driver: RadioDriver | None = None, wall: Callable[[], float] = time.monotonic) -> None:
+                 driver: RadioDriver | None = None, wall: Callable[[], float] = time.monotonic,
+                 unix: Callable[[], float] = time.time) -> None:
         self.mission = mission
         self.config = config
         self.clock = RadioClock(config.lockstep, mission.clock.dt_s, wall)
+        self._unix = unix  # the workers' clock in realtime (Setpoint.stamp_s): for the latency's stages
         self._send_time = 0.0
         self.medium: RadioMedium | None = None
         dongles = radio_links(mission)
@@ -300,6 +306,7 @@ class RadioManager:
             raise InputError(str(exc), where="drivers.radio") from exc
         self.bad = 0  # payloads refused here (wrong drone, unencodable, incomplete command)
         self.run_frame_latency = LatencySamples()
+        self.run_stages = StageSamples()
         self._poses: dict[str, tuple[tuple[float, float, float], tuple[float, float, float, float]]] = {}
         self._next_pose_t: float | None = None
         self._latest_frame: MocapFrame | None = None
@@ -509,10 +516,15 @@ class RadioManager:
         drone.window.setpoints += 1
         drone.gate.forwarded(t)
         arrivals = [air.arrival for air in relayed] if self.medium is not None else [t]
+        # realtime: the worker read the states at Unix time stamp_s, which is since_read_ms before now
+        since_read_ms = None if sp.planning_ms is None else 1000.0 * (self._unix() - sp.stamp_s)
         for arrival in arrivals:
             ms = 1000.0 * (arrival - sp.frame_stamp_s)
             drone.window.frame_latency.add(ms)
             self.run_frame_latency.add(ms)
+            if since_read_ms is not None:
+                tracking = 1000.0 * (t - sp.frame_stamp_s) - since_read_ms
+                self.run_stages.add(tracking, sp.planning_ms, ms - tracking - sp.planning_ms)
 
     def _execute(self, cmd: RadioCommand, t: float, out: Outbox) -> None:
         """A high-level command on air at time t: broadcast for every drone, else unicast to each named one."""
@@ -652,6 +664,7 @@ class RadioManager:
     def stats(self, t: float, window_s: float, dropped_payloads: int) -> list[RadioStats]:
         """One RadioStats per radio over the last window; resets the window counters."""
         run_p50, run_p95 = self.run_frame_latency.percentiles()
+        run_stages = self.run_stages.stages()
         result = []
         for radio in self.radios.values():
             links, frame_latency = [], LatencySamples()
@@ -674,6 +687,6 @@ class RadioManager:
                                      budget_used=pps / radio.budget_pps if radio.budget_pps else 0.0, links=links,
                                      frame_latency_ms_p50=p50, frame_latency_ms_p95=p95,
                                      run_frame_latency_ms_p50=run_p50, run_frame_latency_ms_p95=run_p95,
-                                     dropped_payloads=dropped_payloads))
+                                     run_stages=run_stages, dropped_payloads=dropped_payloads))
             radio.packets = 0
         return result

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from groundstation.bus.payloads import Event, RadioStats, SimTruth
+from groundstation.bus.payloads import Event, LatencyStage, RadioStats, SimTruth
 
 SAMPLES_KEPT = 20000  # planner-rate samples kept per drone
 
@@ -112,6 +112,7 @@ class RateAndLatency:
         self._hz_samples: dict[str, deque[float]] = {}
         self.link_p95_ms: dict[str, float] = {}
         self.run_ms: dict[str, tuple[float | None, float | None]] = {}
+        self.run_stages: tuple[LatencyStage, ...] = ()  # the radio manager's, over all its drones
 
     def add_rate(self, drone: str, hz: float) -> None:
         self.planner_hz[drone] = hz
@@ -123,6 +124,8 @@ class RateAndLatency:
                 self.link_p95_ms[link.drone] = link.frame_latency_ms_p95
         if stats.run_frame_latency_ms_p95 is not None:
             self.run_ms[stats.radio] = (stats.run_frame_latency_ms_p50, stats.run_frame_latency_ms_p95)
+        if stats.run_stages:
+            self.run_stages = stats.run_stages
 
     def latency_ms(self, drone: str) -> float | None:
         """The drone's latency p95 over the radio manager's last window, ms (None before the first)."""
@@ -130,7 +133,8 @@ class RateAndLatency:
 
     def figures(self) -> dict[str, Any]:
         """{"planner_hz": {...}, "latency_ms": {...}}: planner rate per drone (median over the run), min and
-        mean over drones; latency p50 / p95 over the run (the worst radio), per radio and per drone."""
+        mean over drones; latency p50 / p95 over the run (the worst radio), per radio and per drone, and by
+        stage (realtime; empty in lockstep)."""
         hz = {d: float(np.median(s)) for d, s in self._hz_samples.items() if s}
         p50 = [v[0] for v in self.run_ms.values() if v[0] is not None]
         p95 = [v[1] for v in self.run_ms.values() if v[1] is not None]
@@ -145,6 +149,7 @@ class RateAndLatency:
                 "p95": max(p95) if p95 else None,
                 "per_radio_p95": {r: v[1] for r, v in sorted(self.run_ms.items())},
                 "per_drone_last_p95": dict(sorted(self.link_p95_ms.items())),
+                "stages": {st.stage: {"p50": st.p50_ms, "p95": st.p95_ms} for st in self.run_stages},
             },
         }
 
