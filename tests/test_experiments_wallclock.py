@@ -5,8 +5,10 @@ import sys
 
 import pytest
 
-from groundstation.experiments.wallclock import (CpuTimes, WallclockProtocol, launch_argv, read_cpu_times, run_row,
-                                                 run_summary, steal_share, wallclock_markdown)
+import torch
+
+from groundstation.experiments.wallclock import (CpuTimes, WallclockProtocol, cycle_probe_ms, launch_argv,
+                                                 read_cpu_times, run_row, run_summary, steal_share, wallclock_markdown)
 
 PROC_STAT = "cpu  4705 356 584 3699176 23060 0 277 120 0 0\ncpu0 1393280 32966 572056 13343292 0 0 0 0 0 0\n"
 
@@ -52,16 +54,24 @@ def test_a_run_meets_the_target_only_when_complete_at_the_rate_and_under_the_lat
 
 def test_a_run_without_a_summary_is_kept_with_the_reason():
     row = run_row(1, None, None, planner_hz=10.0, latency_target_ms=50.0, failure="gs launch exited 2")
-    assert row == {"run": 1, "completed": False, "failure": "gs launch exited 2", "steal": None, "met": False}
+    assert row == {"run": 1, "completed": False, "failure": "gs launch exited 2", "steal": None, "probe_ms": None,
+                   "met": False}
     assert run_summary([row, run_row(2, _summary(40.0, 10.0), 0.0, 10.0, 50.0)])["met"] == 1
 
 
 def test_the_table_shows_each_runs_p95_by_stage_and_dashes_where_a_run_has_none():
-    rows = [run_row(1, _summary(40.0, 10.0), 0.0, 10.0, 50.0),
+    rows = [run_row(1, _summary(40.0, 10.0), 0.0, 10.0, 50.0, probe_ms=(9.04, 12.5)),
             run_row(2, None, None, 10.0, 50.0, failure="gs launch exited 2")]
     lines = wallclock_markdown(rows, WallclockProtocol(), "gs bench wallclock").splitlines()
-    assert "tracking / planning / delivery" in lines[4]
-    assert "| 8.0 / 19.0 / 9.5 |" in lines[6] and "| – / – / – |" in lines[7]
+    assert "tracking / planning / delivery" in lines[4] and "cycle probe ms before / after" in lines[4]
+    assert "| 8.0 / 19.0 / 9.5 |" in lines[6] and "| 9.0 / 12.5 |" in lines[6]
+    assert "| – / – / – |" in lines[7] and "| – / – |" in lines[7]
+
+
+def test_the_cycle_probe_times_a_planning_cycle_on_one_thread_and_leaves_the_thread_count():
+    threads = torch.get_num_threads()
+    assert cycle_probe_ms(2) > 0.0
+    assert torch.get_num_threads() == threads
 
 
 def test_each_run_is_a_realtime_headless_launch_with_the_protocols_flags(tmp_path):
@@ -94,4 +104,5 @@ def test_one_wall_clock_run_end_to_end_writes_its_figures(tmp_path, monkeypatch)
     assert set(stages) == {"tracking", "planning", "delivery"}
     assert all(0 < ms <= row["latency_ms_p95"] for ms in stages.values()), stages
     assert row["steal"] is None or 0.0 <= row["steal"] < 1.0
+    assert len(row["probe_ms"]) == 2 and all(ms > 0 for ms in row["probe_ms"])
     assert (out / "runs" / "1" / "summary.json").exists() and (out / "wallclock.md").read_text().startswith("# Wall")

@@ -141,17 +141,22 @@ def _time_ms(fn: Callable[[], Any], repeats: int) -> list[float]:
     return out
 
 
+def timed_cycles(setting: SpeedSetting, repeats: int, device: str = "cpu") -> tuple[list[float], Scene, GrfMppi]:
+    """ms of each of `repeats` cycles of ours on the setting's scene, after 2 warm-up cycles; the scene and planner."""
+    scene = make_scene(setting, device=device)
+    planner = GrfMppi(scene.cfg)
+    for _ in range(2):
+        planner.step(scene.state, scene.context)
+    return _time_ms(lambda: planner.step(scene.state, scene.context), repeats), scene, planner
+
+
 def time_setting(setting: SpeedSetting, *, repeats: int = 10, reference_agents: int | None = None, device: str = "cpu") -> dict[str, Any]:
     """Median ms of one cycle of ours (after 2 warm-up cycles) and of the reference.
 
     The reference is timed on `reference_agents` agents (all by default) and scaled linearly to the
     swarm: its agents are independent loops, so its time is exactly proportional to their number.
     """
-    scene = make_scene(setting, device=device)
-    planner = GrfMppi(scene.cfg)
-    for _ in range(2):
-        planner.step(scene.state, scene.context)
-    ours = _time_ms(lambda: planner.step(scene.state, scene.context), repeats)
+    ours, scene, planner = timed_cycles(setting, repeats, device)
     timed = min(reference_agents or setting.agents, setting.agents)
     noise = sample_perturbations(1, setting.agents, setting.samples, setting.horizon, planner.noise_std, planner.generator)[0]
     with torch.inference_mode():

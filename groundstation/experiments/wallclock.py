@@ -19,7 +19,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import torch
+
 from groundstation.errors import InputError
+from groundstation.experiments.planner_speed import SpeedSetting, timed_cycles
 from groundstation.experiments.results import markdown_table, number, write_results
 from groundstation.mission import Mission
 
@@ -28,6 +31,10 @@ PROC_STAT = Path("/proc/stat")
 # the rate is measured over windows of 20 cycles on the grid they are due on: 10.00 Hz reads 9.99-10.01
 RATE_TOLERANCE = 0.005
 STAGES = ("tracking", "planning", "delivery")  # of the latency, in its order (LatencyStage)
+# one worker's cycle in the default runs (5 drones, K 256, H 15, whatever the flags), timed before and after each run
+# on one thread as the workers plan: how fast this machine computes just then, which the steal alone does not tell
+PROBE = SpeedSetting("probe", agents=5, samples=256, horizon=15, dt=0.1)
+PROBE_CYCLES = 20
 
 
 @dataclass(frozen=True)
@@ -73,6 +80,16 @@ def steal_share(before: CpuTimes | None, after: CpuTimes | None) -> float | None
     return (after.steal - before.steal) / (after.total - before.total)
 
 
+def cycle_probe_ms(cycles: int = PROBE_CYCLES) -> float:
+    """The median ms of `cycles` planning cycles of PROBE on one torch thread (the caller's count put back)."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        return statistics.median(timed_cycles(PROBE, cycles)[0])
+    finally:
+        torch.set_num_threads(threads)
+
+
 def launch_argv(protocol: WallclockProtocol, summary: Path, log_dir: Path) -> list[str]:
     """The `gs launch` command line of one run."""
     argv = [sys.executable, "-m", "groundstation.cli.main", "launch", str(protocol.mission), "--realtime",
@@ -84,13 +101,16 @@ def launch_argv(protocol: WallclockProtocol, summary: Path, log_dir: Path) -> li
 
 
 def run_row(run: int, summary: dict[str, Any] | None, steal: float | None, planner_hz: float,
-            latency_target_ms: float, failure: str | None = None) -> dict[str, Any]:
-    """One run's figures from its summary JSON (None: the launch wrote none; `failure` says why).
+            latency_target_ms: float, failure: str | None = None,
+            probe_ms: tuple[float, float] | None = None) -> dict[str, Any]:
+    """One run's figures from its summary JSON (None: the launch wrote none; `failure` says why); probe_ms: the
+    cycle probe before and after the run.
 
     met: the run completed, every drone's planner at the mission's rate (within RATE_TOLERANCE) and the
     run's p95 latency at or under the target."""
     if summary is None:
-        return {"run": run, "completed": False, "failure": failure, "steal": steal, "met": False}
+        return {"run": run, "completed": False, "failure": failure, "steal": steal, "probe_ms": probe_ms,
+                "met": False}
     hz = summary.get("planner_hz") or {}
     latency = summary.get("latency_ms") or {}
     p95 = latency.get("p95")
@@ -104,7 +124,7 @@ def run_row(run: int, summary: dict[str, Any] | None, steal: float | None, plann
             "latency_ms_p50": latency.get("p50"), "latency_ms_p95": p95,
             "latency_stages_ms_p95": {stage: v.get("p95") for stage, v in (latency.get("stages") or {}).items()},
             "collisions": summary.get("collisions"), "min_separation_m": summary.get("min_separation_m"),
-            "mission_wall_time_s": summary.get("wall_time_s"), "steal": steal, "met": met}
+            "mission_wall_time_s": summary.get("wall_time_s"), "steal": steal, "probe_ms": probe_ms, "met": met}
 
 
 def _median(values: Sequence[float | None]) -> float | None:
@@ -133,19 +153,25 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
         p95 = r.get("latency_stages_ms_p95") or {}
         return " / ".join(number(p95.get(stage), 1) for stage in STAGES)
 
+    def probe(r: dict[str, Any]) -> str:
+        return " / ".join(number(ms, 1) for ms in r.get("probe_ms") or (None, None))
+
     table = markdown_table(
         ["run", "completed (coverage per phase)", "planner Hz min", "latency ms p50 / p95",
-         "p95 by stage ms: tracking / planning / delivery", "collisions (min sep. m)", "steal", "met"],
+         "p95 by stage ms: tracking / planning / delivery", "collisions (min sep. m)", "steal",
+         "cycle probe ms before / after", "met"],
         [[str(r["run"]), ("yes: " if r["completed"] else "no: ") + (r["failure"] or coverage(r)),
           number(r.get("planner_hz_min")),
           f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}", stages(r),
-          f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal_text(r["steal"]),
+          f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal_text(r["steal"]), probe(r),
           "yes" if r["met"] else "no"]
          for r in rows])
     s = run_summary(rows)
     return (f"# Wall clock: {protocol.mission}\n\n`{command}`\n\n{table}\n\n"
             f"Target: every planner at the mission's rate, p95 latency <= {protocol.latency_target_ms:g} ms. "
-            f"Met in {s['met']} of {s['runs']} runs; median p95 {number(s['latency_ms_p95_median'], 1)} ms.\n")
+            f"Met in {s['met']} of {s['runs']} runs; median p95 {number(s['latency_ms_p95_median'], 1)} ms. "
+            f"Cycle probe: the median of {PROBE_CYCLES} planning cycles of one worker's share ({PROBE.agents} drones, "
+            f"K {PROBE.samples}, H {PROBE.horizon}) on one thread, timed just before and just after the run.\n")
 
 
 def bench(protocol: WallclockProtocol, mission: Mission, out: Path, *, command: str,
@@ -160,15 +186,17 @@ def bench(protocol: WallclockProtocol, mission: Mission, out: Path, *, command: 
         run_dir.mkdir(parents=True, exist_ok=True)
         summary_path = run_dir / "summary.json"
         summary_path.unlink(missing_ok=True)
+        probe_before = cycle_probe_ms()
         before = read_cpu_times()
         with open(run_dir / "launch.log", "wb") as log:
             done = subprocess.run(launch_argv(protocol, summary_path, run_dir / "logs"), stdout=log,
                                   stderr=subprocess.STDOUT, check=False)
         steal = steal_share(before, read_cpu_times())
+        probe = (probe_before, cycle_probe_ms())
         summary, failure = _read_summary(summary_path)
         if done.returncode != 0:
             failure = f"gs launch exited {done.returncode} (its output: {run_dir / 'launch.log'})"
-        row = run_row(run, summary, steal, mission.clock.planner_hz, protocol.latency_target_ms, failure)
+        row = run_row(run, summary, steal, mission.clock.planner_hz, protocol.latency_target_ms, failure, probe)
         rows.append(row)
         if on_run is not None:
             on_run(row)
