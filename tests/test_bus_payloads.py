@@ -57,7 +57,8 @@ def _examples() -> dict[type[Payload], Payload]:
         P.StatusReport: P.StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93,
                                        uniformity=0.8, pattern_score=1.0, drones=[
                                            P.DroneStatus(name="cf1", state="flying", position=[0, 0, 1], alive=True,
-                                                         planner_hz=10.0, latency_ms=12.0, worker="w1")]),
+                                                         planner_hz=10.0, latency_ms=12.0, worker="w1")],
+                                       latency_stages=[P.LatencyStage(stage="planning", p50_ms=11.0, p95_ms=19.0)]),
     }
 
 

@@ -34,3 +34,36 @@ def test_the_installed_command_says_so_without_a_traceback_and_bad_input_is_refu
     assert CliRunner().invoke(app, ["kill"]).exit_code == 2  # AGENT missing
     bad = CliRunner().invoke(app, ["status", "--connect", "not-an-endpoint"])
     assert isinstance(bad.exception, InputError) and bad.exception.where == "--connect"  # main(): message, exit 2
+
+
+def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
+    """A stand-in sequencer on the real bus answers gs/cmd/status with a wall-clock run's report."""
+    import json
+
+    from groundstation.bus import keys
+    from groundstation.bus.payloads import DroneStatus, LatencyStage, StatusReport
+    from groundstation.bus.query import serve
+    from groundstation.bus.session import close_quietly, open_session
+
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    report = StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93, uniformity=0.8,
+                          pattern_score=1.0, drones=[DroneStatus(name="cf1", state="flying", position=[0, 0, 1],
+                                                                 alive=True, planner_hz=10.0, latency_ms=31.0,
+                                                                 worker="w1")],
+                          latency_stages=[LatencyStage(stage="tracking", p50_ms=6.3, p95_ms=15.1),
+                                          LatencyStage(stage="planning", p50_ms=22.8, p95_ms=38.9),
+                                          LatencyStage(stage="delivery", p50_ms=8.3, p95_ms=15.6)])
+    session = open_session(listen=[endpoint])
+    try:
+        queryable = serve(session, keys.CMD_STATUS, None, lambda key, _: report)
+        shown = CliRunner().invoke(app, ["status", "--connect", endpoint, "--timeout", "5"])
+        as_json = CliRunner().invoke(app, ["status", "--json", "--connect", endpoint, "--timeout", "5"])
+        queryable.undeclare()
+    finally:
+        close_quietly(session)
+    assert shown.exit_code == 0, shown.output
+    assert "tracking 6.3 / 15.1, planning 22.8 / 38.9, delivery 8.3 / 15.6" in " ".join(shown.output.split())
+    assert as_json.exit_code == 0, as_json.output
+    assert json.loads(as_json.output)["latency_stages"] == {
+        "tracking": {"p50": 6.3, "p95": 15.1}, "planning": {"p50": 22.8, "p95": 38.9},
+        "delivery": {"p50": 8.3, "p95": 15.6}}

@@ -470,8 +470,11 @@ class DroneStatus(Record):
 class StatusReport(Payload):
     """gs/status (published by the sequencer about once a second) and the reply to gs/cmd/status.
 
-    coverage, uniformity and pattern_score are of the current phase (None before the first).
+    coverage, uniformity and pattern_score are of the current phase (None before the first);
+    latency_stages: the run's latency split by stage so far (RadioStats.run_stages; empty in lockstep).
     """
+
+    VERSION: ClassVar[int] = 2  # v2: latency_stages
 
     mission: str
     phase: str | None
@@ -481,6 +484,7 @@ class StatusReport(Payload):
     uniformity: float | None
     pattern_score: float | None
     drones: tuple[DroneStatus, ...]
+    latency_stages: tuple[LatencyStage, ...] = ()
 
 
 PAYLOAD_TYPES: tuple[type[Payload], ...] = (

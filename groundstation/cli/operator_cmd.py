@@ -78,6 +78,7 @@ def status_json(report: StatusReport) -> dict:
         "uniformity": report.uniformity,
         "pattern_score": report.pattern_score,
         "stamp_s": report.stamp_s,
+        "latency_stages": {st.stage: {"p50": st.p50_ms, "p95": st.p95_ms} for st in report.latency_stages},
     }
 
 
@@ -105,6 +106,9 @@ def status(
                       "-" if d.planner_hz is None else f"{d.planner_hz:.1f}",
                       "-" if d.latency_ms is None else f"{d.latency_ms:.1f}", d.worker or "-")
     _out.print(table)
+    if report.latency_stages:
+        _out.print("latency over the run by stage, p50 / p95 ms: " + ", ".join(
+            f"{st.stage} {st.p50_ms:.1f} / {st.p95_ms:.1f}" for st in report.latency_stages))
 
 
 def kill(

@@ -668,7 +668,8 @@ class Sequencer:
                             phase_index=self.phase_index, stamp_s=self.now_s,
                             coverage=None if f is None else f.coverage,
                             uniformity=None if f is None else f.uniformity,
-                            pattern_score=None if f is None else f.pattern_score, drones=tuple(drones))
+                            pattern_score=None if f is None else f.pattern_score, drones=tuple(drones),
+                            latency_stages=self.rates.run_stages)
 
     # -- the main loop ----------------------------------------------------------------------------
     def _members(self) -> tuple[str, ...]:
