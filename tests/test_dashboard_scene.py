@@ -11,7 +11,8 @@ import rerun as rr
 import torch
 
 from dashboard_synthetic import TEST_MISSION_YAML
-from groundstation.bus.payloads import DroneState, Event, GroupPattern, ObstacleTrack, PatternUpdate
+from groundstation.bus.payloads import (DroneState, Event, GroupPattern, ObstacleTrack, PatternUpdate, PhaseUpdate,
+                                        Setpoint)
 from groundstation.cli.dashboard_cmd import split_connect
 from groundstation.dashboard import build_blueprint, log_batch_trial, read_rrd, scene
 from groundstation.dashboard import geometry
@@ -164,6 +165,39 @@ def test_recorder_under_load_drops_frames_and_says_so(tmp_path):
     assert warnings == [("WARN", "dashboard is behind: dropped 21 frames (total 21); the mission is not affected")]
     assert rrd.scalars(scene.DROPPED_FRAMES)[-1][1] == 21.0
     assert any("[kill] cf1" in text for _, _, _, text in rrd.texts(scene.LOG_EVENTS))
+
+
+def test_a_wall_clock_run_is_recorded_on_the_sims_clock(tmp_path):
+    """Wall-clock mode: states on the sim's clock, the sequencer's and the workers' payloads on Unix time.
+    Everything lands on one sim_time timeline, so the pattern is in force at the states' frames."""
+    mission = load_mission_text(TEST_MISSION_YAML)
+    rec = rr.RecordingStream("groundstation", make_default=False, make_thread_default=False)
+    path = tmp_path / "wall.rrd"
+    rec.save(path)
+    unix = [1.8e9 + 40.0]
+    recorder = Recorder(rec, mission=mission, unix=lambda: unix[0])  # the sim's clock read 0 at Unix 1.8e9 + 40
+    start = 1.8e9 + 40.5  # the sequencer starts the phase 0.5 s after the sim's zero
+    recorder.enqueue("pattern", PatternUpdate(phase_index=0, phase_name="P", stamp_s=start,
+                                              groups={"default": _group(start_s=start)}))
+    recorder.enqueue("phase", PhaseUpdate(index=0, name="P", phases=1, started_s=start, trigger="converged"))
+    for k in range(20):
+        unix[0] = 1.8e9 + 40.0 + 0.1 * k
+        recorder.enqueue("state", _state("cf1", 0.1 * k, xy=(0.3, 0.0)))
+        recorder.enqueue("setpoint", Setpoint(drone="cf1", cycle=k, tick=None, stamp_s=unix[0], frame_id=12 * k,
+                                              frame_stamp_s=0.1 * k, position=[0.3, 0, 1], velocity=[0, 0, 0],
+                                              acceleration=[0, 0, 0], yaw=0.0, planning_ms=9.0))
+    recorder.start()
+    recorder.stop()
+    rec.disconnect()
+    assert not recorder.errors
+    rrd = read_rrd(path)
+    phase_texts = rrd.texts(scene.LOG_PHASE)
+    assert len(phase_texts) == 1 and phase_texts[0][0] == pytest.approx(0.5)
+    coverage = rrd.scalars(scene.formation_path("default", "coverage"))
+    assert coverage and coverage[0][0] >= 0.5 - 1e-6 and coverage[-1][0] <= 1.9 + 1e-6  # the pattern from 0.5 s
+    planning = rrd.scalars(scene.planning_time_path("cf1"))
+    assert [v for _, v in planning] == [9.0] * 20
+    assert [round(t, 6) for t, _ in planning] == [round(0.1 * k, 6) for k in range(20)]
 
 
 def test_a_pattern_that_cannot_be_drawn_is_reported_not_fatal(tmp_path):

@@ -11,9 +11,9 @@ bounded FrameQueue; the logging thread drains it. Under load the queue drops the
 (states, plans, setpoints, tracks, stats), never events, phases or patterns, and the drops show in
 the text log (log/dashboard) and in telemetry/dashboard/dropped_frames.
 
-Every entity is logged on the "sim_time" timeline at the stamp its payload carries (the mission
-clock: sim time in lockstep), so a recording of a lockstep run does not depend on machine load;
-rerun adds log_time (wall clock) by itself. The derived drawings and metrics (pattern outline of a
+Every entity is logged on the "sim_time" timeline at the stamp its payload carries, on the sim's clock
+(in wall-clock runs the sequencer's and the workers' Unix stamps are put on it: mission_clock), so a
+recording of a lockstep run does not depend on machine load; rerun adds log_time (wall clock) by itself. The derived drawings and metrics (pattern outline of a
 moving pattern, unoccupied cells, neighbour links, obstacle predictions, coverage, uniformity,
 pattern score, min separation, agents alive) are drawn once per frame: frame k holds the states
 stamped in [k, k+1) x refresh_s, and is drawn at the newest stamp in it, from each drone's state at
@@ -43,6 +43,7 @@ from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscr
 from groundstation.dashboard import geometry, scene
 from groundstation.dashboard.blueprint import SIM_TIME, build_blueprint
 from groundstation.dashboard.frame_queue import FrameQueue
+from groundstation.dashboard.mission_clock import MissionClock
 from groundstation.dashboard.settings import DrawSettings
 from groundstation.dashboard.swarm_state import SwarmState
 from groundstation.metrics import min_separation
@@ -64,7 +65,6 @@ SUBSCRIPTIONS: tuple[tuple[str, type, str], ...] = (
     (keys.STATUS, StatusReport, "status"),
 )
 MUST_KEEP = frozenset({"pattern", "phase", "event", "sequencer_up"})
-UNIX_TIME_S = 1e9  # a stamp this large is Unix time (realtime mode): logged as a timestamp, not a duration
 DROP_REPORT_PERIOD_S = 1.0  # wall clock between two "dropped frames" notices
 MISSION_RETRY_S = 2.0  # wall clock between two queries of mission/file
 FLUSH_TIMEOUT_S = 2.0
@@ -74,12 +74,8 @@ REDRAW_FRAMES = 32  # frames kept to be drawn again when a pattern stamped befor
 
 
 def set_sim_time(rec: rr.RecordingStream, t_s: float) -> None:
-    """Put the stream at mission time t_s on the sim_time timeline (seconds since the mission clock's zero
-    in lockstep; a Unix timestamp in realtime)."""
-    if t_s >= UNIX_TIME_S:
-        rec.set_time(SIM_TIME, timestamp=t_s)
-    else:
-        rec.set_time(SIM_TIME, duration=t_s)
+    """Put the stream at mission time t_s on the sim_time timeline (seconds on the sim's clock)."""
+    rec.set_time(SIM_TIME, duration=t_s)
 
 
 class Recorder:
@@ -95,8 +91,11 @@ class Recorder:
 
     def __init__(self, rec: rr.RecordingStream, *, mission: Mission | None = None, capacity: int = 4096,
                  fetch_mission: Callable[[], Mission | None] | None = None,
-                 fetch_status: Callable[[], StatusReport | None] | None = None) -> None:
+                 fetch_status: Callable[[], StatusReport | None] | None = None,
+                 unix: Callable[[], float] = time.time) -> None:
         self.rec = rec
+        self.clock = MissionClock()
+        self._unix = unix
         self.queue = FrameQueue(capacity)
         self.fetch_mission = fetch_mission
         self.fetch_status = fetch_status
@@ -139,6 +138,8 @@ class Recorder:
 
     def enqueue(self, kind: str, payload: Any) -> None:
         """What a subscription does with a decoded payload (also for feeding the recorder without a bus)."""
+        if kind == "state":  # as it arrives, not when the logging thread gets to it: the clocks' pairing
+            self.clock.heard(payload.stamp_s, self._unix())
         self.queue.put((kind, payload), droppable=kind not in MUST_KEEP)
 
     def detach(self) -> None:
@@ -197,7 +198,7 @@ class Recorder:
             self._progress.notify_all()
 
     def _handle(self, kind: str, payload: Any) -> None:
-        if self._guarded(kind, lambda: getattr(self, f"_on_{kind}")(payload)):
+        if self._guarded(kind, lambda: getattr(self, f"_on_{kind}")(self.clock.place(kind, payload))):
             with self._progress:
                 self.logged[kind] = self.logged.get(kind, 0) + 1
                 self._progress.notify_all()
@@ -239,9 +240,11 @@ class Recorder:
         alive = {d.name for d in report.drones if d.alive}
         agents = {g: sum(1 for d in self.mission.group_members(g) if d in alive) for g in self.mission.group_names}
         self._text(scene.LOG_PHASE, rr.TextLog(f'attached during phase {index + 1}/{len(self.mission.phases)} '
-                                               f'"{report.phase}"', level=rr.TextLogLevel.INFO), report.stamp_s)
+                                               f'"{report.phase}"', level=rr.TextLogLevel.INFO),
+                   self.clock.to_mission(report.stamp_s))
+        now_s = self.clock.to_mission(report.stamp_s)
         self._guarded("pattern", lambda: self._on_pattern(
-            pattern_update(self.mission, index, agents, start_s=report.stamp_s, stamp_s=report.stamp_s)))
+            pattern_update(self.mission, index, agents, start_s=now_s, stamp_s=now_s)))
 
     def _on_sequencer_up(self, key: str) -> None:
         """The sequencer's token appeared: fetch the mission if still unknown, and catch up with its phase."""
@@ -316,7 +319,7 @@ class Recorder:
     def _on_setpoint(self, setpoint: Setpoint) -> None:
         record = self.swarm.apply_setpoint(setpoint)
         set_sim_time(self.rec, setpoint.stamp_s)
-        self._scalar(scene.planner_latency_path(setpoint.drone), record.latency_ms, name=setpoint.drone)
+        self._scalar(scene.planning_time_path(setpoint.drone), record.planning_ms, name=setpoint.drone)
 
     def _on_tracks(self, tracks: ObstacleTracks) -> None:
         self.swarm.apply_tracks(tracks)

@@ -69,8 +69,8 @@ def planner_rate_path(drone: str) -> str:
     return f"telemetry/planner/rate_hz/{drone}"
 
 
-def planner_latency_path(drone: str) -> str:
-    return f"telemetry/planner/latency_ms/{drone}"
+def planning_time_path(drone: str) -> str:
+    return f"telemetry/planner/planning_ms/{drone}"
 
 
 def worker_path(worker: str, quantity: str) -> str:

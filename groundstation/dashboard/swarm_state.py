@@ -29,7 +29,7 @@ class DroneRecord:
     group: str = DEFAULT_GROUP
     state: DroneState | None = None
     plan: Plan | None = None
-    latency_ms: float | None = None
+    planning_ms: float | None = None
     killed_s: float | None = None
     crashed_s: float | None = None
     left_swarm_s: float | None = None
@@ -115,9 +115,9 @@ class SwarmState:
         return record
 
     def apply_setpoint(self, setpoint: Setpoint) -> DroneRecord:
-        """Planning latency: the setpoint's stamp minus the stamp of the mocap frame it was planned from."""
+        """The time its worker took to plan it (wall-clock mode; None in lockstep: Setpoint.planning_ms)."""
         record = self.drone(setpoint.drone)
-        record.latency_ms = 1000.0 * (setpoint.stamp_s - setpoint.frame_stamp_s)
+        record.planning_ms = setpoint.planning_ms
         self._saw(setpoint.stamp_s)
         return record
 
