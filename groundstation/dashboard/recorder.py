@@ -13,13 +13,14 @@ the text log (log/dashboard) and in telemetry/dashboard/dropped_frames.
 
 Every entity is logged on the "sim_time" timeline at the stamp its payload carries, on the sim's clock
 (in wall-clock runs the sequencer's and the workers' Unix stamps are put on it: mission_clock), so a
-recording of a lockstep run does not depend on machine load; rerun adds log_time (wall clock) by itself. The derived drawings and metrics (pattern outline of a
-moving pattern, unoccupied cells, neighbour links, obstacle predictions, coverage, uniformity,
-pattern score, min separation, agents alive) are drawn once per frame: frame k holds the states
-stamped in [k, k+1) x refresh_s, and is drawn at the newest stamp in it, from each drone's state at
-that stamp, once every drone's states have moved past it (or states two frames later arrive, so
-that a drone gone silent holds nothing up). zenoh keeps the order of one key's samples but not
-across keys (different drones), so the frame is taken from stamps, not from arrival order.
+recording of a lockstep run does not depend on machine load; rerun adds log_time (wall clock) by itself.
+The derived drawings and metrics (pattern outline of a moving pattern, unoccupied cells, neighbour
+links, obstacle predictions, coverage, uniformity, pattern score, min separation, agents alive) are
+drawn once per frame: frame k holds the states stamped in [k, k+1) x refresh_s, and is drawn at the
+newest stamp in it, from each drone's state at that stamp, once every drone's states have moved past it
+(or states two frames later arrive, so that a drone gone silent holds nothing up). zenoh keeps the order
+of one key's samples but not across keys (different drones), so the frame is taken from stamps, not from
+arrival order.
 """
 
 from __future__ import annotations
