@@ -7,37 +7,35 @@ sequencer's events). Rerun keeps one type per timeline: a duration timeline that
 malformed, and a pattern stamped on one clock is never "in force" at a frame stamped on the other. So the
 recorder puts every stamp on the sim's clock: a drone state heard at Unix time u with stamp t says the sim's
 clock read t at u (less the tracker's few milliseconds), and a Unix stamp s is placed at t + (s - u) with the
-newest such pair.
+newest such pair (runtime.clock_estimate.ClockEstimate, on Unix time).
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
+
+from groundstation.runtime.clock_estimate import ClockEstimate
 
 UNIX_TIME_S = 1e9  # a stamp this large is Unix time (the sequencer's and the workers' in wall-clock mode)
 
 
 class MissionClock:
-    """heard(t, u) for the drone states as they arrive; to_mission(s) and place(kind, payload) for the rest."""
+    """heard(t) for the drone states as they arrive; to_mission(s) and place(kind, payload) for the rest."""
 
-    def __init__(self) -> None:
-        self._ref: tuple[float, float] | None = None  # (newest sim-clock stamp heard, Unix time when heard)
+    def __init__(self, unix: Callable[[], float] = time.time) -> None:
+        self._sim = ClockEstimate(unix)  # the sim's clock against Unix time, from the states heard
 
-    def heard(self, stamp_s: float, unix_s: float) -> None:
-        """A sim-clock stamp (a drone state's) heard at Unix time unix_s."""
-        if stamp_s < UNIX_TIME_S and (self._ref is None or stamp_s >= self._ref[0]):
-            self._ref = (stamp_s, unix_s)
+    def heard(self, stamp_s: float) -> None:
+        """A drone state's stamp (the sim's clock), heard now."""
+        self._sim.heard(stamp_s)
 
     def to_mission(self, t_s: float) -> float:
         """t_s on the sim's clock: as it is when it already is; a Unix time placed by the newest state heard
         (0, the sim clock's start, before any was heard)."""
-        if t_s < UNIX_TIME_S:
-            return t_s
-        if self._ref is None:
-            return 0.0
-        stamp, unix = self._ref
-        return stamp + (t_s - unix)
+        return t_s if t_s < UNIX_TIME_S else self._sim.at(t_s)
 
     def place(self, kind: str, payload: Any) -> Any:
         """The payload of a recorder kind with its stamps on the sim's clock (the same object when they are)."""

@@ -95,8 +95,7 @@ class Recorder:
                  fetch_status: Callable[[], StatusReport | None] | None = None,
                  unix: Callable[[], float] = time.time) -> None:
         self.rec = rec
-        self.clock = MissionClock()
-        self._unix = unix
+        self.clock = MissionClock(unix)
         self.queue = FrameQueue(capacity)
         self.fetch_mission = fetch_mission
         self.fetch_status = fetch_status
@@ -140,7 +139,7 @@ class Recorder:
     def enqueue(self, kind: str, payload: Any) -> None:
         """What a subscription does with a decoded payload (also for feeding the recorder without a bus)."""
         if kind == "state":  # as it arrives, not when the logging thread gets to it: the clocks' pairing
-            self.clock.heard(payload.stamp_s, self._unix())
+            self.clock.heard(payload.stamp_s)
         self.queue.put((kind, payload), droppable=kind not in MUST_KEEP)
 
     def detach(self) -> None:

@@ -29,9 +29,16 @@ class ClockEstimate:
         if self._ref is None or t >= self._ref[0]:
             self._ref = (t, self._wall())
 
-    def now(self) -> float:
+    def at(self, wall_s: float) -> float:
+        """The source's time at wall time wall_s (on this estimate's wall clock), from the newest stamp heard
+        (0 before anything is heard); unlike now(), free to go backwards."""
         if self._ref is None:
             return 0.0
         t, wall = self._ref
-        self._last = max(self._last, t + (self._wall() - wall))
+        return t + (wall_s - wall)
+
+    def now(self) -> float:
+        if self._ref is None:
+            return 0.0
+        self._last = max(self._last, self.at(self._wall()))
         return self._last
