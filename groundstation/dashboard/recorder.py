@@ -317,9 +317,10 @@ class Recorder:
         self._scalar(scene.planner_rate_path(plan.drone), plan.planner_hz, name=plan.drone)
 
     def _on_setpoint(self, setpoint: Setpoint) -> None:
-        record = self.swarm.apply_setpoint(setpoint)
+        self.swarm.apply_setpoint(setpoint)
         set_sim_time(self.rec, setpoint.stamp_s)
-        self._scalar(scene.planning_time_path(setpoint.drone), record.planning_ms, name=setpoint.drone)
+        # the time its worker took to plan it (wall-clock mode; None in lockstep, and nothing is logged)
+        self._scalar(scene.planning_time_path(setpoint.drone), setpoint.planning_ms, name=setpoint.drone)
 
     def _on_tracks(self, tracks: ObstacleTracks) -> None:
         self.swarm.apply_tracks(tracks)

@@ -29,7 +29,6 @@ class DroneRecord:
     group: str = DEFAULT_GROUP
     state: DroneState | None = None
     plan: Plan | None = None
-    planning_ms: float | None = None
     killed_s: float | None = None
     crashed_s: float | None = None
     left_swarm_s: float | None = None
@@ -115,9 +114,8 @@ class SwarmState:
         return record
 
     def apply_setpoint(self, setpoint: Setpoint) -> DroneRecord:
-        """The time its worker took to plan it (wall-clock mode; None in lockstep: Setpoint.planning_ms)."""
+        """Note the drone and the setpoint's stamp."""
         record = self.drone(setpoint.drone)
-        record.planning_ms = setpoint.planning_ms
         self._saw(setpoint.stamp_s)
         return record
 
