@@ -28,7 +28,7 @@ __all__ = [
     "WorkerAnnouncement", "WorkerRate", "AssignmentRequest", "AssignmentReply",
     "GroupPattern", "PatternUpdate", "PhaseUpdate", "MissionFile",
     "ClockTick", "TickAck", "SimTruth",
-    "LinkStats", "LatencyStage", "RadioStats", "RadioCommand",
+    "LinkStats", "LatencyStage", "LATENCY_STAGES", "RadioStats", "RadioCommand",
     "Event", "EVENT_KINDS", "KillCommand", "DronesCommand", "CommandReply", "DroneStatus", "StatusReport",
     "PAYLOAD_TYPES",
 ]
@@ -341,6 +341,10 @@ class LinkStats(Record):
     frame_latency_ms_p95: float | None = None
 
 
+LatencyStageName = Literal["tracking", "planning", "delivery"]
+LATENCY_STAGES: tuple[str, ...] = typing.get_args(LatencyStageName)  # in the latency's order
+
+
 @dataclass(**_PAYLOAD)
 class LatencyStage(Record):
     """One stage of the mocap-frame-to-drone latency over the run, ms: p50 and p95 of its samples.
@@ -350,7 +354,7 @@ class LatencyStage(Record):
     its arrival at the drone: the bus to the radio manager, its queue, the air). Realtime setpoints only.
     """
 
-    stage: Literal["tracking", "planning", "delivery"]
+    stage: LatencyStageName
     p50_ms: float
     p95_ms: float
 

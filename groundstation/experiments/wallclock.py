@@ -21,6 +21,7 @@ from typing import Any
 
 import torch
 
+from groundstation.bus.payloads import LATENCY_STAGES
 from groundstation.errors import InputError
 from groundstation.experiments.planner_speed import SpeedSetting, timed_cycles
 from groundstation.experiments.results import markdown_table, number, write_results
@@ -30,7 +31,6 @@ DEFAULT_MISSION = Path("mission_files/aero.yaml")
 PROC_STAT = Path("/proc/stat")
 # the rate is measured over windows of 20 cycles on the grid they are due on: 10.00 Hz reads 9.99-10.01
 RATE_TOLERANCE = 0.005
-STAGES = ("tracking", "planning", "delivery")  # of the latency, in its order (LatencyStage)
 # one worker's cycle in the default runs (5 drones, K 256, H 15, whatever the flags), timed before and after each run
 # on one thread as the workers plan: how fast this machine computes just then, which the steal alone does not tell
 PROBE = SpeedSetting("probe", agents=5, samples=256, horizon=15, dt=0.1)
@@ -151,7 +151,7 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
 
     def stages(r: dict[str, Any]) -> str:
         p95 = r.get("latency_stages_ms_p95") or {}
-        return " / ".join(number(p95.get(stage), 1) for stage in STAGES)
+        return " / ".join(number(p95.get(stage), 1) for stage in LATENCY_STAGES)
 
     def probe(r: dict[str, Any]) -> str:
         return " / ".join(number(ms, 1) for ms in r.get("probe_ms") or (None, None))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from groundstation.bus.payloads import LatencyStage
+from groundstation.bus.payloads import LATENCY_STAGES, LatencyStage
 
 
 class LatencySamples:
@@ -41,7 +41,7 @@ class StageSamples:
     """The mocap-frame-to-drone latency of realtime setpoints by stage (LatencyStage), ms over the run."""
 
     def __init__(self) -> None:
-        self._samples = {stage: LatencySamples() for stage in ("tracking", "planning", "delivery")}
+        self._samples = {stage: LatencySamples() for stage in LATENCY_STAGES}
 
     def add(self, tracking_ms: float, planning_ms: float, delivery_ms: float) -> None:
         for stage, ms in zip(self._samples, (tracking_ms, planning_ms, delivery_ms)):
