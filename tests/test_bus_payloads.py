@@ -145,6 +145,20 @@ def test_literal_fields_refuse_other_values():
         P.KillCommand.decode(json.dumps(obj))
     with pytest.raises(PayloadError, match="Event.kind"):
         P.Event(kind="party", stamp_s=0.0, source="x", message="")
+    obj = json.loads(EXAMPLES[P.RadioStats].encode())
+    obj["run_stages"][0]["stage"] = "queueing"
+    with pytest.raises(PayloadError, match=r"RadioStats\.run_stages\[0\]\.stage: expected one of 'tracking', "
+                                           r"'planning', 'delivery'"):
+        P.RadioStats.decode(json.dumps(obj))
+
+
+def test_a_setpoints_planning_time_must_be_a_number_or_null():
+    obj = json.loads(EXAMPLES[P.Setpoint].encode())
+    obj["planning_ms"] = "fast"
+    with pytest.raises(PayloadError, match=r"Setpoint\.planning_ms: expected a number"):
+        P.Setpoint.decode(json.dumps(obj))
+    obj["planning_ms"] = None
+    assert P.Setpoint.decode(json.dumps(obj)).planning_ms is None
 
 
 def test_a_payload_owns_its_arrays():
