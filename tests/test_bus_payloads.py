@@ -26,7 +26,7 @@ def _examples() -> dict[type[Payload], Payload]:
                        planner_hz=9.8),
         P.Setpoint: P.Setpoint(drone="cf1", cycle=7, tick=None, stamp_s=7.01, frame_id=840, frame_stamp_s=7.0,
                                position=[1, 2, 1], velocity=[0.1, 0, 0], acceleration=[0, 0, 0], yaw=0.0,
-                               planning_ms=9.5),
+                               planning_ms=9.5, planning_cpu_ms=6.1),
         P.ObstacleTracks: P.ObstacleTracks(stamp_s=3.0, frame_id=360, tracks=[
             P.ObstacleTrack(id="entry", position=[-2, 0.5], velocity=[0, 0.8], covariance=np.eye(4) * 0.01, radius=0.2)]),
         P.WorkerAnnouncement: P.WorkerAnnouncement(worker="w1", host="lab-pc", pid=4242, capacity=4, device="cpu",
@@ -58,7 +58,8 @@ def _examples() -> dict[type[Payload], Payload]:
                                        uniformity=0.8, pattern_score=1.0, drones=[
                                            P.DroneStatus(name="cf1", state="flying", position=[0, 0, 1], alive=True,
                                                          planner_hz=10.0, latency_ms=12.0, worker="w1")],
-                                       latency_stages=[P.LatencyStage(stage="planning", p50_ms=11.0, p95_ms=19.0)]),
+                                       latency_stages=[P.LatencyStage(stage="planning", p50_ms=11.0, p95_ms=19.0,
+                                                                      cpu_p50_ms=5.0, cpu_p95_ms=8.5)]),
     }
 
 

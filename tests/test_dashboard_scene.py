@@ -185,7 +185,8 @@ def test_a_wall_clock_run_is_recorded_on_the_sims_clock(tmp_path):
         recorder.enqueue("state", _state("cf1", 0.1 * k, xy=(0.3, 0.0)))
         recorder.enqueue("setpoint", Setpoint(drone="cf1", cycle=k, tick=None, stamp_s=unix[0], frame_id=12 * k,
                                               frame_stamp_s=0.1 * k, position=[0.3, 0, 1], velocity=[0, 0, 0],
-                                              acceleration=[0, 0, 0], yaw=0.0, planning_ms=9.0))
+                                              acceleration=[0, 0, 0], yaw=0.0, planning_ms=9.0,
+                                              planning_cpu_ms=4.5))
     recorder.start()
     recorder.stop()
     rec.disconnect()
@@ -198,6 +199,7 @@ def test_a_wall_clock_run_is_recorded_on_the_sims_clock(tmp_path):
     planning = rrd.scalars(scene.planning_time_path("cf1"))
     assert [v for _, v in planning] == [9.0] * 20
     assert [round(t, 6) for t, _ in planning] == [round(0.1 * k, 6) for k in range(20)]
+    assert [v for _, v in rrd.scalars(scene.planning_time_path("cf1", "planning_cpu_ms"))] == [4.5] * 20
 
 
 def test_a_pattern_that_cannot_be_drawn_is_reported_not_fatal(tmp_path):

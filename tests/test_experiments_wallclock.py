@@ -37,7 +37,8 @@ def _summary(p95: float, hz_min: float, completed: bool = True) -> dict:
     return {"completed": completed, "phases": [{"name": "A", "coverage": 0.95}], "collisions": 0,
             "min_separation_m": 0.6, "wall_time_s": 25.0, "planner_hz": {"min": hz_min, "mean": 10.0},
             "latency_ms": {"p50": 25.0, "p95": p95, "stages": {"tracking": {"p50": 4.0, "p95": 8.0},
-                                                             "planning": {"p50": 11.0, "p95": 19.0},
+                                                             "planning": {"p50": 11.0, "p95": 19.0,
+                                                                          "cpu_p50": 7.5, "cpu_p95": 9.0},
                                                              "delivery": {"p50": 6.0, "p95": 9.5}}}}
 
 
@@ -50,6 +51,7 @@ def test_a_run_meets_the_target_only_when_complete_at_the_rate_and_under_the_lat
     assert (row["run"], row["latency_ms_p95"], row["planner_hz_min"], row["steal"]) == (3, p95, hz_min, 0.01)
     assert row["phases"] == [{"name": "A", "coverage": 0.95}]
     assert row["latency_stages_ms_p95"] == {"tracking": 8.0, "planning": 19.0, "delivery": 9.5}
+    assert (row["planning_cpu_ms_p50"], row["planning_ms_p50"]) == (7.5, 11.0)
 
 
 def test_a_run_without_a_summary_is_kept_with_the_reason():
@@ -64,8 +66,9 @@ def test_the_table_shows_each_runs_p95_by_stage_and_dashes_where_a_run_has_none(
             run_row(2, None, None, 10.0, 50.0, failure="gs launch exited 2")]
     lines = wallclock_markdown(rows, WallclockProtocol(), "gs bench wallclock").splitlines()
     assert "tracking / planning / delivery" in lines[4] and "cycle probe ms before / after" in lines[4]
-    assert "| 8.0 / 19.0 / 9.5 |" in lines[6] and "| 9.0 / 12.5 |" in lines[6]
-    assert "| – / – / – |" in lines[7] and "| – / – |" in lines[7]
+    assert "planning p50 ms: computing / in all" in lines[4]
+    assert "| 8.0 / 19.0 / 9.5 | 7.5 / 11.0 |" in lines[6] and "| 9.0 / 12.5 |" in lines[6]
+    assert "| – / – / – | – / – |" in lines[7]
 
 
 def test_the_cycle_probe_times_a_planning_cycle_on_one_thread_and_leaves_the_thread_count():
@@ -103,6 +106,7 @@ def test_one_wall_clock_run_end_to_end_writes_its_figures(tmp_path, monkeypatch)
     stages = row["latency_stages_ms_p95"]  # each stage measured, none longer than the whole
     assert set(stages) == {"tracking", "planning", "delivery"}
     assert all(0 < ms <= row["latency_ms_p95"] for ms in stages.values()), stages
+    assert 0 < row["planning_cpu_ms_p50"] <= row["planning_ms_p50"]  # of each cycle's time, part on the CPU
     assert row["steal"] is None or 0.0 <= row["steal"] < 1.0
     assert len(row["probe_ms"]) == 2 and all(ms > 0 for ms in row["probe_ms"])
     assert (out / "runs" / "1" / "summary.json").exists() and (out / "wallclock.md").read_text().startswith("# Wall")

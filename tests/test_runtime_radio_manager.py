@@ -23,6 +23,7 @@ from groundstation.bus.payloads import ClockTick, Event, RadioCommand, RadioStat
 from groundstation.mission import load_mission, load_mission_text
 from groundstation.radio import PositionFold, RadioManager, RadioManagerConfig
 from groundstation.radio.manager import Outbox, RadioClock
+from groundstation.radio.latency import StageSamples
 from groundstation.simulation import build_world
 from sim_backend.crazyflie import CrazyflieConfig, VirtualCrazyflie
 from sim_backend.world import World
@@ -311,23 +312,26 @@ def test_latency_and_link_statistics():
     assert stats.run_stages == ()  # lockstep setpoints carry no planning time: the latency is not split
 
 
-def test_realtime_latency_is_split_into_tracking_planning_and_delivery():
+def test_realtime_latency_is_split_into_tracking_planning_and_delivery_with_the_planning_cpu():
     wall, unix = [50.0], [1000.0]
     manager = RadioManager(load_mission(DEMO), RadioManagerConfig(lockstep=False, require_takeoff=False),
                            wall=lambda: wall[0], unix=lambda: unix[0])
     manager.on_frame(MocapFrame(60, 5.0, ()))  # the sim's clock reads 5.0 now
     assert not manager.poll()  # the first stats window opens
-    for _ in range(3):
+    for k in range(3):
         wall[0] += 0.030
         unix[0] += 0.030  # 30 ms after the frame the setpoint reaches the radio manager
         sp = Setpoint(drone="cf1", cycle=1, tick=None, stamp_s=unix[0] - 0.018, frame_id=60,
                       frame_stamp_s=manager.clock.now() - 0.030, position=[0, 0, 0.5], velocity=[0, 0, 0],
-                      acceleration=[0, 0, 0], yaw=0.0, planning_ms=9.0)  # states read 12 ms after the frame
+                      acceleration=[0, 0, 0], yaw=0.0, planning_ms=9.0,  # states read 12 ms after the frame
+                      planning_cpu_ms=4.0 + k)  # computing 4-6 ms of the 9
         manager.on_setpoint("cf1", sp)
     (tracking, planning, delivery) = manager.run_stages.stages()
     p50, _ = manager.run_frame_latency.percentiles()
     assert (tracking.stage, planning.stage, delivery.stage) == ("tracking", "planning", "delivery")
     assert tracking.p50_ms == pytest.approx(12.0) and planning.p50_ms == pytest.approx(9.0)
+    assert (planning.cpu_p50_ms, planning.cpu_p95_ms) == (pytest.approx(5.0), pytest.approx(5.9))
+    assert tracking.cpu_p50_ms is None and delivery.cpu_p95_ms is None  # the CPU figures are planning's
     # delivery: the 9 ms from the setpoint to this process, then the mock's air time and latency (about 3 ms)
     assert delivery.p50_ms == pytest.approx(p50 - 21.0) and 1.0 < delivery.p50_ms - 9.0 < 6.0
     wall[0] += 1.0
@@ -458,3 +462,15 @@ def test_a_bad_fallback_lead_is_refused_naming_the_option_before_anything_starts
     result = CliRunner().invoke(app, ["radio", DEMO, "--fallback-lead", *lead])
     # main() prints an InputError as one line and exits 2
     assert isinstance(result.exception, InputError) and result.exception.where.startswith("--fallback-lead ")
+
+
+def test_the_planning_cpu_is_left_out_once_a_setpoint_came_without_it():
+    """A worker of an older checkout sends no planning_cpu_ms: percentiles over some of the setpoints would not
+    describe the same cycles as the stage's, so the stage then has none."""
+    samples = StageSamples()
+    samples.add(10.0, 20.0, 5.0, planning_cpu_ms=8.0)
+    (_, planning, _) = samples.stages()
+    assert (planning.cpu_p50_ms, planning.cpu_p95_ms) == (8.0, 8.0)
+    samples.add(10.0, 30.0, 5.0)
+    (_, planning, _) = samples.stages()
+    assert planning.p50_ms == 25.0 and planning.cpu_p50_ms is None and planning.figures() == {"p50": 25.0, "p95": 29.5}

@@ -51,7 +51,8 @@ def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
                                                                  alive=True, planner_hz=10.0, latency_ms=31.0,
                                                                  worker="w1")],
                           latency_stages=[LatencyStage(stage="tracking", p50_ms=6.3, p95_ms=15.1),
-                                          LatencyStage(stage="planning", p50_ms=22.8, p95_ms=38.9),
+                                          LatencyStage(stage="planning", p50_ms=22.8, p95_ms=38.9, cpu_p50_ms=9.7,
+                                                       cpu_p95_ms=14.2),
                                           LatencyStage(stage="delivery", p50_ms=8.3, p95_ms=15.6)])
     session = open_session(listen=[endpoint])
     try:
@@ -62,8 +63,9 @@ def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
     finally:
         close_quietly(session)
     assert shown.exit_code == 0, shown.output
-    assert "tracking 6.3 / 15.1, planning 22.8 / 38.9, delivery 8.3 / 15.6" in " ".join(shown.output.split())
+    assert ("tracking 6.3 / 15.1, planning 22.8 / 38.9 (computing 9.7 / 14.2), delivery 8.3 / 15.6"
+            in " ".join(shown.output.split()))
     assert as_json.exit_code == 0, as_json.output
     assert json.loads(as_json.output)["latency_stages"] == {
-        "tracking": {"p50": 6.3, "p95": 15.1}, "planning": {"p50": 22.8, "p95": 38.9},
+        "tracking": {"p50": 6.3, "p95": 15.1}, "planning": {"p50": 22.8, "p95": 38.9, "cpu_p50": 9.7, "cpu_p95": 14.2},
         "delivery": {"p50": 8.3, "p95": 15.6}}

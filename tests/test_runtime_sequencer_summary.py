@@ -56,7 +56,8 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
     rates.add_radio(RadioStats(radio="radio://0/80/2M", stamp_s=1.0, window_s=0.5, packets_per_s=100.0, budget_used=0.1,
                                links=(link,), run_frame_latency_ms_p50=21.0, run_frame_latency_ms_p95=33.0,
                                run_stages=(LatencyStage(stage="tracking", p50_ms=4.0, p95_ms=8.0),
-                                           LatencyStage(stage="planning", p50_ms=11.0, p95_ms=19.0),
+                                           LatencyStage(stage="planning", p50_ms=11.0, p95_ms=19.0, cpu_p50_ms=7.0,
+                                                        cpu_p95_ms=8.0),
                                            LatencyStage(stage="delivery", p50_ms=6.0, p95_ms=9.0))))
     truth = TruthMonitor(RADII)
     truth.add(_truth(0.0, {"cf1": [0, 0, 1], "cf2": [1, 0, 1], "cf3": [0, 1, 1]}))
@@ -72,6 +73,6 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
     assert summary["planner_hz"]["per_drone_median"] == {"cf1": 10.0} and summary["latency_ms"]["p95"] == 33.0
     assert rates.latency_ms("cf1") == 30.0 and rates.latency_ms("cf2") is None
     assert summary["latency_ms"]["stages"] == {"tracking": {"p50": 4.0, "p95": 8.0},
-                                               "planning": {"p50": 11.0, "p95": 19.0},
+                                               "planning": {"p50": 11.0, "p95": 19.0, "cpu_p50": 7.0, "cpu_p95": 8.0},
                                                "delivery": {"p50": 6.0, "p95": 9.0}}
     assert json.loads(json.dumps(summary)) == summary

@@ -116,10 +116,12 @@ class Setpoint(Payload):
     made it read the states (lockstep: the tick's time; realtime: Unix time).
     planning_ms (realtime; None in lockstep): wall time from that read to this
     setpoint (the problem, GRF-MPPI, the setpoint). The radio manager splits the
-    latency into its stages with the two (LatencyStage).
+    latency into its stages with the two (LatencyStage). planning_cpu_ms
+    (realtime): the CPU time the planning thread had in those planning_ms; the
+    rest it waited for a core (or, on a GPU, for the device).
     """
 
-    VERSION: ClassVar[int] = 2  # v2: planning_ms
+    VERSION: ClassVar[int] = 3  # v2: planning_ms; v3: planning_cpu_ms
 
     drone: str
     cycle: int
@@ -132,6 +134,7 @@ class Setpoint(Payload):
     acceleration: array(3)
     yaw: float
     planning_ms: float | None = None
+    planning_cpu_ms: float | None = None
 
 
 @dataclass(**_PAYLOAD)
@@ -352,11 +355,22 @@ class LatencyStage(Record):
     stage: "tracking" (frame -> the worker's cycle reading the state: the tracker, the snapshot's way to the
     worker, the wait for the cycle), "planning" (-> the setpoint built: Setpoint.planning_ms) or "delivery" (->
     its arrival at the drone: the bus to the radio manager, its queue, the air). Realtime setpoints only.
+    cpu_p50_ms, cpu_p95_ms: planning only, the CPU time of the worker's planning thread in the stage
+    (Setpoint.planning_cpu_ms); the rest of the stage it waited for a core. None for the other stages.
     """
 
     stage: LatencyStageName
     p50_ms: float
     p95_ms: float
+    cpu_p50_ms: float | None = None
+    cpu_p95_ms: float | None = None
+
+    def figures(self) -> dict[str, float]:
+        """{"p50", "p95"} ms, with "cpu_p50" and "cpu_p95" where known: the summary's and gs status's form."""
+        out = {"p50": self.p50_ms, "p95": self.p95_ms}
+        if self.cpu_p50_ms is not None and self.cpu_p95_ms is not None:
+            out.update(cpu_p50=self.cpu_p50_ms, cpu_p95=self.cpu_p95_ms)
+        return out
 
 
 @dataclass(**_PAYLOAD)
@@ -374,7 +388,7 @@ class RadioStats(Payload):
     dropped since it started (every key).
     """
 
-    VERSION: ClassVar[int] = 2  # v2: run_stages
+    VERSION: ClassVar[int] = 3  # v2: run_stages; v3: their planning CPU (LatencyStage.cpu_*)
 
     radio: str
     stamp_s: float
@@ -478,7 +492,7 @@ class StatusReport(Payload):
     latency_stages: the run's latency split by stage so far (RadioStats.run_stages; empty in lockstep).
     """
 
-    VERSION: ClassVar[int] = 2  # v2: latency_stages
+    VERSION: ClassVar[int] = 3  # v2: latency_stages; v3: their planning CPU (LatencyStage.cpu_*)
 
     mission: str
     phase: str | None

@@ -18,7 +18,7 @@ from rich.table import Table
 
 from groundstation.bus import keys
 from groundstation.bus.codec import Payload
-from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand, StatusReport
+from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand, LatencyStage, StatusReport
 from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly
 from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
@@ -78,7 +78,7 @@ def status_json(report: StatusReport) -> dict:
         "uniformity": report.uniformity,
         "pattern_score": report.pattern_score,
         "stamp_s": report.stamp_s,
-        "latency_stages": {st.stage: {"p50": st.p50_ms, "p95": st.p95_ms} for st in report.latency_stages},
+        "latency_stages": {st.stage: st.figures() for st in report.latency_stages},
     }
 
 
@@ -108,7 +108,14 @@ def status(
     _out.print(table)
     if report.latency_stages:
         _out.print("latency over the run by stage, p50 / p95 ms: " + ", ".join(
-            f"{st.stage} {st.p50_ms:.1f} / {st.p95_ms:.1f}" for st in report.latency_stages))
+            f"{st.stage} {st.p50_ms:.1f} / {st.p95_ms:.1f}" + _computing(st) for st in report.latency_stages))
+
+
+def _computing(stage: LatencyStage) -> str:
+    """' (computing a / b)' for the planning stage when its CPU time is known: the rest it waited for a core."""
+    if stage.cpu_p50_ms is None or stage.cpu_p95_ms is None:
+        return ""
+    return f" (computing {stage.cpu_p50_ms:.1f} / {stage.cpu_p95_ms:.1f})"
 
 
 def kill(

@@ -319,8 +319,11 @@ class Recorder:
     def _on_setpoint(self, setpoint: Setpoint) -> None:
         self.swarm.apply_setpoint(setpoint)
         set_sim_time(self.rec, setpoint.stamp_s)
-        # the time its worker took to plan it (wall-clock mode; None in lockstep, and nothing is logged)
+        # the time its worker took to plan it and the CPU time in that (wall-clock mode; None in lockstep, and
+        # nothing is logged): the gap between the two is the planning thread's wait for a core
         self._scalar(scene.planning_time_path(setpoint.drone), setpoint.planning_ms, name=setpoint.drone)
+        self._scalar(scene.planning_time_path(setpoint.drone, "planning_cpu_ms"), setpoint.planning_cpu_ms,
+                     name=setpoint.drone)
 
     def _on_tracks(self, tracks: ObstacleTracks) -> None:
         self.swarm.apply_tracks(tracks)

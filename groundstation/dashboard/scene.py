@@ -69,8 +69,9 @@ def planner_rate_path(drone: str) -> str:
     return f"telemetry/planner/rate_hz/{drone}"
 
 
-def planning_time_path(drone: str) -> str:
-    return f"telemetry/planner/planning_ms/{drone}"
+def planning_time_path(drone: str, measure: str = "planning_ms") -> str:
+    """measure: "planning_ms" (Setpoint.planning_ms, wall time) or "planning_cpu_ms" (the CPU time in it)."""
+    return f"telemetry/planner/{measure}/{drone}"
 
 
 def worker_path(worker: str, quantity: str) -> str:

@@ -114,6 +114,7 @@ def run_row(run: int, summary: dict[str, Any] | None, steal: float | None, plann
     hz = summary.get("planner_hz") or {}
     latency = summary.get("latency_ms") or {}
     p95 = latency.get("p95")
+    planning = (latency.get("stages") or {}).get("planning") or {}
     hz_min = hz.get("min")
     completed = bool(summary.get("completed"))
     met = (completed and hz_min is not None and hz_min >= planner_hz * (1 - RATE_TOLERANCE)
@@ -123,6 +124,7 @@ def run_row(run: int, summary: dict[str, Any] | None, steal: float | None, plann
             "planner_hz_min": hz_min, "planner_hz_mean": hz.get("mean"),
             "latency_ms_p50": latency.get("p50"), "latency_ms_p95": p95,
             "latency_stages_ms_p95": {stage: v.get("p95") for stage, v in (latency.get("stages") or {}).items()},
+            "planning_ms_p50": planning.get("p50"), "planning_cpu_ms_p50": planning.get("cpu_p50"),
             "collisions": summary.get("collisions"), "min_separation_m": summary.get("min_separation_m"),
             "mission_wall_time_s": summary.get("wall_time_s"), "steal": steal, "probe_ms": probe_ms, "met": met}
 
@@ -153,16 +155,20 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
         p95 = r.get("latency_stages_ms_p95") or {}
         return " / ".join(number(p95.get(stage), 1) for stage in LATENCY_STAGES)
 
+    def computing(r: dict[str, Any]) -> str:
+        return f"{number(r.get('planning_cpu_ms_p50'), 1)} / {number(r.get('planning_ms_p50'), 1)}"
+
     def probe(r: dict[str, Any]) -> str:
         return " / ".join(number(ms, 1) for ms in r.get("probe_ms") or (None, None))
 
     table = markdown_table(
         ["run", "completed (coverage per phase)", "planner Hz min", "latency ms p50 / p95",
-         "p95 by stage ms: tracking / planning / delivery", "collisions (min sep. m)", "steal",
+         "p95 by stage ms: tracking / planning / delivery", "planning p50 ms: computing / in all",
+         "collisions (min sep. m)", "steal",
          "cycle probe ms before / after", "met"],
         [[str(r["run"]), ("yes: " if r["completed"] else "no: ") + (r["failure"] or coverage(r)),
           number(r.get("planner_hz_min")),
-          f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}", stages(r),
+          f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}", stages(r), computing(r),
           f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal_text(r["steal"]), probe(r),
           "yes" if r["met"] else "no"]
          for r in rows])

@@ -376,7 +376,7 @@ class Worker:
                         + ([self.states[d].stamp_s for d in drones] if tick is not None else []))
             # realtime: states and tracks are stamped on the sim's (motion capture's) clock, not on Unix time
             sensed_s = None if tick is not None else self.sensed.now()
-            read = time.perf_counter()
+            read, read_cpu = time.perf_counter(), time.thread_time()  # the planning thread's CPU: torch runs on it
             plans = plans_for_tick(self.plans, self.earlier_plans, None if tick is None else tick.tick, self.name)
             view = BusView(states=dict(self.states), plans=plans, tracks=dict(self.tracks),
                            swarm=frozenset(self._in_swarm(tick) | set(drones)),
@@ -391,8 +391,9 @@ class Worker:
         tick_index = None if tick is None else tick.tick
         heights = self._heights(drones, view)
         planning_ms = None if tick is not None else 1000.0 * (time.perf_counter() - read)
+        planning_cpu_ms = None if tick is not None else 1000.0 * (time.thread_time() - read_cpu)
         commands = setpoints(problem, plan, self.predictor, cycle=self.cycle, tick=tick_index, now_s=now_s,
-                             heights=heights, planning_ms=planning_ms)
+                             heights=heights, planning_ms=planning_ms, planning_cpu_ms=planning_cpu_ms)
         commanded = [(keys.setpoint(sp.drone), sp) for sp in commands]
         if not self.lockstep:  # the setpoints are the latency path (mocap frame -> drone): out before the plans
             self._put(commanded)

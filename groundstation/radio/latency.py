@@ -38,14 +38,21 @@ class LatencySamples:
 
 
 class StageSamples:
-    """The mocap-frame-to-drone latency of realtime setpoints by stage (LatencyStage), ms over the run."""
+    """The mocap-frame-to-drone latency of realtime setpoints by stage (LatencyStage), ms over the run, and the
+    planning stage's CPU time."""
 
     def __init__(self) -> None:
         self._samples = {stage: LatencySamples() for stage in LATENCY_STAGES}
+        self._planning_cpu = LatencySamples()
 
-    def add(self, tracking_ms: float, planning_ms: float, delivery_ms: float) -> None:
+    def add(self, tracking_ms: float, planning_ms: float, delivery_ms: float,
+            planning_cpu_ms: float | None = None) -> None:
+        """One setpoint's stages; planning_cpu_ms None from a worker that does not send it (its stage then has
+        no CPU figures once any setpoint lacked one)."""
         for stage, ms in zip(self._samples, (tracking_ms, planning_ms, delivery_ms)):
             self._samples[stage].add(ms)
+        if planning_cpu_ms is not None:
+            self._planning_cpu.add(planning_cpu_ms)
 
     def stages(self) -> tuple[LatencyStage, ...]:
         """p50 and p95 of each stage; () before the first sample."""
@@ -53,5 +60,11 @@ class StageSamples:
         for stage, samples in self._samples.items():
             p50, p95 = samples.percentiles()
             if p50 is not None and p95 is not None:  # all three or none: each setpoint adds to every stage
-                out.append(LatencyStage(stage=stage, p50_ms=p50, p95_ms=p95))  # type: ignore[arg-type]
+                cpu50, cpu95 = self._planning_cpu.percentiles() if self._cpu_complete(stage) else (None, None)
+                out.append(LatencyStage(stage=stage, p50_ms=p50, p95_ms=p95,  # type: ignore[arg-type]
+                                        cpu_p50_ms=cpu50, cpu_p95_ms=cpu95))
         return tuple(out)
+
+    def _cpu_complete(self, stage: str) -> bool:
+        # percentiles of the CPU time over fewer setpoints than the stage's would not be of the same setpoints
+        return stage == "planning" and len(self._planning_cpu) == len(self._samples[stage])

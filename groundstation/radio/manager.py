@@ -49,7 +49,9 @@ window and over the run (RadioStats.frame_latency_ms_*, run_frame_latency_ms_*).
 In realtime, over the run also by stage (RadioStats.run_stages): tracking = until
 the worker's cycle read the states (Unix time Setpoint.stamp_s, on the one clock
 the processes of a host share), planning = Setpoint.planning_ms, delivery = the
-rest (the bus to this process, its queue, the air).
+rest (the bus to this process, its queue, the air); and of planning, the CPU time
+the worker's planning thread had (Setpoint.planning_cpu_ms), the rest of it being
+the wait for a core.
 In lockstep a window holds whole ticks: it closes when the sim opens the tick
 at its end, before that tick's traffic, so its counts never depend on how the
 bus batched the messages.
@@ -524,7 +526,7 @@ class RadioManager:
             self.run_frame_latency.add(ms)
             if since_read_ms is not None:
                 tracking = 1000.0 * (t - sp.frame_stamp_s) - since_read_ms
-                self.run_stages.add(tracking, sp.planning_ms, ms - tracking - sp.planning_ms)
+                self.run_stages.add(tracking, sp.planning_ms, ms - tracking - sp.planning_ms, sp.planning_cpu_ms)
 
     def _execute(self, cmd: RadioCommand, t: float, out: Outbox) -> None:
         """A high-level command on air at time t: broadcast for every drone, else unicast to each named one."""

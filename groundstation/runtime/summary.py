@@ -149,7 +149,7 @@ class RateAndLatency:
                 "p95": max(p95) if p95 else None,
                 "per_radio_p95": {r: v[1] for r, v in sorted(self.run_ms.items())},
                 "per_drone_last_p95": dict(sorted(self.link_p95_ms.items())),
-                "stages": {st.stage: {"p50": st.p50_ms, "p95": st.p95_ms} for st in self.run_stages},
+                "stages": {st.stage: st.figures() for st in self.run_stages},
             },
         }
 

@@ -391,10 +391,11 @@ def _planned(plan: PlannerPlan, predictor: Predictor) -> tuple[np.ndarray, np.nd
 
 
 def setpoints(problem: PlanningProblem, plan: PlannerPlan, predictor: Predictor, *, cycle: int, tick: int | None,
-              now_s: float, heights: Mapping[str, tuple[float, float]], planning_ms: float | None = None
-              ) -> list[Setpoint]:
+              now_s: float, heights: Mapping[str, tuple[float, float]], planning_ms: float | None = None,
+              planning_cpu_ms: float | None = None) -> list[Setpoint]:
     """The Setpoint of each planned drone; heights: drone -> (z m, vz m/s) of its setpoint (next_height);
-    planning_ms: realtime, the cycle's time since it read the states (Setpoint.planning_ms).
+    planning_ms, planning_cpu_ms: realtime, the cycle's wall and CPU time since it read the states
+    (Setpoint.planning_ms, Setpoint.planning_cpu_ms).
 
     The setpoint is the plan half a step ahead (position and velocity midway between steps 0 and 1, the
     acceleration of that step): the drone holds one setpoint for a whole cycle, and the half-step reference
@@ -411,7 +412,7 @@ def setpoints(problem: PlanningProblem, plan: PlannerPlan, predictor: Predictor,
         out.append(Setpoint(drone=drone, cycle=cycle, tick=tick, stamp_s=now_s, frame_id=frame_id,
                             frame_stamp_s=frame_stamp, position=[half_p[b, 0], half_p[b, 1], z],
                             velocity=[half_v[b, 0], half_v[b, 1], vz], acceleration=[accel[b, 0], accel[b, 1], 0.0],
-                            yaw=0.0, planning_ms=planning_ms))
+                            yaw=0.0, planning_ms=planning_ms, planning_cpu_ms=planning_cpu_ms))
     return out
 
 
