@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import ClassVar
 
 from drivers.crtp.packet import CrtpPacket, CrtpPort, DecodeError, error, unpack_exact
 
@@ -53,12 +54,14 @@ class HighLevelStop:
 
 
 @dataclass(frozen=True)
-class Takeoff:
-    """Vertical takeoff from the current x, y to absolute `height_m` in `duration_s`.
+class _Vertical:
+    """A vertical move from the current x, y to absolute `height_m` in `duration_s` (TAKEOFF_2 / LAND_2 layout).
 
     With use_current_yaw the drone keeps its yaw (cflib sends this for yaw=None, with yaw_rad 0).
     """
 
+    COMMAND: ClassVar[int]
+
     height_m: float
     duration_s: float
     yaw_rad: float = 0.0
@@ -66,41 +69,22 @@ class Takeoff:
     group_mask: int = ALL_GROUPS
 
     def encode(self) -> CrtpPacket:
-        return _hl(
-            struct.pack(
-                "<BBff?f",
-                COMMAND_TAKEOFF_2,
-                self.group_mask,
-                self.height_m,
-                self.yaw_rad,
-                self.use_current_yaw,
-                self.duration_s,
-            )
-        )
+        return _hl(struct.pack("<BBff?f", self.COMMAND, self.group_mask, self.height_m, self.yaw_rad,
+                               self.use_current_yaw, self.duration_s))
 
 
 @dataclass(frozen=True)
-class Land:
-    """Vertical landing from the current x, y to absolute `height_m` in `duration_s`; same fields as Takeoff."""
+class Takeoff(_Vertical):
+    """Vertical takeoff to absolute `height_m` in `duration_s`."""
 
-    height_m: float
-    duration_s: float
-    yaw_rad: float = 0.0
-    use_current_yaw: bool = False
-    group_mask: int = ALL_GROUPS
+    COMMAND: ClassVar[int] = COMMAND_TAKEOFF_2
 
-    def encode(self) -> CrtpPacket:
-        return _hl(
-            struct.pack(
-                "<BBff?f",
-                COMMAND_LAND_2,
-                self.group_mask,
-                self.height_m,
-                self.yaw_rad,
-                self.use_current_yaw,
-                self.duration_s,
-            )
-        )
+
+@dataclass(frozen=True)
+class Land(_Vertical):
+    """Vertical landing to absolute `height_m` in `duration_s`."""
+
+    COMMAND: ClassVar[int] = COMMAND_LAND_2
 
 
 @dataclass(frozen=True)
@@ -153,12 +137,11 @@ def decode_high_level(packet: CrtpPacket) -> HighLevelMessage | DecodeError:
         values = unpack_exact("<BB", packet, "high-level stop")
         return values if isinstance(values, DecodeError) else HighLevelStop(values[1])
     if command in (COMMAND_TAKEOFF_2, COMMAND_LAND_2):
-        name = "takeoff" if command == COMMAND_TAKEOFF_2 else "land"
-        values = unpack_exact("<BBff?f", packet, name)
+        cls = Takeoff if command == COMMAND_TAKEOFF_2 else Land
+        values = unpack_exact("<BBff?f", packet, cls.__name__.lower())
         if isinstance(values, DecodeError):
             return values
         _, group, height, yaw, use_current_yaw, duration = values
-        cls = Takeoff if command == COMMAND_TAKEOFF_2 else Land
         return cls(height, duration, yaw, bool(use_current_yaw), group)
     if command == COMMAND_GO_TO_2:
         values = unpack_exact("<BBBBfffff", packet, "go_to")

@@ -12,7 +12,6 @@ candidate selection). Given the same noise both return the same controls
 from __future__ import annotations
 
 import statistics
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,6 +20,7 @@ from torch import Tensor
 
 from groundstation.experiments.collision import CollisionProtocol, NEIGHBOUR_PREDICTION, planner_config
 from groundstation.experiments.collision_scenarios import FieldGeometry, ObstacleField
+from groundstation.experiments.planner_speed import time_ms
 from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningContext, neighbour_entities
 from groundstation.planner.energies.cvar import standard_normal_draws, tail_count, violation_cost
 from groundstation.planner.energies.risk_pairs import cholesky_2x2
@@ -109,15 +109,6 @@ def reference_cycle(cfg: PlannerConfig, state: Tensor, context: PlanningContext,
     return torch.stack(out)
 
 
-def _time_ms(fn, repeats: int) -> list[float]:
-    out = []
-    for _ in range(repeats):
-        began = time.perf_counter()
-        fn()
-        out.append(1000 * (time.perf_counter() - began))
-    return out
-
-
 def time_cvar_setting(*, repeats: int = 10, reference_agents: int | None = None, device: str = "cpu") -> dict[str, Any]:
     """Median ms of one swarm cycle of ours (after 2 warm-up cycles) and of the reference, scaled to 30 agents.
 
@@ -127,12 +118,12 @@ def time_cvar_setting(*, repeats: int = 10, reference_agents: int | None = None,
     planner = GrfMppi(scene.cfg)
     for _ in range(2):
         planner.step(scene.state, scene.context)
-    ours = _time_ms(lambda: planner.step(scene.state, scene.context), repeats)
+    ours = time_ms(lambda: planner.step(scene.state, scene.context), repeats)
     agents = scene.state.shape[1]
     timed = min(reference_agents or 3, agents)
     noise = sample_perturbations(1, agents, scene.cfg.samples, scene.cfg.horizon, planner.noise_std, planner.generator)[0]
     with torch.inference_mode():
-        ref = _time_ms(lambda: reference_cycle(scene.cfg, scene.state[0], scene.context, noise, range(timed)), max(1, min(3, repeats)))
+        ref = time_ms(lambda: reference_cycle(scene.cfg, scene.state[0], scene.context, noise, range(timed)), max(1, min(3, repeats)))
     ours_ms, ref_ms = statistics.median(ours), statistics.median(ref) * agents / timed
     return {
         "config": NAME, "agents": agents, "samples": scene.cfg.samples, "horizon": scene.cfg.horizon, "dt": scene.cfg.dt,

@@ -132,7 +132,8 @@ def make_scene(setting: SpeedSetting, seed: int = 0, device: str = "cpu") -> Sce
     return Scene(cfg, pattern, state, PlanningContext(pattern=pattern, occupants=pos, neighbours=neighbours), plans)
 
 
-def _time_ms(fn: Callable[[], Any], repeats: int) -> list[float]:
+def time_ms(fn: Callable[[], Any], repeats: int) -> list[float]:
+    """Wall ms of each of `repeats` calls of fn."""
     out = []
     for _ in range(repeats):
         began = time.perf_counter()
@@ -147,7 +148,7 @@ def timed_cycles(setting: SpeedSetting, repeats: int, device: str = "cpu") -> tu
     planner = GrfMppi(scene.cfg)
     for _ in range(2):
         planner.step(scene.state, scene.context)
-    return _time_ms(lambda: planner.step(scene.state, scene.context), repeats), scene, planner
+    return time_ms(lambda: planner.step(scene.state, scene.context), repeats), scene, planner
 
 
 def time_setting(setting: SpeedSetting, *, repeats: int = 10, reference_agents: int | None = None, device: str = "cpu") -> dict[str, Any]:
@@ -160,7 +161,7 @@ def time_setting(setting: SpeedSetting, *, repeats: int = 10, reference_agents: 
     timed = min(reference_agents or setting.agents, setting.agents)
     noise = sample_perturbations(1, setting.agents, setting.samples, setting.horizon, planner.noise_std, planner.generator)[0]
     with torch.inference_mode():
-        ref = _time_ms(lambda: reference_cycle(scene.cfg, scene.state[0], scene.pattern, scene.context.occupants[0],
+        ref = time_ms(lambda: reference_cycle(scene.cfg, scene.state[0], scene.pattern, scene.context.occupants[0],
                                                scene.plans[0], noise, range(timed)), max(1, min(3, repeats)))
     ours_ms, ref_ms = statistics.median(ours), statistics.median(ref) * setting.agents / timed
     return {
