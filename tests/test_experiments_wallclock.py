@@ -110,3 +110,5 @@ def test_one_wall_clock_run_end_to_end_writes_its_figures(tmp_path, monkeypatch)
     assert row["steal"] is None or 0.0 <= row["steal"] < 1.0
     assert len(row["probe_ms"]) == 2 and all(ms > 0 for ms in row["probe_ms"])
     assert (out / "runs" / "1" / "summary.json").exists() and (out / "wallclock.md").read_text().startswith("# Wall")
+    launch_log = " ".join((out / "runs" / "1" / "launch.log").read_text().split())  # as wrapped to the terminal
+    assert "latency over the run by stage, p50 / p95 ms: tracking" in launch_log and "(computing " in launch_log

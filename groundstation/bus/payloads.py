@@ -365,6 +365,12 @@ class LatencyStage(Record):
     cpu_p50_ms: float | None = None
     cpu_p95_ms: float | None = None
 
+    def text(self) -> str:
+        """'planning 22.8 / 38.9 (computing 9.7 / 14.2)': p50 / p95 ms, and the CPU time's where known."""
+        computing = "" if self.cpu_p50_ms is None or self.cpu_p95_ms is None else \
+            f" (computing {self.cpu_p50_ms:.1f} / {self.cpu_p95_ms:.1f})"
+        return f"{self.stage} {self.p50_ms:.1f} / {self.p95_ms:.1f}{computing}"
+
     def figures(self) -> dict[str, float]:
         """{"p50", "p95"} ms, with "cpu_p50" and "cpu_p95" where known: the summary's and gs status's form."""
         out = {"p50": self.p50_ms, "p95": self.p95_ms}

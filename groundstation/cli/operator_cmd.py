@@ -18,11 +18,12 @@ from rich.table import Table
 
 from groundstation.bus import keys
 from groundstation.bus.codec import Payload
-from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand, LatencyStage, StatusReport
+from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand, StatusReport
 from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly
 from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
 from groundstation.processes.hub_file import default_connect
+from groundstation.radio.latency import stages_line
 
 _out = Console(highlight=False, soft_wrap=True)
 _err = Console(stderr=True, highlight=False, soft_wrap=True)
@@ -107,15 +108,7 @@ def status(
                       "-" if d.latency_ms is None else f"{d.latency_ms:.1f}", d.worker or "-")
     _out.print(table)
     if report.latency_stages:
-        _out.print("latency over the run by stage, p50 / p95 ms: " + ", ".join(
-            f"{st.stage} {st.p50_ms:.1f} / {st.p95_ms:.1f}" + _computing(st) for st in report.latency_stages))
-
-
-def _computing(stage: LatencyStage) -> str:
-    """' (computing a / b)' for the planning stage when its CPU time is known: the rest it waited for a core."""
-    if stage.cpu_p50_ms is None or stage.cpu_p95_ms is None:
-        return ""
-    return f" (computing {stage.cpu_p50_ms:.1f} / {stage.cpu_p95_ms:.1f})"
+        _out.print(stages_line(report.latency_stages))
 
 
 def kill(

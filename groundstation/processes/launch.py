@@ -38,7 +38,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn
 
 from groundstation.bus import keys
-from groundstation.bus.payloads import CommandReply, DronesCommand, Event, PhaseUpdate, StatusReport
+from groundstation.bus.payloads import CommandReply, DronesCommand, Event, LatencyStage, PhaseUpdate, StatusReport
 from groundstation.bus.query import call, serve
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
 from groundstation.bus.subscriber import subscribe
@@ -48,6 +48,7 @@ from groundstation.planner import PlannerConfig
 from groundstation.processes.common import resolve_lockstep, setup_logging
 from groundstation.processes.forked import ForkedProcess, die_with_parent, fork_available, prepare_launcher, run_gs
 from groundstation.processes.hub_file import hub_file
+from groundstation.radio.latency import stages_line
 
 log = logging.getLogger("gs.launch")
 
@@ -372,6 +373,8 @@ class Launcher:
             return 130
         if self.failure:
             return 1
+        if progress.latency_stages:  # wall-clock mode: where the latency went, as gs status shows it
+            self.console.print(stages_line(progress.latency_stages))
         self.console.print(f"mission {self.mission.name} {'completed' if code == 0 else 'did not complete'}"
                            + (f"; summary in {self.options.summary}" if self.options.summary else ""))
         return code
@@ -389,6 +392,7 @@ class MissionProgress:
         self.current: int | None = None
         self.finished = threading.Event()  # the sequencer published mission_completed
         self.completed = False  # ... and said the mission completed
+        self.latency_stages: tuple[LatencyStage, ...] = ()  # wall-clock mode: the newest status's
 
     def __enter__(self) -> MissionProgress:
         self.progress.start()
@@ -404,6 +408,8 @@ class MissionProgress:
             self.progress.update(self.tasks[phase.index], info=f"{phase.trigger}: started")
 
     def on_status(self, _key: str, status: StatusReport) -> None:
+        if status.latency_stages:
+            self.latency_stages = status.latency_stages
         if self.current is None or status.coverage is None or status.phase_index != self.current:
             return
         alive = sum(1 for d in status.drones if d.alive)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from groundstation.bus.payloads import LATENCY_STAGES, LatencyStage
@@ -35,6 +37,11 @@ class LatencySamples:
 
     def clear(self) -> None:
         self._values.clear()
+
+
+def stages_line(stages: Sequence[LatencyStage]) -> str:
+    """The line gs status and gs launch print under a wall-clock run: each stage's p50 / p95 (LatencyStage.text)."""
+    return "latency over the run by stage, p50 / p95 ms: " + ", ".join(stage.text() for stage in stages)
 
 
 class StageSamples:
