@@ -123,7 +123,8 @@ def time_cvar_setting(*, repeats: int = 10, reference_agents: int | None = None,
     timed = min(reference_agents or 3, agents)
     noise = sample_perturbations(1, agents, scene.cfg.samples, scene.cfg.horizon, planner.noise_std, planner.generator)[0]
     with torch.inference_mode():
-        ref = time_ms(lambda: reference_cycle(scene.cfg, scene.state[0], scene.context, noise, range(timed)), max(1, min(3, repeats)))
+        ref = time_ms(lambda: reference_cycle(scene.cfg, scene.state[0], scene.context, noise, range(timed)),
+                      max(1, min(3, repeats)))
     ours_ms, ref_ms = statistics.median(ours), statistics.median(ref) * agents / timed
     return {
         "config": NAME, "agents": agents, "samples": scene.cfg.samples, "horizon": scene.cfg.horizon, "dt": scene.cfg.dt,
