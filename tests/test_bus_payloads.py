@@ -133,6 +133,10 @@ def test_nested_errors_name_the_full_field_path():
     obj["links"][0]["ack_rate"] = "high"
     with pytest.raises(PayloadError, match=r"RadioStats\.links\[0\]\.ack_rate: expected a number"):
         P.RadioStats.decode(json.dumps(obj))
+    obj = json.loads(EXAMPLES[P.StatusReport].encode())
+    obj["latency_stages"][0]["cpu_p50_ms"] = "idle"
+    with pytest.raises(PayloadError, match=r"StatusReport\.latency_stages\[0\]\.cpu_p50_ms: expected a number"):
+        P.StatusReport.decode(json.dumps(obj))
     obj = json.loads(EXAMPLES[P.PatternUpdate].encode())
     obj["groups"]["default"]["path"] = [[0, 0, 0]]
     with pytest.raises(PayloadError, match=r"PatternUpdate\.groups\.default\.path: expected an array of shape \(N, 2\)"):
@@ -153,13 +157,14 @@ def test_literal_fields_refuse_other_values():
         P.RadioStats.decode(json.dumps(obj))
 
 
-def test_a_setpoints_planning_time_must_be_a_number_or_null():
+@pytest.mark.parametrize("field", ["planning_ms", "planning_cpu_ms"])
+def test_a_setpoints_planning_time_must_be_a_number_or_null(field):
     obj = json.loads(EXAMPLES[P.Setpoint].encode())
-    obj["planning_ms"] = "fast"
-    with pytest.raises(PayloadError, match=r"Setpoint\.planning_ms: expected a number"):
+    obj[field] = "fast"
+    with pytest.raises(PayloadError, match=rf"Setpoint\.{field}: expected a number"):
         P.Setpoint.decode(json.dumps(obj))
-    obj["planning_ms"] = None
-    assert P.Setpoint.decode(json.dumps(obj)).planning_ms is None
+    obj[field] = None
+    assert getattr(P.Setpoint.decode(json.dumps(obj)), field) is None
 
 
 def test_a_payload_owns_its_arrays():
