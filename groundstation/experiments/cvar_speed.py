@@ -20,7 +20,7 @@ from torch import Tensor
 
 from groundstation.experiments.collision import CollisionProtocol, NEIGHBOUR_PREDICTION, planner_config
 from groundstation.experiments.collision_scenarios import FieldGeometry, ObstacleField
-from groundstation.experiments.planner_speed import time_ms
+from groundstation.experiments.planner_speed import time_cycles, time_ms
 from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningContext, neighbour_entities
 from groundstation.planner.energies.cvar import standard_normal_draws, tail_count, violation_cost
 from groundstation.planner.energies.risk_pairs import cholesky_2x2
@@ -116,9 +116,7 @@ def time_cvar_setting(*, repeats: int = 10, reference_agents: int | None = None,
     """
     scene = make_cvar_scene(device=device)
     planner = GrfMppi(scene.cfg)
-    for _ in range(2):
-        planner.step(scene.state, scene.context)
-    ours = time_ms(lambda: planner.step(scene.state, scene.context), repeats)
+    ours = time_cycles(planner, scene.state, scene.context, repeats)
     agents = scene.state.shape[1]
     timed = min(reference_agents or 3, agents)
     noise = sample_perturbations(1, agents, scene.cfg.samples, scene.cfg.horizon, planner.noise_std, planner.generator)[0]

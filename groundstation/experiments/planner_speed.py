@@ -142,13 +142,18 @@ def time_ms(fn: Callable[[], Any], repeats: int) -> list[float]:
     return out
 
 
+def time_cycles(planner: GrfMppi, state: Tensor, context: PlanningContext, repeats: int) -> list[float]:
+    """ms of each of `repeats` planning cycles on (state, context), after 2 warm-up cycles."""
+    for _ in range(2):
+        planner.step(state, context)
+    return time_ms(lambda: planner.step(state, context), repeats)
+
+
 def timed_cycles(setting: SpeedSetting, repeats: int, device: str = "cpu") -> tuple[list[float], Scene, GrfMppi]:
     """ms of each of `repeats` cycles of ours on the setting's scene, after 2 warm-up cycles; the scene and planner."""
     scene = make_scene(setting, device=device)
     planner = GrfMppi(scene.cfg)
-    for _ in range(2):
-        planner.step(scene.state, scene.context)
-    return time_ms(lambda: planner.step(scene.state, scene.context), repeats), scene, planner
+    return time_cycles(planner, scene.state, scene.context, repeats), scene, planner
 
 
 def time_setting(setting: SpeedSetting, *, repeats: int = 10, reference_agents: int | None = None, device: str = "cpu") -> dict[str, Any]:
@@ -162,7 +167,7 @@ def time_setting(setting: SpeedSetting, *, repeats: int = 10, reference_agents: 
     noise = sample_perturbations(1, setting.agents, setting.samples, setting.horizon, planner.noise_std, planner.generator)[0]
     with torch.inference_mode():
         ref = time_ms(lambda: reference_cycle(scene.cfg, scene.state[0], scene.pattern, scene.context.occupants[0],
-                                               scene.plans[0], noise, range(timed)), max(1, min(3, repeats)))
+                                              scene.plans[0], noise, range(timed)), max(1, min(3, repeats)))
     ours_ms, ref_ms = statistics.median(ours), statistics.median(ref) * setting.agents / timed
     return {
         "config": setting.name, "agents": setting.agents, "samples": setting.samples, "horizon": setting.horizon,
