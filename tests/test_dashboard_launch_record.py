@@ -34,6 +34,24 @@ def test_headless_starts_a_dashboard_only_to_record_and_the_sim_waits_for_it():
     assert "dashboard" not in bare and "--wait-for" not in bare["sim"]  # the sim's default: no dashboard
 
 
+def test_with_no_display_the_launcher_names_the_recording_itself(monkeypatch):
+    """So that `gs launch` can say where the mission went (the dashboard's own message is in its log)."""
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    monkeypatch.delenv("DISPLAY", raising=False)
+    launcher = Launcher(load_mission(MISSION), LaunchOptions(mission=MISSION))
+    launcher.plan_children()
+    argv = next(c.argv for c in launcher.children if c.name == "dashboard")
+    assert launcher.recording is not None and launcher.recording.parent.as_posix() == "results/dashboard"
+    assert launcher.recording.name.startswith(load_mission(MISSION).name + "-") and launcher.recording.suffix == ".rrd"
+    assert argv[-2:] == ["--record", str(launcher.recording)]
+
+    monkeypatch.setenv("DISPLAY", ":0")  # a display: the dashboard opens a viewer window, no file
+    launcher = Launcher(load_mission(MISSION), LaunchOptions(mission=MISSION))
+    launcher.plan_children()
+    assert launcher.recording is None
+    assert "--record" not in next(c.argv for c in launcher.children if c.name == "dashboard")
+
+
 @pytest.mark.e2e
 @pytest.mark.slow
 def test_a_headless_launch_records_the_tracker_states_and_the_phase_changes(tmp_path):

@@ -53,6 +53,11 @@ def default_recording_path(name: str, directory: Path = Path("results/dashboard"
     return directory / f"{name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}.rrd"
 
 
+def how_to_open(recording: Path) -> str:
+    """The operator's next step for an .rrd, with or without a display."""
+    return f"open it with: rerun {recording}  (no display: gs dashboard serve {recording}, then open the URL it prints)"
+
+
 def free_ports(count: int = 1) -> list[int]:
     """`count` distinct TCP ports on 127.0.0.1 that are free now (held open together, so they differ)."""
     sockets = [socket.socket(socket.AF_INET, socket.SOCK_STREAM) for _ in range(count)]
@@ -191,8 +196,7 @@ def open_outputs(rec: rr.RecordingStream, blueprint: rrb.Blueprint, *, record: P
         sinks.append(rr.FileSink(record))
     rec.set_sinks(*sinks, default_blueprint=blueprint)
     if out.recording is not None:
-        say(f"recording to {out.recording}; open it with: rerun {out.recording}  "
-            f"(no display: gs dashboard serve {out.recording}, then open the URL it prints)")
+        say(f"recording to {out.recording}; {how_to_open(out.recording)}")
     if out.web_url is not None:
         say(f"web viewer (this machine only): {out.web_url}")
     if connect is not None:

@@ -173,6 +173,7 @@ class Launcher:
         self.lock = threading.Lock()
         self.stop_requests = 0
         self.failure: str | None = None
+        self.recording: Path | None = None  # the dashboard's .rrd, once plan_children chose it
 
     # -- children ---------------------------------------------------------------------------------
     def plan_children(self) -> None:
@@ -207,9 +208,19 @@ class Launcher:
             seq += ["--summary", o.summary]
         specs.append(("sequencer", seq))
         if dashboard:
-            record = [] if o.record is None else ["--record", o.record]
+            self.recording = self._recording_path()
+            record = [] if self.recording is None else ["--record", str(self.recording)]
             specs.append(("dashboard", ["dashboard", "--mission", path, "--connect", self.endpoint, *record]))
         self.children = [Child(name, args, self.log_dir / f"{name}.log") for name, args in specs]
+
+    def _recording_path(self) -> Path | None:
+        """The dashboard's .rrd: --record's, or with no display one named here, so that the launcher's own output
+        says where the mission went (the dashboard's log is not where a first user looks); None: a viewer opens."""
+        from groundstation.dashboard.viewer import default_recording_path, has_display
+
+        if self.options.record is not None:
+            return Path(self.options.record)
+        return None if has_display() else default_recording_path(self.mission.name)
 
     def spawn(self) -> None:
         """Start every child: forked (run `prepare_launcher` first) or each in a new interpreter (--spawn).
@@ -317,6 +328,9 @@ class Launcher:
             workers = sum(c.is_worker for c in self.children)
             self.console.print(f"{self.mission.name}: {len(self.mission.drone_names)} drones, "
                                f"{workers} worker processes; hub {self.endpoint}; logs in {self.log_dir}")
+            if self.recording is not None:
+                self.console.print(("" if self.options.record else "no display: ") +
+                                   f"the dashboard records to {self.recording}")
             if not resolve_lockstep(self.options.lockstep, self.mission.clock.mode):
                 samples = self.options.samples or PlannerConfig.from_mapping(self.mission.planner).samples
                 advice = realtime_advice(len(self.mission.drone_names), workers, samples, os.cpu_count() or 1)
@@ -328,6 +342,10 @@ class Launcher:
             return code
         finally:
             self.stop_children()
+            if self.recording is not None and self.recording.exists():  # complete now that the dashboard stopped
+                from groundstation.dashboard.viewer import how_to_open
+
+                self.console.print(f"the dashboard's recording: {how_to_open(self.recording)}")
             if session is not None:
                 close_quietly(session)
             try:
