@@ -11,7 +11,9 @@ from e2e_support import Launched
 from groundstation.bus import keys
 from groundstation.bus.payloads import DroneState, Event, PhaseUpdate
 from groundstation.bus.subscriber import subscribe
+from groundstation.cli.main import main
 from groundstation.dashboard import read_rrd
+from groundstation.dashboard.viewer import writable_recording
 from groundstation.mission import load_mission
 from groundstation.processes.launch import LaunchOptions, Launcher
 
@@ -50,6 +52,29 @@ def test_with_no_display_the_launcher_names_the_recording_itself(monkeypatch):
     launcher.plan_children()
     assert launcher.recording is None
     assert "--record" not in next(c.argv for c in launcher.children if c.name == "dashboard")
+
+
+def test_a_recording_that_cannot_be_written_is_refused_before_anything_starts(tmp_path, capsys):
+    blocker = tmp_path / "notes.txt"
+    blocker.write_text("a file, not a folder\n")
+    for bad in (blocker / "run.rrd", tmp_path):  # a folder that cannot be made; a folder, not a file
+        with pytest.raises(SystemExit) as exit_:
+            main(["launch", MISSION, "--headless", "--record", str(bad), "--log-dir", str(tmp_path / "logs")])
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and "--record" in err and "cannot write" in err and "Traceback" not in err
+        with pytest.raises(SystemExit) as exit_:
+            main(["dashboard", "--mission", MISSION, "--record", str(bad)])
+        assert exit_.value.code == 2 and "cannot write" in capsys.readouterr().err
+    assert not (tmp_path / "logs").exists()  # no process was started
+    assert blocker.read_text() == "a file, not a folder\n"
+
+
+def test_checking_a_recording_keeps_what_is_there_and_leaves_no_file_behind(tmp_path):
+    kept = tmp_path / "old.rrd"
+    kept.write_bytes(b"earlier run")
+    assert writable_recording(kept) == kept and kept.read_bytes() == b"earlier run"
+    fresh = tmp_path / "new" / "run.rrd"
+    assert writable_recording(fresh) == fresh and fresh.parent.is_dir() and not fresh.exists()
 
 
 @pytest.mark.e2e

@@ -53,6 +53,22 @@ def default_recording_path(name: str, directory: Path = Path("results/dashboard"
     return directory / f"{name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}.rrd"
 
 
+def writable_recording(path: str | Path, where: str = "--record") -> Path:
+    """An .rrd path the dashboard can write (its folder made here), checked before anything starts: rerun only
+    finds out when the recording begins, with a traceback and the mission already under way."""
+    record = Path(path)
+    try:
+        record.parent.mkdir(parents=True, exist_ok=True)
+        existed = record.exists()
+        with open(record, "ab"):  # append: an existing recording is not truncated by the check
+            pass
+        if not existed:
+            record.unlink()
+    except OSError as exc:
+        raise InputError(f"cannot write {record}: {exc.strerror or exc}", where=where) from None
+    return record
+
+
 def how_to_open(recording: Path) -> str:
     """The operator's next step for an .rrd, with or without a display."""
     return f"open it with: rerun {recording}  (no display: gs dashboard serve {recording}, then open the URL it prints)"
@@ -190,8 +206,7 @@ def open_outputs(rec: rr.RecordingStream, blueprint: rrb.Blueprint, *, record: P
             record = default_recording_path(name)
             say("no display (DISPLAY is unset): recording to a file instead of opening a viewer")
     if record is not None:
-        record = Path(record)
-        record.parent.mkdir(parents=True, exist_ok=True)
+        record = writable_recording(record)
         out.recording = record
         sinks.append(rr.FileSink(record))
     rec.set_sinks(*sinks, default_blueprint=blueprint)
