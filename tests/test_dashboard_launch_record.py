@@ -13,7 +13,6 @@ from groundstation.bus.payloads import DroneState, Event, PhaseUpdate
 from groundstation.bus.subscriber import subscribe
 from groundstation.cli.main import main
 from groundstation.dashboard import read_rrd
-from groundstation.dashboard.viewer import writable_recording
 from groundstation.mission import load_mission
 from groundstation.processes.launch import LaunchOptions, Launcher
 
@@ -67,14 +66,6 @@ def test_a_recording_that_cannot_be_written_is_refused_before_anything_starts(tm
         assert exit_.value.code == 2 and "cannot write" in capsys.readouterr().err
     assert not (tmp_path / "logs").exists()  # no process was started
     assert blocker.read_text() == "a file, not a folder\n"
-
-
-def test_checking_a_recording_keeps_what_is_there_and_leaves_no_file_behind(tmp_path):
-    kept = tmp_path / "old.rrd"
-    kept.write_bytes(b"earlier run")
-    assert writable_recording(kept) == kept and kept.read_bytes() == b"earlier run"
-    fresh = tmp_path / "new" / "run.rrd"
-    assert writable_recording(fresh) == fresh and fresh.parent.is_dir() and not fresh.exists()
 
 
 @pytest.mark.e2e

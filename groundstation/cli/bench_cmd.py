@@ -20,6 +20,7 @@ from groundstation.experiments import healing as healing_exp
 from groundstation.experiments import cvar_speed, planner_speed
 from groundstation.experiments.allocator import keep_freed_memory
 from groundstation.experiments.results import invoked_command, write_results
+from groundstation.output_paths import writable_dir_option
 
 # add_completion off: `gs` loads this group on demand as a command of its own (groundstation/cli/main.py)
 app = typer.Typer(help="Benchmarks that reproduce the paper's tables; results go to DIR/NAME.json and DIR/NAME.md.",
@@ -91,7 +92,8 @@ def formation(
     steps: int = typer.Option(100, help="Steps of 0.1 s per trial."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     seed: int = typer.Option(0, help="First trial seed; also seeds the sampler and the process noise."),
-    out: Path = typer.Option(Path("results"), help="Directory for formation.json, formation.md and the PNGs."),
+    out: Path = typer.Option(Path("results"), help="Directory for formation.json, formation.md and the PNGs.",
+                             callback=writable_dir_option),
     plots: bool = typer.Option(True, help="Write the PNGs."),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
     hover: float | None = typer.Option(None, help="Override the hover (velocity) weight of every method (sensitivity runs)."),
@@ -153,7 +155,8 @@ def healing(
     loss_step: int = typer.Option(60, help="Agents are removed before this step (needs >= 5 steps before it)."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     seed: int = typer.Option(0, help="First trial seed; also seeds the sampler, process noise and removals."),
-    out: Path = typer.Option(Path("results"), help="Directory for healing.json, healing.md and the PNGs."),
+    out: Path = typer.Option(Path("results"), help="Directory for healing.json, healing.md and the PNGs.",
+                             callback=writable_dir_option),
     plots: bool = typer.Option(True, help="Write the PNGs."),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
 ) -> None:
@@ -205,7 +208,8 @@ def planner(
     configs: str = typer.Option(",".join([*(s.name for s in planner_speed.SETTINGS), cvar_speed.NAME]), help="Comma-separated settings."),
     reference_agents: int | None = typer.Option(None, help="Agents the reference is timed on (scaled to the swarm); default: 30 for swarm, 3 for paper_simulation."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
-    out: Path = typer.Option(Path("results"), help="Directory for planner.json and planner.md."),
+    out: Path = typer.Option(Path("results"), help="Directory for planner.json and planner.md.",
+                             callback=writable_dir_option),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
 ) -> None:
     """Planner speed: one swarm cycle of ours against a straightforward Algorithm 1 (EVALUATION.md "Planner speed")."""

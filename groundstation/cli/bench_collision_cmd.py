@@ -18,6 +18,7 @@ from groundstation.experiments import collision as collision_exp
 from groundstation.experiments import cvar_sweep
 from groundstation.experiments.collision_scenarios import SCENARIOS
 from groundstation.experiments.results import invoked_command, markdown_table, number, percent, write_results
+from groundstation.output_paths import writable_dir_option
 
 
 def _floats(value: str, flag: str, *, low: float, high: float) -> list[float]:
@@ -89,7 +90,8 @@ def collision(
     alpha: float = typer.Option(0.9, help="CVaR confidence level of the cvar method."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     seed: int = typer.Option(0, help="First trial seed; also seeds the sampler and the noise."),
-    out: Path = typer.Option(Path("results"), help="Directory for collision.json and collision.md."),
+    out: Path = typer.Option(Path("results"), help="Directory for collision.json and collision.md.",
+                             callback=writable_dir_option),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
 ) -> None:
     """Experiment 3: CVaR-MPPI vs CC-MPPI vs Baseline in static, mixed and dynamic fields (paper Table "Comprehensive Performance")."""
@@ -126,7 +128,8 @@ def cvar(
     cvar_samples: int = typer.Option(32, help="N_s, samples of each entity's position for CVaR."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     seed: int = typer.Option(0, help="First trial seed; also seeds the sampler and the noise."),
-    out: Path = typer.Option(Path("results"), help="Directory for cvar.json, cvar.md and the heat-map PNGs."),
+    out: Path = typer.Option(Path("results"), help="Directory for cvar.json, cvar.md and the heat-map PNGs.",
+                             callback=writable_dir_option),
     plots: bool = typer.Option(True, help="Write the heat maps."),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
 ) -> None:

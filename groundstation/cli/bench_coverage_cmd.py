@@ -10,6 +10,7 @@ from groundstation.cli.bench_cmd import _out, _positive, _progress, _threads
 from groundstation.errors import InputError
 from groundstation.experiments import coverage_reference
 from groundstation.experiments.results import invoked_command
+from groundstation.output_paths import writable_dir_option
 from groundstation.patterns import LIBRARY_NAMES, canonical_name
 
 
@@ -29,7 +30,8 @@ def coverage(
     starts: int = typer.Option(8, help="Seeded starts per pattern."),
     steps: int = typer.Option(1500, help="Optimisation steps from each Lloyd arrangement."),
     seed: int = typer.Option(0, help="Seed of the first start (the others follow it)."),
-    out: Path = typer.Option(Path("results"), help="Directory for coverage.json and coverage.md."),
+    out: Path = typer.Option(Path("results"), help="Directory for coverage.json and coverage.md.",
+                             callback=writable_dir_option),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
 ) -> None:
     """Coverage reference: Lloyd and coverage-optimised arrangements of the swarm on each pattern (EVALUATION.md)."""

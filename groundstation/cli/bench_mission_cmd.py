@@ -16,6 +16,7 @@ from groundstation.experiments import sysu as sysu_exp
 from groundstation.experiments.mission_sim import MissionSchedule, planner_config
 from groundstation.experiments.results import invoked_command
 from groundstation.mission import load_mission
+from groundstation.output_paths import writable_dir_option
 
 
 def _steps(mission_path: Path) -> int:
@@ -31,7 +32,8 @@ def sysu(
     final_steps: int = typer.Option(10, help="Steps at the end of each phase whose coverage is averaged."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     seed: int = typer.Option(0, help="Seeds the sampler, the process noise and the obstacle measurements."),
-    out: Path = typer.Option(Path("results"), help="Directory for sysu.json, sysu.md and the PNGs."),
+    out: Path = typer.Option(Path("results"), help="Directory for sysu.json, sysu.md and the PNGs.",
+                             callback=writable_dir_option),
     plots: bool = typer.Option(True, help="Write the PNGs."),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
 ) -> None:
@@ -54,7 +56,8 @@ def fixedwing(
     samples: int | None = typer.Option(None, help="K per agent and cycle (default: the mission's planner.samples)."),
     device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
     seed: int = typer.Option(0, help="Seeds the sampler, the process noise and the obstacle measurements."),
-    out: Path = typer.Option(Path("results"), help="Directory for fixedwing.json, fixedwing.md and the PNGs."),
+    out: Path = typer.Option(Path("results"), help="Directory for fixedwing.json, fixedwing.md and the PNGs.",
+                             callback=writable_dir_option),
     plots: bool = typer.Option(True, help="Write the PNGs."),
     threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
 ) -> None:

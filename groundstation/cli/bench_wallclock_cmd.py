@@ -10,6 +10,7 @@ from groundstation.cli.bench_cmd import _device, _out, _positive, _progress
 from groundstation.experiments import wallclock
 from groundstation.experiments.results import invoked_command, number
 from groundstation.mission import load_mission
+from groundstation.output_paths import writable_dir_option
 
 
 def wallclock_bench(
@@ -20,7 +21,8 @@ def wallclock_bench(
     device: str = typer.Option("cpu", help="Torch device of the planners (cpu, cuda)."),
     latency_target_ms: float = typer.Option(50.0, help="p95 latency a run must meet, ms."),
     timeout: float = typer.Option(300.0, help="Wall-clock limit of each run, s (gs launch --timeout)."),
-    out: Path = typer.Option(Path("results/wallclock"), help="Directory for wallclock.json, wallclock.md, runs/."),
+    out: Path = typer.Option(Path("results/wallclock"), help="Directory for wallclock.json, wallclock.md, runs/.",
+                             callback=writable_dir_option),
 ) -> None:
     """The runtime's wall-clock target: planners at the mission's rate, p95 mocap-to-drone latency (docs/runtime.md)."""
     protocol = wallclock.check_protocol(wallclock.WallclockProtocol(

@@ -12,6 +12,7 @@ import typer
 
 from groundstation.dashboard.urls import DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, VIEWER_SCHEMES, web_viewer_url
 from groundstation.errors import InputError
+from groundstation.output_paths import writable_file_option
 
 app = typer.Typer(help="Live rerun dashboard of a mission (it only subscribes: attach and detach at will).",
                   invoke_without_command=True)
@@ -89,7 +90,7 @@ def serve(
 @app.command("screenshot")
 def screenshot(
     recording: Path = typer.Argument(..., help=".rrd to render"),
-    out: Path = typer.Option(..., "--out", "-o", help="PNG to write"),
+    out: Path = typer.Option(..., "--out", "-o", help="PNG to write", callback=writable_file_option),
     width: int = typer.Option(1400, "--width", min=200),
     height: int = typer.Option(900, "--height", min=200),
     timeout: float = typer.Option(90.0, "--timeout", help="seconds to wait for the viewer to settle"),

@@ -53,16 +53,17 @@ def launch(
     Exit 0 when the mission completed, 1 when it did not or a process died unexpectedly, 2 when the
     mission (or an option) is invalid, 130 after Ctrl-C (every drone lands first).
     """
-    from groundstation.dashboard.viewer import writable_recording
+    from groundstation.output_paths import writable_dir, writable_file
     from groundstation.processes import launch as process
     from groundstation.processes.worker import check_device
 
     check_log_level(log_level)
     options = process.LaunchOptions(
-        mission=mission, summary=summary, headless=headless,
-        record=None if record is None else str(writable_recording(record)), lockstep=lockstep,
+        mission=mission, summary=None if summary is None else str(writable_file(summary, "--summary")),
+        headless=headless, record=None if record is None else str(writable_file(record, "--record")), lockstep=lockstep,
         device=check_device(device), workers_per_process=workers_per_process, workers=workers,
-        spare_workers=spare_workers, samples=samples, horizon=horizon, listen=listen, log_dir=log_dir,
+        spare_workers=spare_workers, samples=samples, horizon=horizon, listen=listen,
+        log_dir=None if log_dir is None else str(writable_dir(log_dir, "--log-dir")),
         worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level,
         wait_for=process.check_wait_for(wait_for), spawn=spawn)
     raise typer.Exit(process.run(options))

@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.table import Table
 
 from groundstation.errors import InputError
+from groundstation.output_paths import writable_dir_option, writable_file_option
 from groundstation.patterns import LIBRARY_NAMES, SIZE_MEANING, build_pattern, canonical_name
 
 # add_completion off: `gs` loads this group on demand as a command of its own (groundstation/cli/main.py)
@@ -48,7 +49,8 @@ def list_shapes() -> None:
 @app.command("show")
 def show(
     name: str = typer.Argument(..., help="library shape, e.g. A, 8, star (case-insensitive)"),
-    out: Path = typer.Option(Path("pattern.png"), "--out", "-o", help="PNG file to write"),
+    out: Path = typer.Option(Path("pattern.png"), "--out", "-o", help="PNG file to write",
+                             callback=writable_file_option),
     size: Optional[float] = typer.Option(None, "--size", help="metres (height for letters, diameter/side for shapes)"),
     area: Optional[float] = typer.Option(None, "--area", help="target area in m^2, measured on the lattice"),
     agents: Optional[int] = typer.Option(None, "--agents", help="size to agents x area-per-agent (default 30 agents)"),
@@ -71,7 +73,8 @@ def show(
 
 @app.command("gallery")
 def gallery(
-    out_dir: Path = typer.Option(Path("docs/img/patterns"), "--out-dir", help="folder for one PNG per shape and gallery.png"),
+    out_dir: Path = typer.Option(Path("docs/img/patterns"), "--out-dir", help="folder for one PNG per shape and gallery.png",
+                                 callback=writable_dir_option),
     agents: int = typer.Option(DEFAULT_AGENTS, "--agents", help="size every shape to agents x 0.6 m^2"),
 ) -> None:
     """Draw every library shape (one PNG each) and a combined gallery.png."""

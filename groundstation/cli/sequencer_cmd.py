@@ -22,11 +22,13 @@ def sequencer(
     log_level: LogLevelOpt = "info",
 ) -> None:
     """Run a mission over the bus: dispatch, takeoff, phases, events, landing, summary. Exit 0 when it completed."""
+    from groundstation.output_paths import writable_file
     from groundstation.processes import sequencer as process
     from groundstation.processes.hub_file import default_connect
 
     check_log_level(log_level)
     options = process.SequencerOptions(
         mission=mission, bus=BusOptions.from_cli(connect or default_connect(), listen, zenoh_config),
-        summary=summary, lockstep=lockstep, worker_wait_s=worker_wait_s, log_level=log_level)
+        summary=None if summary is None else str(writable_file(summary, "--summary")), lockstep=lockstep,
+        worker_wait_s=worker_wait_s, log_level=log_level)
     raise typer.Exit(process.run(options))

@@ -24,6 +24,7 @@ import rerun.blueprint as rrb
 from groundstation.dashboard.urls import (DEFAULT_GRPC_PORT, DEFAULT_WEB_PORT, LOOPBACK, check_viewer_url, proxy_url,
                                          web_viewer_url)
 from groundstation.errors import InputError
+from groundstation.output_paths import writable_file
 
 START_TIMEOUT_S = 30.0
 
@@ -51,22 +52,6 @@ def has_display() -> bool:
 def default_recording_path(name: str, directory: Path = Path("results/dashboard")) -> Path:
     """results/dashboard/<name>-<YYYYmmdd-HHMMSS>.rrd (results/ is where this project's outputs go)."""
     return directory / f"{name}-{datetime.now().strftime('%Y%m%d-%H%M%S')}.rrd"
-
-
-def writable_recording(path: str | Path, where: str = "--record") -> Path:
-    """An .rrd path the dashboard can write (its folder made here), checked before anything starts: rerun only
-    finds out when the recording begins, with a traceback and the mission already under way."""
-    record = Path(path)
-    try:
-        record.parent.mkdir(parents=True, exist_ok=True)
-        existed = record.exists()
-        with open(record, "ab"):  # append: an existing recording is not truncated by the check
-            pass
-        if not existed:
-            record.unlink()
-    except OSError as exc:
-        raise InputError(f"cannot write {record}: {exc.strerror or exc}", where=where) from None
-    return record
 
 
 def how_to_open(recording: Path) -> str:
@@ -206,7 +191,8 @@ def open_outputs(rec: rr.RecordingStream, blueprint: rrb.Blueprint, *, record: P
             record = default_recording_path(name)
             say("no display (DISPLAY is unset): recording to a file instead of opening a viewer")
     if record is not None:
-        record = writable_recording(record)
+        record = writable_file(record, "--record")
+        record.parent.mkdir(parents=True, exist_ok=True)
         out.recording = record
         sinks.append(rr.FileSink(record))
     rec.set_sinks(*sinks, default_blueprint=blueprint)
