@@ -21,6 +21,8 @@ from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session
 from groundstation.bus.subscriber import LivelinessWatcher, subscribe
+from groundstation.cli.main import main
+from groundstation.errors import InputError
 
 TIMEOUT = 5.0  # s; every wait below returns as soon as its condition holds
 
@@ -139,3 +141,19 @@ def test_a_free_port_for_a_hub_lies_below_the_kernels_ephemeral_ports(tmp_path):
     (tmp_path / "range").write_text("40000\t60999\n")
     assert _ephemeral_ports_start(tmp_path / "range") == 40000
     assert _ephemeral_ports_start(tmp_path / "missing") == 49152
+
+
+def test_a_session_that_cannot_open_is_an_input_error_naming_the_option(tmp_path, capsys):
+    with pytest.raises(InputError) as refused:  # an address this machine does not have
+        open_session(listen=["tcp/192.0.2.1:7447"])
+    assert refused.value.where == "--listen" and "192.0.2.1:7447" in str(refused.value)
+    assert ".rs:" not in str(refused.value)  # zenoh's Rust source locations are left out
+    broken = tmp_path / "zenoh.json5"
+    broken.write_text("{ mode: ")
+    with pytest.raises(InputError) as unreadable:
+        open_session(config_file=broken)
+    assert unreadable.value.where == "--zenoh-config" and ".rs:" not in str(unreadable.value)
+    with pytest.raises(SystemExit) as exit_:  # through the CLI: a message and exit 2, no traceback
+        main(["status", "--zenoh-config", str(broken)])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--zenoh-config" in err and "Traceback" not in err

@@ -7,9 +7,10 @@ from collections import Counter
 import pytest
 from typer.testing import CliRunner
 
+from groundstation.bus.session import free_tcp_port
 from groundstation.cli.main import app, main
 from groundstation.mission import load_mission
-from groundstation.processes.launch import LaunchOptions, Launcher, check_wait_for, realtime_advice
+from groundstation.processes.launch import LaunchOptions, Launcher, check_hub_endpoint, check_wait_for, realtime_advice
 
 
 def _children(mission: str, **options) -> dict[str, list[str]]:
@@ -73,3 +74,16 @@ def test_an_unknown_way_to_spawn_is_refused_by_name_before_anything_starts(capsy
         main(["launch", "mission_files/demo.yaml", "--spawn", "thread"])
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and "--spawn" in err and "'thread'" in err and "Traceback" not in err
+
+
+def test_a_hub_endpoint_that_cannot_be_listened_on_is_refused_before_anything_starts(tmp_path, capsys):
+    for endpoint, why in (("tcp/192.0.2.1:7447", "cannot listen on"), ("tcp/127.0.0.1:0", "expected tcp/HOST:PORT"),
+                          ("udp/127.0.0.1:7447", "expected tcp/HOST:PORT")):
+        with pytest.raises(SystemExit) as exit_:
+            main(["launch", "mission_files/demo.yaml", "--headless", "--listen", endpoint,
+                  "--log-dir", str(tmp_path / "logs")])
+        err = capsys.readouterr().err
+        assert exit_.value.code == 2 and "--listen" in err and why in err and "Traceback" not in err
+    assert not (tmp_path / "logs").exists()
+    free = f"tcp/127.0.0.1:{free_tcp_port()}"
+    assert check_hub_endpoint(free) == free

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import random
+import re
 import socket
 from collections.abc import Sequence
 from pathlib import Path
@@ -64,7 +65,7 @@ def session_config(
         try:
             cfg = zenoh.Config.from_file(str(path))
         except Exception as exc:  # zenoh raises its own ZError with the parse position
-            raise InputError(f"cannot read zenoh config {path}: {exc}", where="--zenoh-config") from exc
+            raise InputError(f"cannot read zenoh config {path}: {zenoh_reason(exc)}", where="--zenoh-config") from None
     else:
         cfg = zenoh.Config()
         cfg.insert_json5("mode", '"peer"')
@@ -95,7 +96,18 @@ def open_session(
     if not _LOG_INITIALISED:
         zenoh.init_log_from_env_or("error")
         _LOG_INITIALISED = True
-    return zenoh.open(session_config(listen, connect, config_file=config_file, lease_ms=lease_ms))
+    config = session_config(listen, connect, config_file=config_file, lease_ms=lease_ms)
+    try:
+        return zenoh.open(config)
+    except zenoh.ZError as exc:  # an endpoint that cannot be bound or reached, a config zenoh refuses
+        where = "--zenoh-config" if config_file is not None else "--listen" if listen else "--connect" if connect \
+            else "zenoh"
+        raise InputError(f"cannot open the zenoh session: {zenoh_reason(exc)}", where=where) from None
+
+
+def zenoh_reason(exc: Exception) -> str:
+    """zenoh's message without the Rust source locations it appends (' at /root/.cargo/.../x.rs:338.')."""
+    return re.sub(r"\s+at \S+\.rs:\d+\.?", "", str(exc)).strip()
 
 
 def close_quietly(session: zenoh.Session) -> None:

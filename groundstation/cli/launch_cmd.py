@@ -62,7 +62,8 @@ def launch(
         mission=mission, summary=None if summary is None else str(writable_file(summary, "--summary")),
         headless=headless, record=None if record is None else str(writable_file(record, "--record")), lockstep=lockstep,
         device=check_device(device), workers_per_process=workers_per_process, workers=workers,
-        spare_workers=spare_workers, samples=samples, horizon=horizon, listen=listen,
+        spare_workers=spare_workers, samples=samples, horizon=horizon,
+        listen=None if listen is None else process.check_hub_endpoint(listen),
         log_dir=None if log_dir is None else str(writable_dir(log_dir, "--log-dir")),
         worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level,
         wait_for=process.check_wait_for(wait_for), spawn=spawn)

@@ -25,6 +25,7 @@ import logging
 import math
 import os
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -147,6 +148,22 @@ def check_wait_for(names: str) -> tuple[str, ...]:
         return tuple(keys.check_name(n.strip(), "process") for n in names.split(",") if n.strip())
     except ValueError as exc:
         raise InputError(str(exc), where="--wait-for") from None
+
+
+def check_hub_endpoint(endpoint: str) -> str:
+    """--listen: tcp/HOST:PORT that this machine can bind, checked before any child is started (the children are
+    forked before the launcher's session opens, and would all be told to connect to it)."""
+    host, sep, port = endpoint.removeprefix("tcp/").rpartition(":")
+    if not endpoint.startswith("tcp/") or not sep or not port.isdigit() or not 0 < int(port) < 65536:
+        raise InputError(f"expected tcp/HOST:PORT with a port the processes can connect to, found {endpoint!r}",
+                         where="--listen")
+    try:
+        with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            probe.bind((host.strip("[]"), int(port)))
+    except OSError as exc:
+        raise InputError(f"cannot listen on {endpoint}: {exc.strerror or exc}", where="--listen") from None
+    return endpoint
 
 
 def realtime_advice(drones: int, processes: int, samples: int, cores: int) -> str | None:
