@@ -13,10 +13,13 @@ import contextlib
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TypeVar
 
 import typer
 
 from groundstation.errors import InputError
+
+PathValue = TypeVar("PathValue", str, Path, None)
 
 
 @contextlib.contextmanager
@@ -68,11 +71,16 @@ def _flag(param: typer.CallbackParam) -> str:
     return max(param.opts, key=len) if param.opts else str(param.name)
 
 
-def writable_dir_option(value: Path, param: typer.CallbackParam) -> Path:
-    """Typer callback of a folder option (a bench's --out): checked when the command line is read."""
-    return writable_dir(value, _flag(param))
+def writable_dir_option(value: PathValue, param: typer.CallbackParam) -> PathValue:
+    """Typer callback of a folder option (a bench's --out, --log-dir): checked when the command line is read; the
+    value goes on as it came (a str option stays a str)."""
+    if value is not None:
+        writable_dir(value, _flag(param))
+    return value
 
 
-def writable_file_option(value: Path | None, param: typer.CallbackParam) -> Path | None:
-    """Typer callback of a file option (a PNG's --out)."""
-    return None if value is None else writable_file(value, _flag(param))
+def writable_file_option(value: PathValue, param: typer.CallbackParam) -> PathValue:
+    """Typer callback of a file option (--summary, --record, a PNG's --out), as writable_dir_option."""
+    if value is not None:
+        writable_file(value, _flag(param))
+    return value

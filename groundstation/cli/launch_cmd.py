@@ -6,17 +6,19 @@ from typing import Annotated, Optional
 
 import typer
 
+from groundstation.output_paths import writable_dir_option, writable_file_option
 from groundstation.processes.common import LockstepOpt, LogLevelOpt, check_log_level
 
 
 def launch(
     mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file (validated first: exit 2)")],
-    summary: Annotated[Optional[str], typer.Option("--summary", metavar="PATH", help="write the summary here")] = None,
+    summary: Annotated[Optional[str], typer.Option(
+        "--summary", metavar="PATH", help="write the summary here", callback=writable_file_option)] = None,
     headless: Annotated[bool, typer.Option(
         "--headless", help="no dashboard (with --record: one that only records)")] = False,
     record: Annotated[Optional[str], typer.Option(
         "--record", metavar="PATH", help="the dashboard records the whole mission to this .rrd (also with "
-                                         "--headless)")] = None,
+                                         "--headless)", callback=writable_file_option)] = None,
     lockstep: LockstepOpt = None,
     device: Annotated[str, typer.Option("--device", help="torch device of the planners: cpu, cuda, cuda:1")] = "cpu",
     workers_per_process: Annotated[int, typer.Option(
@@ -32,7 +34,8 @@ def launch(
     listen: Annotated[Optional[str], typer.Option(
         "--listen", metavar="ENDPOINT", help="the hub's endpoint (default tcp/127.0.0.1:<a free port>)")] = None,
     log_dir: Annotated[Optional[str], typer.Option(
-        "--log-dir", help="where each process writes its log (default results/logs/<mission>-<time>-<pid>)")] = None,
+        "--log-dir", help="where each process writes its log (default results/logs/<mission>-<time>-<pid>)",
+        callback=writable_dir_option)] = None,
     worker_wait_s: Annotated[float, typer.Option(
         "--worker-wait-s", min=0, help="how long the sequencer waits for a worker for every drone")] = 60.0,
     timeout: Annotated[Optional[float], typer.Option(
@@ -53,18 +56,16 @@ def launch(
     Exit 0 when the mission completed, 1 when it did not or a process died unexpectedly, 2 when the
     mission (or an option) is invalid, 130 after Ctrl-C (every drone lands first).
     """
-    from groundstation.output_paths import writable_dir, writable_file
     from groundstation.processes import launch as process
     from groundstation.processes.worker import check_device
 
     check_log_level(log_level)
     options = process.LaunchOptions(
-        mission=mission, summary=None if summary is None else str(writable_file(summary, "--summary")),
-        headless=headless, record=None if record is None else str(writable_file(record, "--record")), lockstep=lockstep,
+        mission=mission, summary=summary, headless=headless, record=record, lockstep=lockstep,
         device=check_device(device), workers_per_process=workers_per_process, workers=workers,
         spare_workers=spare_workers, samples=samples, horizon=horizon,
         listen=None if listen is None else process.check_hub_endpoint(listen),
-        log_dir=None if log_dir is None else str(writable_dir(log_dir, "--log-dir")),
+        log_dir=log_dir,
         worker_wait_s=worker_wait_s, timeout_s=timeout, log_level=log_level,
         wait_for=process.check_wait_for(wait_for), spawn=spawn)
     raise typer.Exit(process.run(options))
