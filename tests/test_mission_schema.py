@@ -119,3 +119,11 @@ def test_summary_is_one_paragraph_naming_drones_phases_and_clock():
     assert "\n" not in text
     assert text.startswith("tiny (tiny.yaml) is valid: 2 drones in 1 group on 2 radios (mock)")
     assert "lockstep clock, planner 10 Hz" in text and "1 phase: one (converged)" in text
+
+
+def test_a_phase_s_own_gains_are_kept_as_written_and_named_in_the_summary():
+    text = MINIMAL.replace("  - {name: one, pattern: circle}\n", "  - {name: one, pattern: circle}\n"
+                           "  - {name: two, pattern: square, planner: {repulsion: {gain: 3}, boundary: {margin: 0.2}}}\n")
+    m = load_mission_text(text, source="tiny.yaml")
+    assert m.phases[0].planner == {} and m.phases[1].planner == {"repulsion": {"gain": 3}, "boundary": {"margin": 0.2}}
+    assert "2 phases: one (converged), two (converged, own repulsion.gain, boundary.margin)" in describe(m)

@@ -57,3 +57,30 @@ def test_direct_construction_checks_too():
     with pytest.raises(InputError) as err:
         PlannerConfig(horizon=0)
     assert err.value.where == "horizon"
+
+
+def test_a_phase_changes_the_gains_it_names_field_by_field_and_nothing_else():
+    base = PlannerConfig.from_mapping({"samples": 64, "repulsion": {"gain": 2.0, "bandwidth": 0.7}})
+    first, second = base.for_phases([{}, {"repulsion": {"gain": 3}, "boundary": {"margin": 0.2}}])
+    assert first == base
+    assert second.repulsion.gain == 3.0 and second.repulsion.bandwidth == 0.7  # the mission's bandwidth kept
+    assert second.boundary.margin == 0.2 and second.boundary.weight == base.boundary.weight
+    assert second.with_(repulsion=base.repulsion, boundary=base.boundary) == base
+
+
+@pytest.mark.parametrize(
+    ("gains", "where", "says"),
+    [
+        ({"horizon": 10}, "phases[1].planner.horizon", "expected one of boundary, attraction, repulsion"),
+        ({"collision": {"margin": 0.1}}, "phases[1].planner.collision", "energy gains"),
+        ({"repulsion": 3}, "phases[1].planner.repulsion", "expected a mapping"),
+        ({"repulsion": {"gain": -1}}, "phases[1].planner.repulsion.gain", ">= 0"),
+        ({"attraction": {"radius": 1}}, "phases[1].planner.attraction.radius", "unknown setting"),
+        ("fast", "phases[1].planner", "expected a mapping"),
+    ],
+)
+def test_a_bad_phase_gain_is_named_by_phase_and_field(gains, where, says):
+    with pytest.raises(InputError) as err:
+        PlannerConfig().for_phases([{}, gains])
+    assert err.value.where == where
+    assert says in str(err.value)

@@ -2,6 +2,7 @@
 
 import math
 
+import pytest
 import torch
 
 from groundstation.patterns import Circle
@@ -71,3 +72,25 @@ def test_dead_agents_get_zero_control_and_a_standing_plan():
     assert plan.control.shape == (1, 2, 2) and plan.trajectory.shape == (1, 2, 5, 2)
     assert torch.all(plan.controls[0, 1] == 0)
     torch.testing.assert_close(plan.trajectory[0, 1], torch.tensor([[1.0, 1.0]]).expand(5, 2))
+
+
+def test_retune_changes_the_gains_the_next_cycle_scores_with_and_keeps_the_warm_start():
+    cfg = effort_only(samples=3, horizon=2, temperature=0.5)
+    u = torch.tensor([[[1.0, 0.0], [0.0, 2.0], [0.0, 0.0]], [[0.0, 1.0], [1.0, 1.0], [2.0, 0.0]]]).reshape(1, 1, 2, 3, 2)
+    planner = GrfMppi(cfg)
+    planner.step(torch.zeros(1, 1, 4), context())
+    kept = planner.nominal.clone()
+    heavier = cfg.with_gains({"control_effort": {"weight": 20 * cfg.control_effort.weight}})
+    planner.retune(heavier)
+    torch.testing.assert_close(planner.nominal, kept)
+    retuned = planner.optimise(torch.zeros(1, 1, 4), context(), u)
+    torch.testing.assert_close(retuned.cost, GrfMppi(heavier).optimise(torch.zeros(1, 1, 4), context(), u).cost)
+    assert retuned.cost.item() > GrfMppi(cfg).optimise(torch.zeros(1, 1, 4), context(), u).cost.item()
+
+
+def test_retune_refuses_anything_but_the_energy_gains():
+    planner = GrfMppi(effort_only(samples=8, horizon=4))
+    for changed in (effort_only(samples=8, horizon=5), effort_only(samples=16, horizon=4),
+                    effort_only(samples=8, horizon=4, temperature=1.0)):
+        with pytest.raises(ValueError, match="only the energy gains"):
+            planner.retune(changed)

@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -133,11 +134,13 @@ def _stationary_plan(drone: str, worker: str, tick: int, xy, horizon: int) -> Pl
 
 
 def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], after: list[Plan], *,
-                      tokens_of=("cf2", "cf3"), sequencer_swarm: tuple[str, ...] | None = None) -> Setpoint:
-    """cf1's setpoint of lockstep `tick` from a fresh worker `wt` hosting it: the plans in `before` are published
-    before the tick, those in `after` right after it; the test holds the swarm/alive tokens of `tokens_of`. With
-    `sequencer_swarm`, a sequencer lives and acknowledges the tick listing those drones as the swarm."""
-    mission = load_mission(MISSION)
+                      tokens_of=("cf2", "cf3"), sequencer_swarm: tuple[str, ...] | None = None,
+                      mission_file: str = MISSION) -> Setpoint:
+    """cf1's setpoint of lockstep `tick` from a fresh worker `wt` hosting it, in the mission's first phase: the plans
+    in `before` are published before the tick, those in `after` right after it; the test holds the swarm/alive
+    tokens of `tokens_of`. With `sequencer_swarm`, a sequencer lives and acknowledges the tick listing those drones
+    as the swarm."""
+    mission = load_mission(mission_file)
     lockstep = dict(lockstep=True)
     alive = LivelinessWatcher(session, keys.ALL_ALIVE)
     workers = LivelinessWatcher(session, keys.ALL_WORKERS)
@@ -154,7 +157,7 @@ def _setpoint_of_tick(session, endpoint: str, tick: int, before: list[Plan], aft
     tokens = [session.liveliness().declare_token(keys.alive(d)) for d in tokens_of]
     if sequencer_swarm is not None:
         tokens.append(session.liveliness().declare_token(keys.process_alive("sequencer")))
-    process = subprocess.Popen([sys.executable, "-m", "groundstation.cli.main", "worker", "--mission", MISSION,
+    process = subprocess.Popen([sys.executable, "-m", "groundstation.cli.main", "worker", "--mission", mission_file,
                                 "--worker-id", "wt", "--drone", "cf1", "--samples", "64", "--horizon", "5",
                                 "--connect", endpoint], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
@@ -231,3 +234,26 @@ def test_a_lockstep_cycle_plans_with_the_swarm_the_sequencer_lists_whatever_toke
     assert revoked.tick == gone.tick == listed.tick == tick
     assert np.array_equal(revoked.position, gone.position) and np.array_equal(revoked.velocity, gone.velocity)
     assert not np.array_equal(revoked.position, listed.position)
+
+
+def test_a_worker_plans_each_phase_with_that_phase_s_gains(hub, tmp_path):
+    """The same tick in the first phase: gains given to the second phase leave cf1's setpoint as the mission's own
+    settings make it; the same gains given to the first phase change it."""
+    session, endpoint = hub
+    tick = next(k for k in range(10, 100) if stage("wt", k) == 0)  # no neighbour plan is waited on
+    text = Path(MISSION).read_text()
+    # the cycle's weights are all but one-hot (K 64, lambda 0.05): gains that pick another sample
+    gains = "    planner: {attraction: {gain: 0.0}, control_effort: {weight: 50.0}}\n"
+    variants = {}
+    for phase in ("circle", "square"):
+        marker = f"  - name: {phase}\n"
+        assert marker in text
+        path = tmp_path / f"gains_in_{phase}.yaml"
+        path.write_text(text.replace(marker, marker + gains))
+        variants[phase] = path
+    plain = _setpoint_of_tick(session, endpoint, tick, before=[], after=[])
+    later = _setpoint_of_tick(session, endpoint, tick, before=[], after=[], mission_file=str(variants["square"]))
+    now = _setpoint_of_tick(session, endpoint, tick, before=[], after=[], mission_file=str(variants["circle"]))
+    assert plain.tick == later.tick == now.tick == tick
+    assert np.array_equal(plain.position, later.position) and np.array_equal(plain.velocity, later.velocity)
+    assert not np.array_equal(plain.position, now.position)

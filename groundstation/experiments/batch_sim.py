@@ -167,6 +167,7 @@ def simulate(
     on_step: Callable[[int], None] | None = None,
     world: World | None = None,
     neighbour_prediction: NeighbourPrediction | None = None,
+    settings: Callable[[int], PlannerConfig] | None = None,
 ) -> SimResult:
     """Run B trials of N agents for `steps` steps of cfg.dt seconds from rest at initial_positions [B, N, 2]
     (or moving with initial_velocities [B, N, 2] m/s). A PatternSchedule instead of a Pattern moves and changes it.
@@ -176,6 +177,7 @@ def simulate(
     on_step(t) is called after every step (progress bars).
     world: obstacles seen by the planner and hit by the agents; neighbour_prediction replaces
     advance_plans (e.g. the UKF roll-forward with covariance, groundstation.prediction).
+    settings(t): the planner's config during step t, cfg with other energy gains (a mission phase's; GrfMppi.retune).
     """
     device, dtype = torch.device(cfg.device), cfg.torch_dtype
     planner = GrfMppi(cfg)
@@ -226,6 +228,8 @@ def simulate(
                 pattern=region, occupants=pos, occupant_valid=alive, neighbours=neighbours, obstacles=obstacles, alive=alive,
                 pattern_shift=shift,
             )
+            if settings is not None:
+                planner.retune(settings(t))
             plan = planner.step(state, context)
             records["controls"].append(plan.control)
             shared = plan.trajectory

@@ -25,7 +25,7 @@ from typing import Any
 import torch
 from torch import Tensor
 
-from groundstation.experiments.mission_sim import MissionProtocol, MissionRun
+from groundstation.experiments.mission_sim import MissionProtocol, MissionRun, phase_gains
 from groundstation.experiments.results import markdown_table, number
 from groundstation.metrics import composite
 from groundstation.mission import Mission
@@ -214,12 +214,13 @@ def bench(protocol: FixedWingProtocol, out: Path, *, plots: bool, command: str, 
         "protocol": {**protocol.describe(mission, run, summary["steps"]),
                      "mean_spacing": "mean over living agents, steps and trials of the nearest-neighbour centre distance"},
         "planner": cfg,
+        "phase_gains": phase_gains(mission),
         "rows": rows,
         "summary": summary,
         "limits_checked": True,
         "paper": [PAPER],
     }
-    markdown = fixed_wing_markdown(rows, summary, command, protocol, planner_note(cfg))
+    markdown = fixed_wing_markdown(rows, summary, command, protocol, planner_note(cfg, phase_gains(mission)))
     if plots:
         from groundstation.experiments.mission_plots import panorama, phase_closeups, series
 

@@ -73,7 +73,11 @@ class MissionSchedule:
         return self.span_of(step).pattern
 
     def span_of(self, step: int) -> PhaseSpan:
-        return next((s for s in self.spans if s.first <= step <= s.last), self.spans[-1])
+        return self.spans[self.phase_index(step)]
+
+    def phase_index(self, step: int) -> int:
+        """The index in mission.phases of the phase flown during `step` (the last one after the end)."""
+        return next((i for i, s in enumerate(self.spans) if s.first <= step <= s.last), len(self.spans) - 1)
 
     @staticmethod
     def from_mission(mission: Mission, dt: float) -> MissionSchedule:
@@ -221,6 +225,11 @@ class MissionRun:
     neighbour_prediction: NeighbourPredictionConfig
 
 
+def phase_gains(mission: Mission) -> dict[str, dict[str, Any]]:
+    """Phase name -> the energy gains its `planner` changes, for the phases that change any (results files)."""
+    return {p.name: p.planner for p in mission.phases if p.planner}
+
+
 def planner_config(mission: Mission, *, samples: int | None, seed: int, device: str) -> PlannerConfig:
     """The mission's planner section with the bench's overrides (K only when given)."""
     data = {**mission.planner, "seed": seed, "device": device, **({} if samples is None else {"samples": samples})}
@@ -270,8 +279,10 @@ def fly_mission(
     def neighbours(shared: Tensor) -> tuple[Tensor, Tensor]:
         return roll_forward_shared_trajectory(shared, None, horizon_dt=cfg.dt, age=1, config=prediction)
 
+    phase_cfgs = cfg.for_phases([p.planner for p in mission.phases])
     result = simulate(cfg, schedule, start, schedule.steps, initial_velocities=velocity, process_noise_std=process_noise_std,
-                      seed=seed, on_step=on_step, world=world, neighbour_prediction=neighbours)
+                      seed=seed, on_step=on_step, world=world, neighbour_prediction=neighbours,
+                      settings=lambda t: phase_cfgs[schedule.phase_index(t)])
     return MissionRun(result=result, schedule=schedule, world=world, cfg=cfg, agent_radius=radius,
                       neighbour_prediction=prediction)
 

@@ -22,7 +22,7 @@ from typing import Any
 
 import torch
 
-from groundstation.experiments.mission_sim import MissionProtocol, MissionRun
+from groundstation.experiments.mission_sim import MissionProtocol, MissionRun, phase_gains
 from groundstation.experiments.results import markdown_table, number, percent
 
 DEFAULT_MISSION = Path("mission_files/sysu.yaml")
@@ -151,8 +151,9 @@ def sysu_markdown(rows: list[dict[str, Any]], summary: dict[str, Any], command: 
     ])
 
 
-def planner_note(cfg_mapping: dict[str, Any]) -> str:
-    """One line of the gains that matter here, for the Markdown (the JSON's `planner` has them all)."""
+def planner_note(cfg_mapping: dict[str, Any], phase_gains: dict[str, dict[str, Any]]) -> str:
+    """One line of the gains that matter here, for the Markdown (the JSON's `planner` and `phase_gains` have them
+    all); phase_gains: phase name -> the gains its `planner` changes."""
     d, c, a = cfg_mapping["dynamics"], cfg_mapping["collision"], cfg_mapping["attraction"]
     collision = "none" if c == "none" else ", ".join(f"{k} {v}" for k, v in c.items())
     return (f"Planner (from the mission file): K = {cfg_mapping['samples']}, H = {cfg_mapping['horizon']}, dt = {cfg_mapping['dt']} s, "
@@ -160,7 +161,13 @@ def planner_note(cfg_mapping: dict[str, Any]) -> str:
             f"attraction h = {a['bandwidth']} m, r_occupy = {a['r_occupy']} m; velocity (relative to the pattern) weight "
             f"{cfg_mapping['velocity']['weight']}; collision ({collision}). Obstacles are seen through noisy fixes "
             "and a constant-velocity UKF (mean + covariance over the horizon); neighbours' shared plans are rolled "
-            "forward one UKF step (eq:ukf_neighbor). Full settings: the JSON's `planner`.")
+            "forward one UKF step (eq:ukf_neighbor). "
+            + "".join(f"Phase {name}: {_gains_text(gains)}. " for name, gains in phase_gains.items())
+            + "Full settings: the JSON's `planner` and `phase_gains`.")
+
+
+def _gains_text(gains: dict[str, Any]) -> str:
+    return "; ".join(f"{section} " + ", ".join(f"{k} {v}" for k, v in values.items()) for section, values in gains.items())
 
 
 def bench(protocol: SysuProtocol, out: Path, *, plots: bool, command: str, on_step: Callable[[int], None] | None = None) -> dict[str, Any]:
@@ -174,6 +181,7 @@ def bench(protocol: SysuProtocol, out: Path, *, plots: bool, command: str, on_st
     rows = phase_rows(run, protocol.final_steps)
     summary = run_summary(run)
     cfg = run.cfg.to_mapping()
+    gains = phase_gains(mission)
     payload: dict[str, Any] = {
         "experiment": "sysu",
         "command": command,
@@ -181,11 +189,12 @@ def bench(protocol: SysuProtocol, out: Path, *, plots: bool, command: str, on_st
                      "coverage": "against the moving pattern at its current centre, elastically sized to the living agents; "
                                  "coverage_mean: mean of each phase's final final_steps steps"},
         "planner": cfg,
+        "phase_gains": gains,
         "rows": rows,
         "summary": summary,
         "paper": paper_rows(),
     }
-    markdown = sysu_markdown(rows, summary, command, protocol, planner_note(cfg))
+    markdown = sysu_markdown(rows, summary, command, protocol, planner_note(cfg, gains))
     if plots:
         from groundstation.experiments.mission_plots import panorama, series
 

@@ -318,11 +318,11 @@ def with_vehicle_dynamics(m: Mission) -> Mission:
 
 
 def check_planner(m: Mission) -> None:
-    """Hand the planner section to PlannerConfig.from_mapping, the class that will run it."""
+    """Hand the planner section, and each phase's gains over it, to PlannerConfig, the class that will run them."""
     from groundstation.planner import PlannerConfig
 
     try:
-        PlannerConfig.from_mapping(m.planner, where="planner")
+        PlannerConfig.from_mapping(m.planner, where="planner").for_phases([p.planner for p in m.phases])
     except InputError as exc:
         raise _from_input_error(exc, ("planner",)) from None
 

@@ -226,6 +226,9 @@ class Phase:
     timeout_s: float | None = spec(None, gt=0, doc="safety cap: the phase ends after this whatever the trigger, s")
     groups: dict[str, GroupPhase] = spec(default_factory=dict, pattern=NAME_PATTERN, pattern_hint=NAME_HINT,
                                          doc="per-group changes to pattern, centre, path, speed")
+    planner: dict[str, Any] = spec(default_factory=dict, shown_as="a mapping",
+                                   doc="energy gains for this phase only (sections boundary, attraction, repulsion, "
+                                       "control_effort, velocity), merged field by field over the mission's planner")
 
     def for_group(self, group: str) -> GroupPhase:
         """What `group` forms in this phase: its own pattern / placement / speed where given, else the phase's.

@@ -9,6 +9,11 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}{'' if n == 1 else 's'}"
 
 
+def _gains(planner: dict) -> str:
+    """E.g. "repulsion.gain, boundary.margin": the gains a phase's planner section changes."""
+    return ", ".join(f"{section}.{name}" for section, values in planner.items() for name in values)
+
+
 def describe(m: Mission) -> str:
     """E.g. "aero (mission_files/aero.yaml) is valid: 15 drones in 1 group on 3 radios (mock) ..."."""
     xmin, ymin, xmax, ymax = m.arena.box
@@ -17,7 +22,8 @@ def describe(m: Mission) -> str:
         f" ({', '.join(f'{g}: {len(m.group_members(g))}' for g in groups)})" if len(groups) > 1 else "")
     radios = m.drivers.radio.radios or ()
     backend = "sim" if m.drivers.sim else "real drones"
-    phases = ", ".join(f"{p.name} ({p.trigger.type}{f', cap {p.timeout_s:g} s' if p.timeout_s else ''})" for p in m.phases)
+    phases = ", ".join(f"{p.name} ({p.trigger.type}{f', cap {p.timeout_s:g} s' if p.timeout_s else ''}"
+                       f"{f', own {_gains(p.planner)}' if p.planner else ''})" for p in m.phases)
     kills = sum(len(e.kill) for e in m.events)
     events = (f"{_plural(len(m.events), 'event')} removing {_plural(kills, 'drone')}" if m.events else "no events")
     obstacles = (f"{len(m.obstacles.static)} static and {len(m.obstacles.dynamic)} dynamic obstacles"

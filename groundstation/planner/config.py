@@ -10,7 +10,7 @@ against the temperature lambda).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields, is_dataclass, replace
 from typing import Any, Literal
 
@@ -95,6 +95,11 @@ class VelocityGains:
 
     def __post_init__(self) -> None:
         check_settings(self)
+
+
+# the energy terms' gains: read by the energies at every cycle, so they may change from one cycle to the next (a
+# mission phase's `planner`); every other setting shapes the planner's tensors or its sampler and is fixed for a run
+PHASE_GAINS = ("boundary", "attraction", "repulsion", "control_effort", "velocity")
 
 
 def _plain(value: Any) -> Any:
@@ -194,12 +199,33 @@ class PlannerConfig:
         """A copy with some fields replaced (e.g. `cfg.with_(samples=64)`)."""
         return replace(self, **changes)
 
+    def with_gains(self, gains: Mapping[str, Any], where: str = "gains") -> PlannerConfig:
+        """A copy with some energy terms' gains changed: each section of `gains` (one of PHASE_GAINS) is merged
+        field by field over this config's, e.g. {"repulsion": {"gain": 3.0}}. InputError names a bad field."""
+        if not isinstance(gains, Mapping):
+            raise InputError(f"expected a mapping, found {type(gains).__name__}", where=where)
+        changes = {}
+        for name, section in gains.items():
+            if name not in PHASE_GAINS:
+                raise InputError(f"expected one of {', '.join(PHASE_GAINS)} (the energy gains that can change from "
+                                 f"one cycle to the next), found {name!r}", where=f"{where}.{name}")
+            if not isinstance(section, Mapping):
+                raise InputError(f"expected a mapping, found {type(section).__name__}", where=f"{where}.{name}")
+            current = getattr(self, name)
+            changes[name] = typed_mapping.load(type(current), {**_plain(current), **section}, f"{where}.{name}")
+        return replace(self, **changes)
+
+    def for_phases(self, phase_gains: Sequence[Mapping[str, Any]]) -> tuple[PlannerConfig, ...]:
+        """The config of each mission phase: this one with the phase's `planner` gains (with_gains)."""
+        return tuple(self.with_gains(g, where=f"phases[{i}].planner") for i, g in enumerate(phase_gains))
+
     @property
     def torch_dtype(self) -> torch.dtype:
         return torch.float32 if self.dtype == "float32" else torch.float64
 
 
 __all__ = [
+    "PHASE_GAINS",
     "AttractionGains",
     "BoundaryGains",
     "COLLISION_POTENTIALS",

@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 import torch
 from torch import Tensor
 
-from groundstation.planner.config import PlannerConfig
+from groundstation.planner.config import PHASE_GAINS, PlannerConfig
 from groundstation.planner.context import PlanningContext
 from groundstation.planner.dynamics import Dynamics
 from groundstation.planner.energies import UNARY_TERMS, Energy, collision_energy
@@ -76,6 +76,15 @@ class GrfMppi:
     def reset(self) -> None:
         """Forget the warm start (a new mission, or the agents changed)."""
         self.nominal = None
+
+    def retune(self, cfg: PlannerConfig) -> None:
+        """Plan the next cycles with `cfg`, keeping the warm start: a mission phase's energy gains. Anything else
+        differing from the current config (K, H, the terms, the dynamics) raises ValueError."""
+        if cfg is self.cfg:
+            return
+        if replace(cfg, **{name: getattr(self.cfg, name) for name in PHASE_GAINS}) != self.cfg:
+            raise ValueError(f"only the energy gains ({', '.join(PHASE_GAINS)}) can change from one cycle to the next")
+        self.cfg = cfg
 
     def step(self, state: Tensor, context: PlanningContext) -> Plan:
         """One cycle: sample K sequences per agent, score them, average, shift the warm start.

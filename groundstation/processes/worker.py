@@ -106,6 +106,7 @@ class Worker:
         # workers must not draw the same samples: each seeds its sampler from the mission's seed and its name
         cfg = cfg.with_(device=options.device, seed=cfg.seed + zlib.crc32(worker_id.encode()), **overrides)
         self.cfg = cfg
+        self.phase_cfgs = cfg.for_phases([phase.planner for phase in mission.phases])  # a phase's own gains
         self.device = torch.device(options.device)
         self.predictor = Predictor.for_mission(cfg, mission, self.device)
         self.planner = HostedPlanner(cfg, self.device)
@@ -382,6 +383,7 @@ class Worker:
                            swarm=frozenset(self._in_swarm(tick) | set(drones)),
                            pattern=pattern, landing=landing)
         problem = planning_problem(drones, view, self.info, now_s, self.predictor, sensed_s=sensed_s)
+        self.planner.retune(self._cfg_of(pattern))
         plan = self.planner.plan(problem)
         # realtime: on the grid the cycles are due on, since each starts on the first motion-capture snapshot after
         # it is due, and that offset drifts with the sim's clock (a 0.3 % slower rate over a 20-cycle window)
@@ -413,6 +415,12 @@ class Worker:
             self.rate_reported = times[-1]
             self._put([(keys.worker_rate(self.name), WorkerRate(worker=self.name, cycle=self.cycle, planner_hz=hz,
                                                                 drones=tuple(drones)))])
+
+    def _cfg_of(self, pattern: PatternUpdate | None) -> PlannerConfig:
+        """The planner settings of the pattern's phase: the mission's, with that phase's gains."""
+        if pattern is None or not 0 <= pattern.phase_index < len(self.phase_cfgs):
+            return self.cfg
+        return self.phase_cfgs[pattern.phase_index]
 
     def _put(self, messages: list[tuple[str, Plan | Setpoint | WorkerRate]]) -> None:
         for key, payload in messages:

@@ -358,6 +358,10 @@ class HostedPlanner:
         self._reorder(problem.drones)
         return self.planner.step(problem.state, problem.context)
 
+    def retune(self, cfg: PlannerConfig) -> None:
+        """Plan the next cycles with cfg's energy gains (a mission phase's), keeping the warm starts."""
+        self.planner.retune(cfg)
+
     def warm_up(self, problem: PlanningProblem) -> None:
         """Plan `problem` once, keeping nothing of it but what a first cycle builds (GrfMppi.warm_up)."""
         self._reorder(problem.drones)
