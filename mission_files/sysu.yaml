@@ -66,24 +66,27 @@ robots:                     # a 5 x 6 block of 1 m pitch inside the first S
 
 planner:
   samples: 256              # K (modest: 30 agents x 1050 steps in the batch bench)
-  horizon: 15               # H
+  # H 10, not the paper's 15: a neighbour's shared plan spreads (its covariance grows) along the horizon and the CVaR
+  # tail then holds the drones apart; in the U's narrow strokes H 10 covers 99.78 % against 99.54 at H 15 (U alone,
+  # 6 trials, results.md)
+  horizon: 10               # H
   dt: 0.1                   # = 1 / clock.planner_hz
   temperature: 0.05
   noise_std: [1.0, 1.0]      # with the repulsion below: U 99.4 -> 99.7 % in gs bench sysu (1.5 before; results.md)
   agent_radius: 0.2
-  # neighbour repulsion spreads each stroke's two rows of drones to its edges, where the U's cover discs failed
-  # to meet (gain 2, the planner's default; 3-4 pushed drones out of the narrow strokes)
+  # neighbour repulsion spreads each stroke's two rows of drones towards its edges, where the U's cover discs failed
+  # to meet (gain 2, the planner's default; the U phase below pushes harder)
   energies: [boundary, attraction, repulsion, control_effort, velocity]
   repulsion: {gain: 2.0, bandwidth: 0.6}
   dynamics: {model: double_integrator, max_speed: 2.0, max_accel: 3.0}   # the pattern travels at 0.9-1.0 m/s
   # r_occupy just under the coverage metric's r_cover (0.58 m at 0.6 m^2 per drone), so that every point the
-  # metric counts as uncovered attracts, and a 5 cm boundary margin, so that the two rows of drones in a stroke of
-  # S or U cover it to its edges (r_occupy 0.6 and margin 0.1 left slivers along the edges uncovered); gain 5,
-  # because the Y leaves about two thirds of the drones in its upper half and the S after it needs half there:
-  # with gain 4 the lower bowl was still filling at the waypoint (S2 96.4 +- 2.1 % over 10 trials, 5 of them
-  # under the paper's 96.9; gain 5: 98.6 +- 0.6, results.md)
-  boundary: {weight: 1.0, kappa: 10.0, linear: 5.0, margin: 0.05}
-  attraction: {gain: 5.0, bandwidth: 0.6, r_occupy: 0.55, grid_spacing: 0.1}
+  # metric counts as uncovered attracts. A 0.2 m boundary margin: with the repulsion pressing the two rows of a
+  # stroke outwards, the margin is where they stop, and 0.2 m holds them where their cover discs reach the edges
+  # and still meet between the rows (0.05 and 0.27 m left slivers, results.md). Gain 6, because the Y leaves about
+  # two thirds of the drones in its upper half and the S after it needs half there: the lower bowl fills late at
+  # lower gains (S2 96.4 % at gain 4, H 15; 96.6-97.8 at gain 5, H 10; 98.9 at gain 6, H 10)
+  boundary: {weight: 1.0, kappa: 10.0, linear: 5.0, margin: 0.2}
+  attraction: {gain: 6.0, bandwidth: 0.6, r_occupy: 0.55, grid_spacing: 0.1}
   control_effort: {weight: 0.05}
   velocity: {weight: 5.0, scale: 1.0}   # relative to the moving pattern: settle in its frame
   collision: {potential: cvar, alpha: 0.9, samples: 16, margin: 0.15, kappa_1: 100.0, kappa_2: 2000.0}
@@ -115,6 +118,10 @@ phases:
     path: [[83.0, -2.0], [96.0, 0.0], [110.0, 0.0]]
     speed: 1.0
     trigger: {type: waypoint}
+    # the U's strokes are 1.34 m wide, two rows of drones each: a harder repulsion spreads the rows to the boundary
+    # margin, and gain 5 pulls less into the middle between them (U alone: repulsion 2 / 3 / 3.5 cover 99.78 / 99.78
+    # / 99.82 %; the whole mission with the U at repulsion 2 or 3, gain 6: 99.73 / 99.78, results.md)
+    planner: {repulsion: {gain: 3.5}, attraction: {gain: 5.0}}
 
 obstacles:
   static:                   # posts along the corridor: one in each phase's track, the others flanking it
