@@ -119,8 +119,9 @@ phases:
     speed: 1.0
     trigger: {type: waypoint}
     # the U's strokes are 1.34 m wide, two rows of drones each: a harder repulsion spreads the rows to the boundary
-    # margin, and gain 5 pulls less into the middle between them (U alone: repulsion 2 / 3 / 3.5 cover 99.78 / 99.78
-    # / 99.82 %; the whole mission with the U at repulsion 2 or 3, gain 6: 99.73 / 99.78, results.md)
+    # margin, and gain 5 pulls less into the middle between them (the U alone: repulsion 2 / 3 / 3.5 / 4 cover
+    # 99.78 / 99.78 / 99.82 / 99.67 %; the whole mission 99.82 %). Only the U's: with repulsion 3 in every phase the
+    # S2 covered 96.5 % (results.md)
     planner: {repulsion: {gain: 3.5}, attraction: {gain: 5.0}}
 
 obstacles:

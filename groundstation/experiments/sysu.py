@@ -167,7 +167,8 @@ def planner_note(cfg_mapping: dict[str, Any], phase_gains: dict[str, dict[str, A
 
 
 def _gains_text(gains: dict[str, Any]) -> str:
-    return "; ".join(f"{section} " + ", ".join(f"{k} {v}" for k, v in values.items()) for section, values in gains.items())
+    return "; ".join(f"{section} " + ", ".join(f"{k} {v}" for k, v in values.items())
+                     for section, values in gains.items())
 
 
 def bench(protocol: SysuProtocol, out: Path, *, plots: bool, command: str, on_step: Callable[[int], None] | None = None) -> dict[str, Any]:
