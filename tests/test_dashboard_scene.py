@@ -229,6 +229,17 @@ def test_blueprint_frames_the_arena_and_builds_in_strict_mode(tmp_path):
     assert DrawSettings.from_mission(mission).arena == (-2.0, -2.0, 2.0, 2.0)
 
 
+def test_the_unoccupied_cells_follow_a_phase_s_own_attraction_grid():
+    square = "  - {name: square, pattern: square, trigger: {type: timeout, after_s: 1.0}"
+    text = TEST_MISSION_YAML.replace(square + "}\n",
+                                     square + ",\n     planner: {attraction: {r_occupy: 0.4, grid_spacing: 0.05}}}\n")
+    assert text != TEST_MISSION_YAML
+    settings = DrawSettings.from_mission(load_mission_text(text))
+    mission_cells = (settings.r_occupy, settings.grid_spacing)
+    assert settings.cells_of(0) == mission_cells and settings.cells_of(1) == (0.4, 0.05)
+    assert settings.cells_of(7) == mission_cells  # a phase the mission does not have: the mission's own
+
+
 def test_event_levels_and_texts():
     crash = scene.event_text(Event(kind="crash", stamp_s=1.0, source="sim", message="hit the pillar", drone="cf3"))
     assert crash.text.as_arrow_array().to_pylist() == ["[crash] cf3: hit the pillar (sim)"]

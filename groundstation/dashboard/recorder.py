@@ -420,8 +420,9 @@ class Recorder:
                 self.rec.log(f"{path}/boundary",
                              scene.pattern_outline(geometry.placed_outline(gp, t_s), s.flight_height))
             region = region_at(gp, t_s)
-            cells = geometry.unoccupied_cells(region, occupants, s.r_occupy, s.grid_spacing)
-            self.rec.log(f"{path}/unoccupied", scene.unoccupied_points(cells, s.flight_height, s.grid_spacing))
+            r_occupy, spacing = s.cells_of(pattern.phase_index)
+            cells = geometry.unoccupied_cells(region, occupants, r_occupy, spacing)
+            self.rec.log(f"{path}/unoccupied", scene.unoccupied_points(cells, s.flight_height, spacing))
 
     def _formation_metrics(self, t_s: float) -> None:
         pattern = self.swarm.pattern_at(t_s)

@@ -13,7 +13,8 @@ DEFAULT_ARENA = (-3.0, -3.0, 3.0, 3.0)  # m, what the views frame until a missio
 @dataclass(frozen=True)
 class DrawSettings:
     """horizon steps and dt_s of the obstacle prediction; agent_radius, sensing_radius (m) and
-    max_neighbours of the links; r_occupy and grid_spacing (m) of the unoccupied cells; flight_height (m)
+    max_neighbours of the links; r_occupy and grid_spacing (m) of the unoccupied cells, and phase_cells the same
+    pair for each phase (a phase's own attraction gains may change them); flight_height (m)
     where 2D things (pattern, predictions) are drawn; refresh_s: mission time between two updates of the derived drawings and metrics."""
 
     horizon: int = 15
@@ -23,6 +24,7 @@ class DrawSettings:
     max_neighbours: int = 8
     r_occupy: float = 0.6
     grid_spacing: float = 0.1
+    phase_cells: tuple[tuple[float, float], ...] = ()
     flight_height: float = 1.0
     refresh_s: float = 0.1
     arena: tuple[float, float, float, float] = DEFAULT_ARENA
@@ -37,6 +39,14 @@ class DrawSettings:
                       r_occupy=planner.attraction.r_occupy, grid_spacing=planner.attraction.grid_spacing)
         if mission is None:
             return cls(**common)
-        return cls(**common, flight_height=mission.takeoff.height,
+        phases = planner.for_phases([phase.planner for phase in mission.phases])
+        return cls(**common, phase_cells=tuple((c.attraction.r_occupy, c.attraction.grid_spacing) for c in phases),
+                   flight_height=mission.takeoff.height,
                    refresh_s=mission.clock.dt_s, arena=mission.arena.box, floor=mission.arena.floor,
                    ceiling=mission.arena.ceiling)
+
+    def cells_of(self, phase_index: int) -> tuple[float, float]:
+        """(r_occupy, grid_spacing) m of the unoccupied cells the planners see in that phase."""
+        if 0 <= phase_index < len(self.phase_cells):
+            return self.phase_cells[phase_index]
+        return self.r_occupy, self.grid_spacing
