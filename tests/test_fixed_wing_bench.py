@@ -73,7 +73,7 @@ def test_gs_bench_fixedwing_writes_the_results_files(tmp_path):
                                       "--no-plots", "--out", str(tmp_path / "out")])
     assert result.exit_code == 0, result.output
     data = json.loads((tmp_path / "out" / "fixedwing.json").read_text())
-    assert data["experiment"] == "fixedwing" and data["limits_checked"] is True
+    assert data["experiment"] == "fixedwing" and data["limits_checked"] is True and data["phase_gains"] == {}
     assert {"min_spacing_m", "mean_spacing_m", "collisions", "min_speed_mps", "max_turn_rate_radps"} <= set(data["rows"][-1])
     assert data["paper"][0]["mean_spacing_m"] == 6.90 and data["paper"][0]["min_spacing_m"] == 1.40
     assert "6.90" in (tmp_path / "out" / "fixedwing.md").read_text()

@@ -26,7 +26,8 @@ prediction:
   neighbours: {acceleration_std: 0.3}
 phases:
   - {name: S1, pattern: S, path: [[5.0, 0.0], [6.0, 0.0]], speed: 1.0, trigger: {type: waypoint}}
-  - {name: Y, pattern: Y, path: [[6.0, 0.0], [6.5, 0.5]], speed: 1.0, trigger: {type: waypoint}}
+  - {name: Y, pattern: Y, path: [[6.0, 0.0], [6.5, 0.5]], speed: 1.0, trigger: {type: waypoint},
+     planner: {velocity: {weight: 3.0}}}
 obstacles:
   static: [{centre: [9.0, 3.0], radius: 0.3}]
 """
@@ -51,7 +52,9 @@ def test_gs_bench_sysu_writes_one_row_per_phase_with_pattern_and_coverage(tmp_pa
         assert len(r["coverage_trials"]) == 2 and sum(r["coverage_trials"]) / 2 == pytest.approx(r["coverage_mean"])
     assert data["summary"]["obstacles"] == 1 and 0.0 <= data["summary"]["survival_mean"] <= 1.0
     assert [p["coverage_mean"] for p in data["paper"][:4]] == [0.986, 0.970, 0.969, 0.998]
-    assert "98.6" in (out / "sysu.md").read_text()
+    assert data["phase_gains"] == {"Y": {"velocity": {"weight": 3.0}}}  # the Y's own gains, as the file gives them
+    markdown = (out / "sysu.md").read_text()
+    assert "98.6" in markdown and "Phase Y: velocity weight 3.0." in markdown
 
 
 def test_gs_bench_sysu_refuses_a_trigger_that_depends_on_the_swarm(tmp_path):

@@ -208,19 +208,20 @@ def bench(protocol: FixedWingProtocol, out: Path, *, plots: bool, command: str, 
     rows = fixed_wing_rows(run, log)
     summary = run_summary(run, rows)
     cfg = run.cfg.to_mapping()
+    gains = phase_gains(mission)
     payload: dict[str, Any] = {
         "experiment": "fixedwing",
         "command": command,
         "protocol": {**protocol.describe(mission, run, summary["steps"]),
                      "mean_spacing": "mean over living agents, steps and trials of the nearest-neighbour centre distance"},
         "planner": cfg,
-        "phase_gains": phase_gains(mission),
+        "phase_gains": gains,
         "rows": rows,
         "summary": summary,
         "limits_checked": True,
         "paper": [PAPER],
     }
-    markdown = fixed_wing_markdown(rows, summary, command, protocol, planner_note(cfg, phase_gains(mission)))
+    markdown = fixed_wing_markdown(rows, summary, command, protocol, planner_note(cfg, gains))
     if plots:
         from groundstation.experiments.mission_plots import panorama, phase_closeups, series
 

@@ -225,11 +225,11 @@ class PlannerConfig:
 
 
 __all__ = [
-    "PHASE_GAINS",
     "AttractionGains",
     "BoundaryGains",
     "COLLISION_POTENTIALS",
     "ControlEffortGains",
+    "PHASE_GAINS",
     "PlannerConfig",
     "RepulsionGains",
     "VelocityGains",
