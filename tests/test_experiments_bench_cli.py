@@ -37,7 +37,9 @@ def test_formation_smoke_writes_results_with_the_evaluation_fields(tmp_path, mon
 
 BAD_FLAGS = [
     ("formation", ["--patterns", "circle,hexagon"], "--patterns"), ("formation", ["--trials", "0"], "--trials"),
-    ("formation", ["--methods", "magic"], "--methods"),
+    ("formation", ["--methods", "magic"], "--methods"), ("healing", ["--methods", "magic"], "--methods"),
+    ("planner", ["--configs", "swarm,warp"], "--configs"), ("planner", ["--repeats", "0"], "--repeats"),
+    ("sysu", ["--device", "tpu"], "--device"), ("collision", ["--threads", "0"], "--threads"),
     ("coverage", ["--patterns", "U,hexagon"], "--patterns"), ("coverage", ["--starts", "0"], "--starts"),
     ("coverage", ["--area-per-agent", "-1"], "--area-per-agent"),
     ("wallclock", ["--runs", "0"], "--runs"), ("wallclock", ["--latency-target-ms", "-5"], "--latency-target-ms"),

@@ -8,17 +8,24 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Annotated
 
 import torch
 import typer
 
-from groundstation.cli.bench_cmd import _device, _names, _out, _positive, _progress, _threads
+from groundstation.cli.bench_options import (DeviceOpt, OutOpt, PlotsOpt, SamplesOpt, ThreadsOpt, console, names,
+                                             positive, progress_bar, use_threads)
 from groundstation.errors import InputError
 from groundstation.experiments import collision as collision_exp
 from groundstation.experiments import cvar_sweep
 from groundstation.experiments.collision_scenarios import SCENARIOS
 from groundstation.experiments.results import invoked_command, markdown_table, number, percent, write_results
-from groundstation.output_paths import writable_dir_option
+
+
+# both fly the collision field (groundstation.experiments.collision): the same flags mean the same
+StepsOpt = Annotated[int, typer.Option(help="Steps of 0.1 s per trial (35 s: the swarm crosses the field).")]
+CvarSamplesOpt = Annotated[int, typer.Option(help="N_s, samples of each entity's position for CVaR.")]
+SeedOpt = Annotated[int, typer.Option(help="First trial seed; also seeds the sampler and the noise.")]
 
 
 def _floats(value: str, flag: str, *, low: float, high: float) -> list[float]:
@@ -41,10 +48,11 @@ def _ints(value: str, flag: str) -> list[int]:
     return values
 
 
-def _protocol(trials: int, samples: int, steps: int, cvar_samples: int, seed: int, device: str) -> collision_exp.CollisionProtocol:
-    return collision_exp.CollisionProtocol(trials=_positive(trials, "--trials"), samples=_positive(samples, "--samples"),
-                                           steps=_positive(steps, "--steps"), cvar_samples=_positive(cvar_samples, "--cvar-samples"),
-                                           seed=seed, device=_device(device))
+def _protocol(trials: int, samples: int, steps: int, cvar_samples: int, seed: int,
+              device: str) -> collision_exp.CollisionProtocol:
+    return collision_exp.CollisionProtocol(trials=positive(trials, "--trials"), samples=positive(samples, "--samples"),
+                                           steps=positive(steps, "--steps"),
+                                           cvar_samples=positive(cvar_samples, "--cvar-samples"), seed=seed, device=device)
 
 
 def _planner_note(protocol: collision_exp.CollisionProtocol, alpha: float) -> dict:
@@ -81,27 +89,29 @@ def collision_markdown(rows: list[dict], command: str, protocol: collision_exp.C
 
 
 def collision(
-    trials: int = typer.Option(50, help="Trials per (scenario, method), all in one batch; trial b is drawn from seed + b."),
-    scenarios: str = typer.Option(",".join(SCENARIOS), help="Comma-separated scenarios (static, mixed, dynamic)."),
-    methods: str = typer.Option(",".join(collision_exp.METHODS), help="Comma-separated methods (cvar, cc, baseline)."),
-    samples: int = typer.Option(1024, help="K, sampled control sequences per agent and cycle."),
-    steps: int = typer.Option(350, help="Steps of 0.1 s per trial (35 s: the swarm crosses the field)."),
-    cvar_samples: int = typer.Option(32, help="N_s, samples of each entity's position for CVaR."),
-    alpha: float = typer.Option(0.9, help="CVaR confidence level of the cvar method."),
-    device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
-    seed: int = typer.Option(0, help="First trial seed; also seeds the sampler and the noise."),
-    out: Path = typer.Option(Path("results"), help="Directory for collision.json and collision.md.",
-                             callback=writable_dir_option),
-    threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
+    trials: Annotated[int, typer.Option(
+        help="Trials per (scenario, method), all in one batch; trial b is drawn from seed + b.")] = 50,
+    scenarios: Annotated[str, typer.Option(
+        help="Comma-separated scenarios (static, mixed, dynamic).")] = ",".join(SCENARIOS),
+    methods: Annotated[str, typer.Option(
+        help="Comma-separated methods (cvar, cc, baseline).")] = ",".join(collision_exp.METHODS),
+    samples: SamplesOpt = 1024,
+    steps: StepsOpt = 350,
+    cvar_samples: CvarSamplesOpt = 32,
+    alpha: Annotated[float, typer.Option(help="CVaR confidence level of the cvar method.")] = 0.9,
+    device: DeviceOpt = "cpu",
+    seed: SeedOpt = 0,
+    out: OutOpt = Path("results"),
+    threads: ThreadsOpt = None,
 ) -> None:
     """Experiment 3: CVaR-MPPI vs CC-MPPI vs Baseline in static, mixed and dynamic fields (paper Table "Comprehensive Performance")."""
-    _threads(threads)
-    scens = _names(scenarios, tuple(SCENARIOS), "--scenarios")
-    meths = _names(methods, collision_exp.METHODS, "--methods")
+    use_threads(threads)
+    scens = names(scenarios, tuple(SCENARIOS), "--scenarios")
+    meths = names(methods, collision_exp.METHODS, "--methods")
     (alpha,) = _floats(str(alpha), "--alpha", low=0.0, high=1.0)
     protocol = _protocol(trials, samples, steps, cvar_samples, seed, device)
     began = time.perf_counter()
-    with _progress() as progress:
+    with progress_bar() as progress:
         task = progress.add_task("collision", total=len(scens) * len(meths) * protocol.steps)
         rows = collision_exp.run_collision(protocol, scens, meths, alpha=alpha,
                                            on_step=lambda label, t: progress.update(task, advance=1, description=f"collision {label}"))
@@ -115,31 +125,32 @@ def collision(
     }
     json_path, md_path = write_results(out, "collision", payload, collision_markdown(rows, command, protocol))
     for r in rows:
-        _out.print(f"{r['scenario']}/{r['method']}: survival {percent(r['survival_mean'], r['survival_std'])} %")
-    _out.print(f"wrote {json_path} and {md_path}")
+        console.print(f"{r['scenario']}/{r['method']}: survival {percent(r['survival_mean'], r['survival_std'])} %")
+    console.print(f"wrote {json_path} and {md_path}")
 
 
 def cvar(
-    trials: int = typer.Option(50, help="Trials per (alpha, obstacles) cell, all in one batch."),
-    alphas: str = typer.Option(",".join(f"{a:g}" for a in cvar_sweep.ALPHAS), help="Comma-separated CVaR confidence levels."),
-    obstacles: str = typer.Option(",".join(map(str, cvar_sweep.OBSTACLES)), help="Comma-separated dynamic obstacle counts."),
-    samples: int = typer.Option(1024, help="K, sampled control sequences per agent and cycle."),
-    steps: int = typer.Option(350, help="Steps of 0.1 s per trial (35 s: the swarm crosses the field)."),
-    cvar_samples: int = typer.Option(32, help="N_s, samples of each entity's position for CVaR."),
-    device: str = typer.Option("cpu", help="Torch device (cpu, cuda)."),
-    seed: int = typer.Option(0, help="First trial seed; also seeds the sampler and the noise."),
-    out: Path = typer.Option(Path("results"), help="Directory for cvar.json, cvar.md and the heat-map PNGs.",
-                             callback=writable_dir_option),
-    plots: bool = typer.Option(True, help="Write the heat maps."),
-    threads: int | None = typer.Option(None, help="Torch CPU threads (default: torch's choice)."),
+    trials: Annotated[int, typer.Option(help="Trials per (alpha, obstacles) cell, all in one batch.")] = 50,
+    alphas: Annotated[str, typer.Option(
+        help="Comma-separated CVaR confidence levels.")] = ",".join(f"{a:g}" for a in cvar_sweep.ALPHAS),
+    obstacles: Annotated[str, typer.Option(
+        help="Comma-separated dynamic obstacle counts.")] = ",".join(map(str, cvar_sweep.OBSTACLES)),
+    samples: SamplesOpt = 1024,
+    steps: StepsOpt = 350,
+    cvar_samples: CvarSamplesOpt = 32,
+    device: DeviceOpt = "cpu",
+    seed: SeedOpt = 0,
+    out: OutOpt = Path("results"),
+    plots: PlotsOpt = True,
+    threads: ThreadsOpt = None,
 ) -> None:
     """Experiment 4: CVaR alpha x dynamic obstacle count (paper Table "The Impact of alpha" and its heat maps)."""
-    _threads(threads)
+    use_threads(threads)
     alpha_list = _floats(alphas, "--alphas", low=0.0, high=1.0)
     counts = _ints(obstacles, "--obstacles")
     protocol = _protocol(trials, samples, steps, cvar_samples, seed, device)
     began = time.perf_counter()
-    with _progress() as progress:
+    with progress_bar() as progress:
         task = progress.add_task("cvar", total=len(alpha_list) * len(counts) * protocol.steps)
         rows = cvar_sweep.run_sweep(protocol, alpha_list, counts,
                                     on_step=lambda label, t: progress.update(task, advance=1, description=f"cvar {label}"))
@@ -159,5 +170,5 @@ def cvar(
         markdown += "\n\n" + "\n".join(f"![{p.stem}]({p.name})" for p in pictures)
     json_path, md_path = write_results(out, "cvar", payload, markdown)
     best = max(table, key=lambda t: t["composite_70_30"])
-    _out.print(f"best composite (70:30): alpha {best['alpha']:g} ({best['composite_70_30']:.3f})")
-    _out.print(f"wrote {json_path} and {md_path}")
+    console.print(f"best composite (70:30): alpha {best['alpha']:g} ({best['composite_70_30']:.3f})")
+    console.print(f"wrote {json_path} and {md_path}")

@@ -1,0 +1,68 @@
+"""What the `gs bench` commands share: their common flags, the checks of their values, the console and the
+progress bar. Each bench module imports from here; groundstation.cli.bench_cmd puts the commands on `gs bench`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Optional
+
+import torch
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from groundstation.errors import InputError
+from groundstation.experiments.allocator import keep_freed_memory
+from groundstation.output_paths import writable_dir_option
+
+console = Console()
+
+
+def names(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
+    """A comma-separated flag value, each name one of `allowed`."""
+    listed = [v.strip() for v in value.split(",") if v.strip()]
+    bad = [n for n in listed if n not in allowed]
+    if bad or not listed:
+        raise InputError(f"expected a comma-separated list of {', '.join(allowed)}, found {value!r}", where=flag)
+    return listed
+
+
+def positive(value: int, flag: str) -> int:
+    if value <= 0:
+        raise InputError(f"expected a positive whole number, found {value}", where=flag)
+    return value
+
+
+def check_device(value: str) -> str:
+    """Typer callback of --device: cpu or cuda[:index], and CUDA only where this torch has a GPU."""
+    try:
+        device = torch.device(value)
+    except RuntimeError:
+        raise InputError(f"expected cpu or cuda[:index], found {value!r}", where="--device") from None
+    if device.type not in ("cpu", "cuda"):
+        raise InputError(f"expected cpu or cuda[:index], found {value!r}", where="--device")
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise InputError("CUDA was asked for but this torch has no GPU", where="--device")
+    return value
+
+
+def use_threads(value: int | None) -> None:
+    """Set the CPU threads, and keep large freed tensors in the heap (see experiments.allocator)."""
+    if value is not None:
+        torch.set_num_threads(positive(value, "--threads"))
+    keep_freed_memory()
+
+
+def progress_bar() -> Progress:
+    return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                    TimeRemainingColumn(), console=console, transient=False)
+
+
+# the defaults stay with each command (`device: DeviceOpt = "cpu"`): they differ from bench to bench
+DeviceOpt = Annotated[str, typer.Option(help="Torch device (cpu, cuda[:index]).", callback=check_device)]
+ThreadsOpt = Annotated[Optional[int], typer.Option(help="Torch CPU threads (default: torch's choice).")]
+PlotsOpt = Annotated[bool, typer.Option(help="Write the pictures (PNG).")]
+SamplesOpt = Annotated[int, typer.Option(help="K, sampled control sequences per agent and cycle.")]
+OutOpt = Annotated[Path, typer.Option(
+    help="Directory for the results: the bench's NAME.json and NAME.md (NAME: formation, sysu, ...) and its "
+         "pictures.", callback=writable_dir_option)]
