@@ -20,6 +20,13 @@ from groundstation.experiments.results import invoked_command, write_results
 MethodsOpt = Annotated[str, typer.Option(help="Comma-separated methods.")]
 
 
+def _planner_record(methods: list[str], protocol: formation_exp.FormationProtocol) -> tuple[dict, dict]:
+    """The JSON's `planner` (the settings every method shares, its energies left out) and each method's energies."""
+    cfg = formation_exp.method_config(methods[0], protocol).to_mapping()
+    cfg.pop("energies")
+    return cfg, {m: list(formation_exp.METHOD_ENERGIES[m]) for m in methods}
+
+
 def _gains_note(cfg_mapping: dict) -> str:
     a, r, b, c = cfg_mapping["attraction"], cfg_mapping["repulsion"], cfg_mapping["boundary"], cfg_mapping["collision"]
     d = cfg_mapping["dynamics"]
@@ -71,8 +78,7 @@ def formation(
             progress.update(task, advance=1, description=f"formation {pattern}/{method}")
 
         rows, runs = formation_exp.run_formation(protocol, pats, meths, on_step=tick)
-    cfg = formation_exp.method_config(meths[0], protocol).to_mapping()
-    cfg.pop("energies")
+    cfg, energies = _planner_record(meths, protocol)
     command = invoked_command()
     payload = {
         "experiment": "formation",
@@ -83,7 +89,7 @@ def formation(
                      "min_start_distance_m": protocol.min_start_distance, "area_per_agent_m2": protocol.area_per_agent,
                      "final_steps": protocol.final_steps, "process_noise_std": protocol.process_noise_std,
                      "device": protocol.device, "threads": torch.get_num_threads(),
-                     "method_energies": {m: list(formation_exp.METHOD_ENERGIES[m]) for m in meths}},
+                     "method_energies": energies},
         "planner": cfg,
         "rows": rows,
         "paper": formation_exp.paper_rows(pats, meths),
@@ -134,8 +140,7 @@ def healing(
         task = progress.add_task("healing", total=len(meths) * steps)
         rows, runs = healing_exp.run_healing(
             protocol, meths, on_step=lambda m, t: progress.update(task, advance=1, description=f"healing {m}"))
-    cfg = formation_exp.method_config(meths[0], f).to_mapping()
-    cfg.pop("energies")
+    cfg, energies = _planner_record(meths, f)
     command = invoked_command()
     payload = {
         "experiment": "healing",
@@ -145,7 +150,7 @@ def healing(
                      "pre_window": list(protocol.pre_window), "final_steps": f.final_steps,
                      "losses": list(protocol.losses), "process_noise_std": f.process_noise_std, "device": f.device,
                      "threads": torch.get_num_threads(),
-                     "method_energies": {m: list(formation_exp.METHOD_ENERGIES[m]) for m in meths}},
+                     "method_energies": energies},
         "planner": cfg,
         "rows": rows,
         "paper": healing_exp.paper_rows(meths, protocol.losses),
