@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import typer
 
-from groundstation.cli.bench_collision_cmd import collision, cvar
+from groundstation.cli.bench_collision_cmd import collision, cvar, pool
 from groundstation.cli.bench_coverage_cmd import coverage
 from groundstation.cli.bench_formation_cmd import formation, healing
 from groundstation.cli.bench_mission_cmd import fixedwing, sysu
@@ -23,6 +23,7 @@ app.command("healing")(healing)  # Experiment 2
 app.command("planner")(planner)  # planner speed
 app.command("collision")(collision)  # Experiment 3
 app.command("cvar")(cvar)  # Experiment 4
+app.command("pool")(pool)  # Experiments 3 and 4 flown in parts
 app.command("sysu")(sysu)  # Experiment 5
 app.command("fixedwing")(fixedwing)  # Experiment 6
 app.command("coverage")(coverage)  # the metric's reference arrangements

@@ -17,7 +17,7 @@ from groundstation.cli.bench_options import (DeviceOpt, OutOpt, PlotsOpt, Sample
                                              positive, progress_bar, use_threads)
 from groundstation.errors import InputError
 from groundstation.experiments import collision as collision_exp
-from groundstation.experiments import cvar_sweep
+from groundstation.experiments import cvar_sweep, pooling
 from groundstation.experiments.collision_scenarios import SCENARIOS
 from groundstation.experiments.results import invoked_command, markdown_table, number, percent, write_results
 
@@ -59,7 +59,8 @@ def _planner_note(protocol: collision_exp.CollisionProtocol, alpha: float) -> di
     return {m: collision_exp.planner_config(m, protocol, alpha=alpha).to_mapping() for m in collision_exp.METHODS}
 
 
-def collision_markdown(rows: list[dict], command: str, protocol: collision_exp.CollisionProtocol) -> str:
+def collision_markdown(rows: list[dict], command: str, protocol: dict) -> str:
+    """protocol: the results file's record (CollisionProtocol.describe)."""
     paper = {(p["scenario"], p["method"]): p for p in collision_exp.PAPER_COLLISION}
     table = []
     for r in rows:
@@ -73,15 +74,15 @@ def collision_markdown(rows: list[dict], command: str, protocol: collision_exp.C
             f"{number(r['energy_j'], 1)} ({number(p.get('energy_j'), 1)})",
             f"{number(r['path_m'], 1)} ({number(p.get('path_m'), 1)})",
         ])
-    g = protocol.geometry
     return "\n".join([
         "# Uncertainty-aware collision avoidance (Experiment 3)",
         "",
         f"Command: `{command}`",
         "",
-        f"{g.agents} agents of radius 0.2 m fly through the field towards a goal beyond x = {g.goal_x:g} m; "
-        f"{protocol.trials} trials per cell, K = {protocol.samples}, H = {protocol.horizon}, dt = {protocol.dt} s, "
-        f"{protocol.steps} steps, CVaR alpha = 0.9 with N_s = {protocol.cvar_samples}. Paper in brackets. "
+        f"{protocol['agents']} agents of radius 0.2 m fly through the field towards a goal beyond x = "
+        f"{protocol['goal_x_m']:g} m; {protocol['trials']} trials per cell, K = {protocol['samples']}, "
+        f"H = {protocol['horizon']}, dt = {protocol['dt']} s, {protocol['steps']} steps, CVaR alpha = "
+        f"{protocol['alpha']:g} with N_s = {protocol['cvar_samples']}. Paper in brackets. "
         "Margin: mean nearest-neighbour centre distance; energy: integral of |u|^2 dt per agent (docs/collision.md).",
         "",
         markdown_table(["scenario", "method", "survival %", "margin (m)", "min sep. (m)", "util. %", "energy (J)", "path (m)"], table),
@@ -123,7 +124,14 @@ def collision(
         "paper": [p for p in collision_exp.PAPER_COLLISION if p["scenario"] in scens and p["method"] in meths],
         "wall_time_s": time.perf_counter() - began,
     }
-    json_path, md_path = write_results(out, "collision", payload, collision_markdown(rows, command, protocol))
+    _write_collision(payload, out)
+
+
+def _write_collision(payload: dict, out: Path, notes: str = "") -> None:
+    """DIR/collision.json and .md of a run's (or a pool's) payload, and the survival of each cell."""
+    rows = payload["rows"]
+    markdown = collision_markdown(rows, payload["command"], payload["protocol"]) + notes
+    json_path, md_path = write_results(out, "collision", payload, markdown)
     for r in rows:
         console.print(f"{r['scenario']}/{r['method']}: survival {percent(r['survival_mean'], r['survival_std'])} %")
     console.print(f"wrote {json_path} and {md_path}")
@@ -154,16 +162,23 @@ def cvar(
         task = progress.add_task("cvar", total=len(alpha_list) * len(counts) * protocol.steps)
         rows = cvar_sweep.run_sweep(protocol, alpha_list, counts,
                                     on_step=lambda label, t: progress.update(task, advance=1, description=f"cvar {label}"))
-    table = cvar_sweep.composite_table(rows)
     command = invoked_command()
     payload = {
         "experiment": "cvar", "command": command,
         "protocol": {**protocol.describe(), "device": protocol.device, "threads": torch.get_num_threads(),
                      "alphas": alpha_list, "dynamic_obstacles": counts},
         "planner": collision_exp.planner_config("cvar", protocol, alpha=alpha_list[0]).to_mapping(),
-        "rows": rows, "alpha_table": table, "paper": cvar_sweep.PAPER_ALPHA, "wall_time_s": time.perf_counter() - began,
+        "rows": rows, "paper": cvar_sweep.PAPER_ALPHA, "wall_time_s": time.perf_counter() - began,
     }
-    markdown = cvar_sweep.sweep_markdown(rows, table, command, protocol)
+    _write_cvar(payload, out, plots)
+
+
+def _write_cvar(payload: dict, out: Path, plots: bool, notes: str = "") -> None:
+    """DIR/cvar.json and .md (and the heat maps) of a run's (or a pool's) payload, its alpha table added."""
+    rows = payload["rows"]
+    table = cvar_sweep.composite_table(rows)
+    payload = {**payload, "alpha_table": table}
+    markdown = cvar_sweep.sweep_markdown(rows, table, payload["command"], payload["protocol"]) + notes
     if plots:
         pictures = cvar_sweep.heat_maps(rows, out)
         payload["figures"] = [str(p) for p in pictures]
@@ -172,3 +187,19 @@ def cvar(
     best = max(table, key=lambda t: t["composite_70_30"])
     console.print(f"best composite (70:30): alpha {best['alpha']:g} ({best['composite_70_30']:.3f})")
     console.print(f"wrote {json_path} and {md_path}")
+
+
+def pool(
+    results: Annotated[list[Path], typer.Argument(
+        metavar="RESULTS", help="Results files (DIR/collision.json or DIR/cvar.json) of runs at other seeds.")],
+    out: OutOpt = Path("results"),
+    plots: PlotsOpt = True,
+) -> None:
+    """Pool runs of gs bench collision or cvar that flew disjoint trials (--seed S --trials T) into one table."""
+    runs = [(path, pooling.read_results(path)) for path in results]
+    payload = {**pooling.pool(runs), "command": invoked_command()}
+    notes = pooling.pooled_markdown(payload)
+    if payload["experiment"] == "cvar":
+        _write_cvar(payload, out, plots, notes)
+    else:
+        _write_collision(payload, out, notes)

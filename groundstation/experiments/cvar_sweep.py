@@ -128,7 +128,9 @@ def heat_maps(rows: Sequence[dict[str, Any]], out_dir: Path) -> list[Path]:
     return paths
 
 
-def sweep_markdown(rows: Sequence[dict[str, Any]], table: Sequence[dict[str, Any]], command: str, protocol: CollisionProtocol) -> str:
+def sweep_markdown(rows: Sequence[dict[str, Any]], table: Sequence[dict[str, Any]], command: str,
+                   protocol: dict[str, Any]) -> str:
+    """protocol: the results file's record (CollisionProtocol.describe)."""
     paper = {p["alpha"]: p for p in PAPER_ALPHA}
     cell_rows = [[number(r["alpha"], 1), str(r["dynamic_obstacles"]), percent(r["survival_mean"], r["survival_std"]),
                   number(r["energy_j"], 1), percent(r["utilisation"]), number(r["margin_m"], 2)] for r in rows]
@@ -147,8 +149,9 @@ def sweep_markdown(rows: Sequence[dict[str, Any]], table: Sequence[dict[str, Any
         "",
         f"Command: `{command}`",
         "",
-        f"Dynamic scenario, {protocol.geometry.agents} agents, {protocol.trials} trials per cell, K = {protocol.samples}, "
-        f"H = {protocol.horizon}, N_s = {protocol.cvar_samples} CVaR samples, {protocol.steps} steps of {protocol.dt} s.",
+        f"Dynamic scenario, {protocol['agents']} agents, {protocol['trials']} trials per cell, K = {protocol['samples']}, "
+        f"H = {protocol['horizon']}, N_s = {protocol['cvar_samples']} CVaR samples, {protocol['steps']} steps of "
+        f"{protocol['dt']} s.",
         "",
         "Per alpha, paper in brackets (composite: min-max normalised over the grid, see groundstation/experiments/cvar_sweep.py):",
         "",

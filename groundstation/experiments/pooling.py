@@ -1,0 +1,140 @@
+"""Pooling runs of `gs bench collision` or `gs bench cvar` that flew disjoint trials into one results file.
+
+The protocol's 50 trials per cell at K = 1024 take hours on a small machine (docs/results.md). A run with
+`--seed S --trials T` flies trials S .. S + T - 1 (trial b's field is drawn from seed + b, and the sampler and
+the process noise from the seed), so runs of one protocol at seeds 0, 10, 20, ... are independent trials that
+can be flown in different sessions and pooled afterwards. Every per-cell figure of the results files is a mean
+over trials (or the survival's std over trials, or a minimum), so a pooled row is exactly that figure over all
+the trials flown. It differs from one batch of as many trials only in the sampler's and the noise's draws, which
+each run takes from its own seed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from groundstation.errors import InputError
+
+# the fields that name a cell of each bench's rows
+CELL_KEYS: dict[str, tuple[str, ...]] = {"collision": ("scenario", "method"), "cvar": ("alpha", "dynamic_obstacles")}
+# per-cell means over trials (groundstation.experiments.collision.collision_metrics)
+TRIAL_MEANS = ("survival_mean", "margin_m", "utilisation", "energy_j", "path_m", "collisions_per_trial")
+# protocol fields allowed to differ between the runs: which trials they flew, and how fast
+RUN_FIELDS = ("seed", "trials", "threads")
+
+
+def read_results(path: Path) -> dict[str, Any]:
+    """One results file (DIR/NAME.json) of a bench that can be pooled."""
+    try:
+        payload = json.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}", where="RESULTS") from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{path} is not JSON: {exc.msg} at line {exc.lineno}", where="RESULTS") from None
+    experiment = payload.get("experiment") if isinstance(payload, dict) else None
+    if experiment not in CELL_KEYS:
+        raise InputError(f"{path}: expected the results of {' or '.join(CELL_KEYS)}, found experiment "
+                         f"{experiment!r}", where="RESULTS")
+    for field in ("protocol", "rows", "planner", "command"):
+        if field not in payload:
+            raise InputError(f"{path}: no {field!r} field: not a results file of gs bench {experiment}",
+                             where="RESULTS")
+    return payload
+
+
+def _without(mapping: dict[str, Any], fields: Sequence[str]) -> dict[str, Any]:
+    return {k: v for k, v in mapping.items() if k not in fields}
+
+
+def _planners_without_seed(planner: dict[str, Any], experiment: str) -> dict[str, Any]:
+    """The planner record less its seed (the run's): collision keeps one per method, cvar one."""
+    if experiment == "collision":
+        return {method: _without(cfg, ("seed",)) for method, cfg in planner.items()}
+    return _without(planner, ("seed",))
+
+
+def check_poolable(runs: Sequence[tuple[Path, dict[str, Any]]]) -> None:
+    """Raise InputError unless the runs are of one bench and protocol and flew disjoint trials."""
+    if len(runs) < 2:
+        raise InputError(f"expected at least two results files to pool, found {len(runs)}", where="RESULTS")
+    (first_path, first), rest = runs[0], runs[1:]
+    experiment = first["experiment"]
+    protocol = _without(first["protocol"], RUN_FIELDS)
+    planner = _planners_without_seed(first["planner"], experiment)
+    cells = sorted(_cell(r, experiment) for r in first["rows"])
+    for path, payload in rest:
+        if payload["experiment"] != experiment:
+            raise InputError(f"{path} holds gs bench {payload['experiment']}, {first_path} gs bench {experiment}",
+                             where="RESULTS")
+        other = _without(payload["protocol"], RUN_FIELDS)
+        for field in sorted(set(protocol) | set(other)):
+            if protocol.get(field) != other.get(field):
+                raise InputError(f"protocol.{field}: {first_path} has {protocol.get(field)!r}, {path} has "
+                                 f"{other.get(field)!r}; only seed, trials and threads may differ", where="RESULTS")
+        if _planners_without_seed(payload["planner"], experiment) != planner:
+            raise InputError(f"planner: {path} flew other planner settings than {first_path}", where="RESULTS")
+        if sorted(_cell(r, experiment) for r in payload["rows"]) != cells:
+            raise InputError(f"rows: {path} holds other cells than {first_path}", where="RESULTS")
+    spans = sorted((p["protocol"]["seed"], p["protocol"]["seed"] + p["protocol"]["trials"], path) for path, p in runs)
+    for (_, end, path), (start, _, later) in zip(spans, spans[1:]):
+        if start < end:
+            raise InputError(f"protocol.seed: {path} and {later} share trials {start}..{end - 1} (a run at "
+                             f"--seed S --trials T flies trials S..S+T-1)", where="RESULTS")
+
+
+def _cell(row: dict[str, Any], experiment: str) -> tuple[Any, ...]:
+    return tuple(row[k] for k in CELL_KEYS[experiment])
+
+
+def pool_rows(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One cell's rows of disjoint trials -> the row of all of them (each mean weighted by its trials)."""
+    trials = sum(r["trials"] for r in rows)
+    pooled = {**rows[0], "trials": trials}
+    for key in TRIAL_MEANS:
+        pooled[key] = sum(r[key] * r["trials"] for r in rows) / trials
+    # population std over all trials, from each run's mean and std: E[x^2] - E[x]^2
+    square = sum((r["survival_std"] ** 2 + r["survival_mean"] ** 2) * r["trials"] for r in rows) / trials
+    pooled["survival_std"] = math.sqrt(max(0.0, square - pooled["survival_mean"] ** 2))
+    # results files write an infinite separation (no two agents ever met) as null
+    separations = [r["min_separation_m"] for r in rows if r["min_separation_m"] is not None]
+    pooled["min_separation_m"] = min(separations) if separations else None
+    return pooled
+
+
+def pool(runs: Sequence[tuple[Path, dict[str, Any]]]) -> dict[str, Any]:
+    """The payload of all the runs' trials (check_poolable first): the lowest seed's run with its rows pooled per
+    cell, its protocol counting every trial, and each run under `pooled_from`."""
+    check_poolable(runs)
+    ordered = sorted(runs, key=lambda run: run[1]["protocol"]["seed"])
+    first = ordered[0][1]  # the lowest seed's: the pooled protocol's first trial, and its planner record
+    experiment = first["experiment"]
+    by_cell: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    for _, payload in runs:
+        for row in payload["rows"]:
+            by_cell.setdefault(_cell(row, experiment), []).append(row)
+    protocol = {**first["protocol"], "trials": sum(p["protocol"]["trials"] for _, p in runs)}
+    protocol.pop("threads", None)  # each run's own is under pooled_from
+    return {
+        **{k: v for k, v in first.items() if k not in ("command", "rows", "wall_time_s", "figures", "alpha_table")},
+        "protocol": protocol,
+        "rows": [pool_rows(by_cell[_cell(r, experiment)]) for r in first["rows"]],
+        "pooled_from": [{"path": str(path), "command": p["command"], "seed": p["protocol"]["seed"],
+                         "trials": p["protocol"]["trials"], "threads": p["protocol"].get("threads"),
+                         "wall_time_s": p.get("wall_time_s")} for path, p in ordered],
+        "wall_time_s": sum(p.get("wall_time_s") or 0.0 for _, p in runs),
+    }
+
+
+def pooled_markdown(payload: dict[str, Any]) -> str:
+    """The lines that say which runs a pooled table is made of."""
+    lines = ["", f"Pooled from {len(payload['pooled_from'])} runs of disjoint trials "
+                 f"({payload['protocol']['trials']} per cell in all; groundstation/experiments/pooling.py):", ""]
+    for run in payload["pooled_from"]:
+        first, last = run["seed"], run["seed"] + run["trials"] - 1
+        wall = run["wall_time_s"]
+        lines.append(f"- trials {first}..{last}: `{run['command']}`" + ("" if wall is None else f", {wall:.0f} s"))
+    return "\n".join(lines)

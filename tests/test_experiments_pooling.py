@@ -1,0 +1,92 @@
+"""`gs bench pool`: runs of Experiments 3 and 4 at other seeds pooled into one table of all their trials."""
+
+import json
+import sys
+
+import pytest
+import torch
+
+from groundstation.cli.main import main
+from groundstation.experiments.pooling import pool_rows
+
+CVAR = ["bench", "cvar", "--alphas", "0.5", "--obstacles", "15", "--steps", "4", "--samples", "16",
+        "--cvar-samples", "4", "--trials", "2", "--no-plots"]
+
+
+def _summary(values: torch.Tensor) -> dict:
+    """A cell's row as collision_metrics writes it, from per-trial values (population std, as there)."""
+    return {"scenario": "dynamic", "method": "cvar", "trials": values.numel(),
+            "survival_mean": float(values.mean()), "survival_std": float(values.std(unbiased=False)),
+            "margin_m": float(values.mean() + 1), "utilisation": 0.5, "energy_j": float(values.sum()),
+            "path_m": 50.0, "collisions_per_trial": 0.0, "min_separation_m": float(values.min())}
+
+
+def test_pooled_row_is_the_row_of_all_the_trials():
+    survival = torch.rand(17, generator=torch.Generator().manual_seed(3), dtype=torch.float64)
+    parts = [survival[:5], survival[5:7], survival[7:]]
+    pooled = pool_rows([_summary(p) for p in parts])
+    whole = _summary(survival)
+    assert pooled["trials"] == 17
+    for key in ("survival_mean", "survival_std", "margin_m", "min_separation_m"):
+        assert pooled[key] == pytest.approx(whole[key], abs=1e-12), key
+    # energy_j: a mean over trials in the results; each part's mean weighted by its trials
+    assert pooled["energy_j"] == pytest.approx(sum(float(p.sum()) * p.numel() for p in parts) / 17)
+
+
+def test_pooled_separation_ignores_the_runs_where_nobody_met():
+    rows = [_summary(torch.tensor([0.9, 1.0], dtype=torch.float64)), {**_summary(torch.tensor([0.8], dtype=torch.float64)), "min_separation_m": None}]
+    assert pool_rows(rows)["min_separation_m"] == 0.9
+    assert pool_rows([{**rows[0], "min_separation_m": None}, rows[1]])["min_separation_m"] is None
+
+
+def _gs(monkeypatch, args):
+    monkeypatch.setattr(sys, "argv", ["gs", *args])
+    with pytest.raises(SystemExit) as done:
+        main()
+    return done.value.code
+
+
+def test_two_cvar_runs_at_other_seeds_pool_into_one_table(tmp_path, monkeypatch, capsys):
+    for seed in (0, 2):
+        assert _gs(monkeypatch, [*CVAR, "--seed", str(seed), "--out", str(tmp_path / f"s{seed}")]) in (0, None)
+    runs = [json.loads((tmp_path / f"s{seed}" / "cvar.json").read_text()) for seed in (0, 2)]
+    out = tmp_path / "pooled"
+    args = ["bench", "pool", str(tmp_path / "s2" / "cvar.json"), str(tmp_path / "s0" / "cvar.json"), "--out", str(out),
+            "--no-plots"]
+    assert _gs(monkeypatch, args) in (0, None)
+    pooled = json.loads((out / "cvar.json").read_text())
+    assert pooled["experiment"] == "cvar" and pooled["command"] == "gs " + " ".join(args)
+    assert pooled["protocol"]["trials"] == 4 and pooled["protocol"]["seed"] == 0
+    assert [(r["seed"], r["trials"]) for r in pooled["pooled_from"]] == [(0, 2), (2, 2)]
+    (row,) = pooled["rows"]
+    assert row["trials"] == 4
+    assert row["energy_j"] == pytest.approx((runs[0]["rows"][0]["energy_j"] + runs[1]["rows"][0]["energy_j"]) / 2)
+    assert pooled["alpha_table"][0]["energy_j"] == pytest.approx(row["energy_j"])
+    md = (out / "cvar.md").read_text()
+    assert "4 trials per cell" in md and "trials 0..1:" in md and "trials 2..3:" in md
+
+
+@pytest.mark.parametrize(("second", "named"), [
+    (["--seed", "1"], "protocol.seed"),  # trials 1..2 overlap trials 0..1
+    (["--seed", "2", "--samples", "8"], "protocol.samples"),
+    (["--seed", "2", "--alphas", "0.7"], "protocol.alphas"),
+])
+def test_runs_that_cannot_be_pooled_exit_2_naming_why(tmp_path, monkeypatch, capsys, second, named):
+    assert _gs(monkeypatch, [*CVAR, "--out", str(tmp_path / "a")]) in (0, None)
+    assert _gs(monkeypatch, [*CVAR, *second, "--out", str(tmp_path / "b")]) in (0, None)
+    capsys.readouterr()
+    code = _gs(monkeypatch, ["bench", "pool", str(tmp_path / "a" / "cvar.json"), str(tmp_path / "b" / "cvar.json"),
+                             "--out", str(tmp_path / "out")])
+    err = " ".join(capsys.readouterr().err.split())
+    assert code == 2 and named in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_files_that_are_not_results_exit_2(tmp_path, monkeypatch, capsys):
+    (tmp_path / "bad.json").write_text("{not json")
+    (tmp_path / "formation.json").write_text(json.dumps({"experiment": "formation"}))
+    for paths, named in ([tmp_path / "missing.json"] * 2, "cannot read"), ([tmp_path / "bad.json"] * 2, "not JSON"), \
+            ([tmp_path / "formation.json"] * 2, "'formation'"):
+        assert _gs(monkeypatch, ["bench", "pool", *map(str, paths)]) == 2
+        err = " ".join(capsys.readouterr().err.split())  # rich wraps the message at the terminal's width
+        assert named in err and "Traceback" not in err
