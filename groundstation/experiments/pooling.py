@@ -131,8 +131,9 @@ def pool(runs: Sequence[tuple[Path, dict[str, Any]]]) -> dict[str, Any]:
 
 def pooled_markdown(payload: dict[str, Any]) -> str:
     """The lines that say which runs a pooled table is made of."""
-    lines = ["", f"Pooled from {len(payload['pooled_from'])} runs of disjoint trials "
-                 f"({payload['protocol']['trials']} per cell in all; groundstation/experiments/pooling.py):", ""]
+    # a blank line first: the text follows a table, which would take a line right after it for a row
+    lines = ["", "", f"Pooled from {len(payload['pooled_from'])} runs of disjoint trials "
+                     f"({payload['protocol']['trials']} per cell in all; groundstation/experiments/pooling.py):", ""]
     for run in payload["pooled_from"]:
         first, last = run["seed"], run["seed"] + run["trials"] - 1
         wall = run["wall_time_s"]
