@@ -34,7 +34,8 @@ def test_pooled_row_is_the_row_of_all_the_trials():
 
 
 def test_pooled_separation_ignores_the_runs_where_nobody_met():
-    rows = [_summary(torch.tensor([0.9, 1.0], dtype=torch.float64)), {**_summary(torch.tensor([0.8], dtype=torch.float64)), "min_separation_m": None}]
+    met, apart = torch.tensor([0.9, 1.0], dtype=torch.float64), torch.tensor([0.8], dtype=torch.float64)
+    rows = [_summary(met), {**_summary(apart), "min_separation_m": None}]
     assert pool_rows(rows)["min_separation_m"] == 0.9
     assert pool_rows([{**rows[0], "min_separation_m": None}, rows[1]])["min_separation_m"] is None
 
@@ -85,8 +86,20 @@ def test_runs_that_cannot_be_pooled_exit_2_naming_why(tmp_path, monkeypatch, cap
 def test_files_that_are_not_results_exit_2(tmp_path, monkeypatch, capsys):
     (tmp_path / "bad.json").write_text("{not json")
     (tmp_path / "formation.json").write_text(json.dumps({"experiment": "formation"}))
+    cell = {**_summary(torch.tensor([1.0, 0.9], dtype=torch.float64)), "alpha": 0.5, "dynamic_obstacles": 15}
+    results = {"experiment": "cvar", "command": "gs bench cvar", "planner": {}, "protocol": {"seed": 0, "trials": 2}}
+    edited = {"no_energy.json": {**results, "rows": [{k: v for k, v in cell.items() if k != "energy_j"}]},
+              "text_margin.json": {**results, "rows": [{**cell, "margin_m": "wide"}]},
+              "other_trials.json": {**results, "rows": [{**cell, "trials": 3}]},
+              "no_alpha.json": {**results, "rows": [{k: v for k, v in cell.items() if k != "alpha"}]}}
+    for name, payload in edited.items():
+        (tmp_path / name).write_text(json.dumps(payload))
     for paths, named in ([tmp_path / "missing.json"] * 2, "cannot read"), ([tmp_path / "bad.json"] * 2, "not JSON"), \
-            ([tmp_path / "formation.json"] * 2, "'formation'"):
+            ([tmp_path / "formation.json"] * 2, "'formation'"), \
+            ([tmp_path / "no_energy.json"] * 2, "rows[0].energy_j"), \
+            ([tmp_path / "text_margin.json"] * 2, "rows[0].margin_m: expected a number, found 'wide'"), \
+            ([tmp_path / "other_trials.json"] * 2, "rows[0].trials: expected the protocol's 2, found 3"), \
+            ([tmp_path / "no_alpha.json"] * 2, "rows[0].alpha: missing"):
         assert _gs(monkeypatch, ["bench", "pool", *map(str, paths)]) == 2
         err = " ".join(capsys.readouterr().err.split())  # rich wraps the message at the terminal's width
         assert named in err and "Traceback" not in err

@@ -149,9 +149,9 @@ def sweep_markdown(rows: Sequence[dict[str, Any]], table: Sequence[dict[str, Any
         "",
         f"Command: `{command}`",
         "",
-        f"Dynamic scenario, {protocol['agents']} agents, {protocol['trials']} trials per cell, K = {protocol['samples']}, "
-        f"H = {protocol['horizon']}, N_s = {protocol['cvar_samples']} CVaR samples, {protocol['steps']} steps of "
-        f"{protocol['dt']} s.",
+        f"Dynamic scenario, {protocol['agents']} agents, {protocol['trials']} trials per cell, "
+        f"K = {protocol['samples']}, H = {protocol['horizon']}, N_s = {protocol['cvar_samples']} CVaR samples, "
+        f"{protocol['steps']} steps of {protocol['dt']} s.",
         "",
         "Per alpha, paper in brackets (composite: min-max normalised over the grid, see groundstation/experiments/cvar_sweep.py):",
         "",

@@ -43,7 +43,32 @@ def read_results(path: Path) -> dict[str, Any]:
         if field not in payload:
             raise InputError(f"{path}: no {field!r} field: not a results file of gs bench {experiment}",
                              where="RESULTS")
+    protocol, rows = payload["protocol"], payload["rows"]
+    for field in ("seed", "trials"):
+        if not isinstance(protocol, dict) or not isinstance(protocol.get(field), int):
+            raise InputError(f"{path}: protocol.{field}: expected a whole number", where="RESULTS")
+    if not isinstance(rows, list) or not rows:
+        raise InputError(f"{path}: rows: expected a list of cells", where="RESULTS")
+    for i, row in enumerate(rows):
+        _check_row(row, f"{path}: rows[{i}]", experiment, protocol["trials"])
     return payload
+
+
+def _check_row(row: Any, where: str, experiment: str, trials: int) -> None:
+    """A cell as the bench writes it: its keys, its trials (the protocol's) and a number for every figure pooled."""
+    if not isinstance(row, dict):
+        raise InputError(f"{where}: expected a mapping, found {type(row).__name__}", where="RESULTS")
+    for key in CELL_KEYS[experiment]:
+        if key not in row:
+            raise InputError(f"{where}.{key}: missing", where="RESULTS")
+    if row.get("trials") != trials:
+        raise InputError(f"{where}.trials: expected the protocol's {trials}, found {row.get('trials')!r}",
+                         where="RESULTS")
+    for key in (*TRIAL_MEANS, "survival_std", "min_separation_m"):
+        value = row.get(key)
+        if not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                or key == "min_separation_m" and value is None):
+            raise InputError(f"{where}.{key}: expected a number, found {value!r}", where="RESULTS")
 
 
 def _without(mapping: dict[str, Any], fields: Sequence[str]) -> dict[str, Any]:
