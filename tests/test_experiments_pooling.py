@@ -91,7 +91,10 @@ def test_files_that_are_not_results_exit_2(tmp_path, monkeypatch, capsys):
     edited = {"no_energy.json": {**results, "rows": [{k: v for k, v in cell.items() if k != "energy_j"}]},
               "text_margin.json": {**results, "rows": [{**cell, "margin_m": "wide"}]},
               "other_trials.json": {**results, "rows": [{**cell, "trials": 3}]},
-              "no_alpha.json": {**results, "rows": [{k: v for k, v in cell.items() if k != "alpha"}]}}
+              "no_alpha.json": {**results, "rows": [{k: v for k, v in cell.items() if k != "alpha"}]},
+              "listed_alpha.json": {**results, "rows": [{**cell, "alpha": [0.5]}]},
+              "twice.json": {**results, "rows": [cell, cell]},
+              "text_planner.json": {**results, "planner": "grf-mppi", "rows": [cell]}}
     for name, payload in edited.items():
         (tmp_path / name).write_text(json.dumps(payload))
     for paths, named in ([tmp_path / "missing.json"] * 2, "cannot read"), ([tmp_path / "bad.json"] * 2, "not JSON"), \
@@ -99,7 +102,10 @@ def test_files_that_are_not_results_exit_2(tmp_path, monkeypatch, capsys):
             ([tmp_path / "no_energy.json"] * 2, "rows[0].energy_j"), \
             ([tmp_path / "text_margin.json"] * 2, "rows[0].margin_m: expected a number, found 'wide'"), \
             ([tmp_path / "other_trials.json"] * 2, "rows[0].trials: expected the protocol's 2, found 3"), \
-            ([tmp_path / "no_alpha.json"] * 2, "rows[0].alpha: missing"):
+            ([tmp_path / "no_alpha.json"] * 2, "rows[0].alpha: missing"), \
+            ([tmp_path / "listed_alpha.json"] * 2, "rows[0].alpha: expected a name or a number, found [0.5]"), \
+            ([tmp_path / "twice.json"] * 2, "rows[1]: the cell (0.5, 15) appears twice"), \
+            ([tmp_path / "text_planner.json"] * 2, "planner: expected a mapping"):
         assert _gs(monkeypatch, ["bench", "pool", *map(str, paths)]) == 2
         err = " ".join(capsys.readouterr().err.split())  # rich wraps the message at the terminal's width
         assert named in err and "Traceback" not in err

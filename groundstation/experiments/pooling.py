@@ -47,10 +47,17 @@ def read_results(path: Path) -> dict[str, Any]:
     for field in ("seed", "trials"):
         if not isinstance(protocol, dict) or not isinstance(protocol.get(field), int):
             raise InputError(f"{path}: protocol.{field}: expected a whole number", where="RESULTS")
+    if not isinstance(payload["planner"], dict):
+        raise InputError(f"{path}: planner: expected a mapping", where="RESULTS")
     if not isinstance(rows, list) or not rows:
         raise InputError(f"{path}: rows: expected a list of cells", where="RESULTS")
+    seen: set[tuple[Any, ...]] = set()
     for i, row in enumerate(rows):
-        _check_row(row, f"{path}: rows[{i}]", experiment, protocol["trials"])
+        where = f"{path}: rows[{i}]"
+        _check_row(row, where, experiment, protocol["trials"])
+        if _cell(row, experiment) in seen:
+            raise InputError(f"{where}: the cell {_cell(row, experiment)} appears twice", where="RESULTS")
+        seen.add(_cell(row, experiment))
     return payload
 
 
@@ -61,13 +68,16 @@ def _check_row(row: Any, where: str, experiment: str, trials: int) -> None:
     for key in CELL_KEYS[experiment]:
         if key not in row:
             raise InputError(f"{where}.{key}: missing", where="RESULTS")
+        if not isinstance(row[key], (str, int, float)):  # a cell's name: compared and looked up
+            raise InputError(f"{where}.{key}: expected a name or a number, found {row[key]!r}", where="RESULTS")
     if row.get("trials") != trials:
         raise InputError(f"{where}.trials: expected the protocol's {trials}, found {row.get('trials')!r}",
                          where="RESULTS")
     for key in (*TRIAL_MEANS, "survival_std", "min_separation_m"):
         value = row.get(key)
-        if not (isinstance(value, (int, float)) and not isinstance(value, bool)
-                or key == "min_separation_m" and value is None):
+        if key == "min_separation_m" and value is None:  # no two agents ever met
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(f"{where}.{key}: expected a number, found {value!r}", where="RESULTS")
 
 
@@ -90,7 +100,7 @@ def check_poolable(runs: Sequence[tuple[Path, dict[str, Any]]]) -> None:
     experiment = first["experiment"]
     protocol = _without(first["protocol"], RUN_FIELDS)
     planner = _planners_without_seed(first["planner"], experiment)
-    cells = sorted(_cell(r, experiment) for r in first["rows"])
+    cells = {_cell(r, experiment) for r in first["rows"]}  # each file's cells are unique (read_results)
     for path, payload in rest:
         if payload["experiment"] != experiment:
             raise InputError(f"{path} holds gs bench {payload['experiment']}, {first_path} gs bench {experiment}",
@@ -102,7 +112,7 @@ def check_poolable(runs: Sequence[tuple[Path, dict[str, Any]]]) -> None:
                                  f"{other.get(field)!r}; only seed, trials and threads may differ", where="RESULTS")
         if _planners_without_seed(payload["planner"], experiment) != planner:
             raise InputError(f"planner: {path} flew other planner settings than {first_path}", where="RESULTS")
-        if sorted(_cell(r, experiment) for r in payload["rows"]) != cells:
+        if {_cell(r, experiment) for r in payload["rows"]} != cells:
             raise InputError(f"rows: {path} holds other cells than {first_path}", where="RESULTS")
     spans = sorted((p["protocol"]["seed"], p["protocol"]["seed"] + p["protocol"]["trials"], path) for path, p in runs)
     for (_, end, path), (start, _, later) in zip(spans, spans[1:]):
