@@ -35,7 +35,7 @@ def test_steal_is_the_hypervisors_share_of_the_cpu_time_between_two_readings():
 
 def _summary(p95: float, hz_min: float, completed: bool = True) -> dict:
     return {"completed": completed, "phases": [{"name": "A", "coverage": 0.95}], "collisions": 0,
-            "min_separation_m": 0.6, "wall_time_s": 25.0, "planner_hz": {"min": hz_min, "mean": 10.0},
+            "min_separation_m": 0.6, "closest_pair": ["cf3", "cf4"], "closest_at_sim_s": 21.43, "wall_time_s": 25.0, "planner_hz": {"min": hz_min, "mean": 10.0},
             "latency_ms": {"p50": 25.0, "p95": p95, "stages": {"tracking": {"p50": 4.0, "p95": 8.0},
                                                              "planning": {"p50": 11.0, "p95": 19.0,
                                                                           "cpu_p50": 7.5, "cpu_p95": 9.0},
@@ -68,7 +68,8 @@ def test_the_table_shows_each_runs_p95_by_stage_and_dashes_where_a_run_has_none(
     assert "tracking / planning / delivery" in lines[4] and "cycle probe ms before / after" in lines[4]
     assert "planning p50 ms: computing / in all" in lines[4]
     assert "| 8.0 / 19.0 / 9.5 | 7.5 / 11.0 |" in lines[6] and "| 9.0 / 12.5 |" in lines[6]
-    assert "| – / – / – | – / – |" in lines[7]
+    assert "| 0 (0.600: cf3-cf4 at 21.4) |" in lines[6]
+    assert "| – / – / – | – / – |" in lines[7] and "| – (–) |" in lines[7]
 
 
 def test_the_cycle_probe_times_a_planning_cycle_on_one_thread_and_leaves_the_thread_count():

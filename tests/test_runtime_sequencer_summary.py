@@ -27,6 +27,7 @@ def test_separation_is_the_closest_approach_of_drones_that_have_not_crashed():
     # a landed drone under a flying one is 1 m away in 3-D
     m.add(_truth(0.2, {"cf1": [0, 0, 0], "cf2": [0.05, 0, 1], "cf3": [2, 2, 1]}))
     assert m.min_separation_m == pytest.approx(0.5) and m.closest_pair == ("cf1", "cf2")
+    assert m.closest_sim_s == pytest.approx(0.1)
     assert m.collided == set()
 
 
@@ -45,6 +46,7 @@ def test_a_drone_drone_crash_between_truth_samples_enters_the_minimum_separation
     m.add_crash(Event(kind="crash", stamp_s=0.05, source="sim", message="", drone="cf1",
                       data={"other": "cf2", "kind": "drone-drone", "distance_m": 0.398}))
     assert m.collided == {"cf1", "cf2"} and m.min_separation_m == pytest.approx(0.398)
+    assert m.closest_pair == ("cf1", "cf2") and m.closest_sim_s == pytest.approx(0.05)
 
 
 def test_the_summary_has_the_fixed_fields_and_is_json():
@@ -69,6 +71,7 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
                           clock="lockstep", rates=rates)
     assert FIXED <= set(summary) and PHASE_FIXED <= set(summary["phases"][0])
     assert summary["survival"] == 1.0 and summary["collisions"] == 0 and summary["min_separation_m"] == 1.0
+    assert summary["closest_pair"] == ["cf1", "cf2"] and summary["closest_at_sim_s"] == 0.0
     assert summary["phases"][0]["pattern"] == "A"
     assert summary["planner_hz"]["per_drone_median"] == {"cf1": 10.0} and summary["latency_ms"]["p95"] == 33.0
     assert rates.latency_ms("cf1") == 30.0 and rates.latency_ms("cf2") is None

@@ -126,6 +126,7 @@ def run_row(run: int, summary: dict[str, Any] | None, steal: float | None, plann
             "latency_stages_ms_p95": {stage: v.get("p95") for stage, v in (latency.get("stages") or {}).items()},
             "planning_ms_p50": planning.get("p50"), "planning_cpu_ms_p50": planning.get("cpu_p50"),
             "collisions": summary.get("collisions"), "min_separation_m": summary.get("min_separation_m"),
+            "closest_pair": summary.get("closest_pair"), "closest_at_sim_s": summary.get("closest_at_sim_s"),
             "mission_wall_time_s": summary.get("wall_time_s"), "steal": steal, "probe_ms": probe_ms, "met": met}
 
 
@@ -161,15 +162,21 @@ def wallclock_markdown(rows: Sequence[dict[str, Any]], protocol: WallclockProtoc
     def probe(r: dict[str, Any]) -> str:
         return " / ".join(number(ms, 1) for ms in r.get("probe_ms") or (None, None))
 
+    def closest(r: dict[str, Any]) -> str:
+        """'0 (0.612: cf3-cf4 at 21.4)': where to look in a recording of the run."""
+        pair, at = r.get("closest_pair"), r.get("closest_at_sim_s")
+        where = f": {'-'.join(pair)} at {number(at, 1)}" if pair else ""
+        return f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)}{where})"
+
     table = markdown_table(
         ["run", "completed (coverage per phase)", "planner Hz min", "latency ms p50 / p95",
          "p95 by stage ms: tracking / planning / delivery", "planning p50 ms: computing / in all",
-         "collisions (min sep. m)", "steal",
+         "collisions (min sep. m: pair at sim s)", "steal",
          "cycle probe ms before / after", "met"],
         [[str(r["run"]), ("yes: " if r["completed"] else "no: ") + (r["failure"] or coverage(r)),
           number(r.get("planner_hz_min")),
           f"{number(r.get('latency_ms_p50'), 1)} / {number(r.get('latency_ms_p95'), 1)}", stages(r), computing(r),
-          f"{r.get('collisions', '–')} ({number(r.get('min_separation_m'), 3)})", steal_text(r["steal"]), probe(r),
+          closest(r), steal_text(r["steal"]), probe(r),
           "yes" if r["met"] else "no"]
          for r in rows])
     s = run_summary(rows)

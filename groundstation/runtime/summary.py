@@ -64,6 +64,7 @@ class TruthMonitor:
         self.collided: set[str] = set()
         self.min_separation_m = math.inf
         self.closest_pair: tuple[str, str] | None = None
+        self.closest_sim_s: float | None = None  # when: sim time, the recording's sim_time timeline
         self.first_t_s: float | None = None
         self.last_t_s: float | None = None
 
@@ -78,6 +79,7 @@ class TruthMonitor:
             if isinstance(distance, (int, float)) and distance < self.min_separation_m:
                 self.min_separation_m = float(distance)
                 self.closest_pair = (event.drone, other)
+                self.closest_sim_s = event.stamp_s
 
     def add(self, truth: SimTruth) -> None:
         if self.first_t_s is None:
@@ -94,6 +96,7 @@ class TruthMonitor:
         if dist[i, j] < self.min_separation_m:
             self.min_separation_m = float(dist[i, j])
             self.closest_pair = (names[i], names[j])
+            self.closest_sim_s = truth.t_s
         contact = np.array([self.radii[d] for d in names])
         hit = dist < contact[:, None] + contact[None, :]
         self.collided.update(names[k] for k in np.flatnonzero(hit.any(axis=1)))
@@ -169,6 +172,7 @@ def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord],
         "collided": collided,
         "min_separation_m": truth.min_separation_m if math.isfinite(truth.min_separation_m) else None,
         "closest_pair": list(truth.closest_pair) if truth.closest_pair else None,
+        "closest_at_sim_s": truth.closest_sim_s,
         "kills": [dict(k) for k in kills],
         "wall_time_s": wall_time_s,
         "sim_time_s": sim_time_s,
