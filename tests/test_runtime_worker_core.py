@@ -84,6 +84,21 @@ def test_neighbours_plans_are_rolled_forward_by_their_age_and_stale_or_foreign_o
     assert cf2[-1][0] - cf2[0][0] == pytest.approx(0.5 * CFG.dt * CFG.horizon, abs=1e-3)
 
 
+def test_the_neighbours_are_those_whose_plans_come_closest_not_the_nearest_now():
+    """cf6, the farthest of cf1's group, flies at it; cf5, nearer now, hovers: with room for three, cf6 is seen
+    (as the batch simulator ranks them), so that a drone crossing the swarm is seen before it arrives."""
+    cfg = PlannerConfig.from_mapping({**CROSSING.planner, "samples": 32, "horizon": 6, "max_neighbours": 3,
+                                      "collision": {"potential": "distance"}})
+    plans = {"cf1": _plan("cf1", "red", [-2.1, -1.8], [0.0, 0.0], stamp_s=0.1),
+             "cf2": _plan("cf2", "red", [-1.5, -1.8], [1.0, 0.0], stamp_s=0.1),  # 0.6 m now, then away
+             "cf4": _plan("cf4", "red", [-2.1, -1.2], [0.0, 1.0], stamp_s=0.1),  # 0.6 m now, then away
+             "cf5": _plan("cf5", "red", [-1.5, -1.2], [0.0, 0.0], stamp_s=0.1),  # 0.85 m, hovering
+             "cf6": _plan("cf6", "red", [-0.9, -1.2], [-2.0, -1.0], stamp_s=0.1)}  # 1.34 m, at cf1 in 0.6 s
+    problem = planning_problem(["cf1"], _view(_states(t=0.1), plans), INFO, 0.1, Predictor(cfg, "cpu", torch.float32))
+    starts = _points(_valid_means(problem.context.neighbours, 0)[:, 0])
+    assert starts == {(-1.5, -1.8), (-2.1, -1.2), (-0.9, -1.2)}
+
+
 def test_a_group_that_does_not_share_plans_sees_its_members_through_motion_capture():
     info = dataclasses.replace(INFO, share_plans={"red": False, "blue": False})
     plans = {"cf2": _plan("cf2", "red", [-1.5, -1.8], [0.5, 0.0], stamp_s=0.0)}

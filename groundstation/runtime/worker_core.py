@@ -6,9 +6,10 @@ different groups, each with its own pattern, share a batch). For hosted drone i 
 - its state [x, y, vx, vy] from its DroneState (the tracker's motion-capture estimate);
 - its group's region at the planning time (groundstation.runtime.formation.region_at);
 - occupants: the positions of its group's drones in the swarm (eq:attraction's unoccupied grid);
-- neighbours: the group's other drones in the swarm within the sensing radius (the nearest
-  max_neighbours), each as its last shared plan rolled forward by one UKF step per cycle of age
-  (eq:ukf_neighbor, groundstation.prediction.roll_forward_shared_trajectory); a group that does not
+- neighbours: the group's other drones in the swarm within the sensing radius (the max_neighbours
+  whose predicted paths come closest to the drone's own over the horizon, as in the batch simulator),
+  each as its last shared plan rolled forward by one UKF step per cycle of age (eq:ukf_neighbor,
+  groundstation.prediction.roll_forward_shared_trajectory); a group that does not
   share plans, or a neighbour whose plan is missing or stale, is predicted from its motion-capture
   state with the constant-velocity UKF instead;
 - obstacles: the tracker's tracks for the drone's group (obstacles/<group>/tracks: every obstacle and
@@ -241,12 +242,27 @@ class _GroupView:
         left = tuple(d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap)
         return cls(group, members, positions, distances, left)
 
-    def nearest(self, drone: str, radius: float, most: int) -> list[str]:
-        """At most `most` other members within `radius` of `drone` (a member), nearest first."""
+    def nearest(self, drone: str, radius: float, most: int,
+                paths: Mapping[str, tuple[Tensor, Tensor] | None]) -> list[str]:
+        """At most `most` other members within `radius` of `drone` (a member), nearest first: by the closest
+        approach of their predicted paths (paths: member -> (mean [H+1, 2], cov) or None), as the batch
+        simulator ranks them (planner.neighbours.select_neighbours), so that a drone rushing in from beyond the
+        nearest few is seen before it arrives; a member without a path, or all of them when `drone` has none,
+        by its distance now."""
         i = self.members.index(drone)
         row = self.distances[i]
-        order = np.argsort(row, kind="stable")
-        return [self.members[j] for j in order if j != i and row[j] <= radius][:most]
+        within = [j for j in np.argsort(row, kind="stable") if j != i and row[j] <= radius]
+        own = paths.get(drone)
+        if own is None or not within:
+            return [self.members[j] for j in within][:most]
+        others = [paths.get(self.members[j]) for j in within]
+        approach = row[within].copy()
+        have = [k for k, other in enumerate(others) if other is not None]
+        if have:
+            means = torch.stack([others[k][0] for k in have])  # [M, H+1, 2]
+            closest = torch.linalg.vector_norm(means - own[0], dim=-1).amin(dim=-1)
+            approach[have] = np.minimum(approach[have], closest.cpu().numpy())
+        return [self.members[within[k]] for k in np.argsort(approach, kind="stable")][:most]
 
 
 def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor,
@@ -270,6 +286,8 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         if shared_plans else {}
     placed: dict[int, tuple[Pattern, Tensor]] = {}  # one region per target: drones forming it share it (pattern_batch)
     groups = {g: _GroupView.of(g, view, info, drones, mocap) for g in hosted_groups}
+    predicted = {g: {d: rolled[d] if info.share_plans.get(g, True) and d in rolled else mocap.get(d)
+                     for d in groups[g].members} for g in hosted_groups}
     for drone in drones:
         state = view.states[drone]
         group = groups[info.group_of[drone]]
@@ -281,11 +299,10 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         shifts.append(shift)
         frames.append((state.frame_id, state.stamp_s))
         occupants.append(group.positions)
-        neighbours = group.nearest(drone, cfg.sensing_radius, cfg.max_neighbours)
-        sharing = info.share_plans.get(group.name, True)
-        predicted = [rolled[d] if sharing and d in rolled else mocap.get(d) for d in neighbours]
-        neighbour_rows.append([(p[0], p[1], info.radius.get(d, cfg.agent_radius))
-                               for d, p in zip(neighbours, predicted) if p is not None])
+        paths = predicted[group.name]
+        neighbours = group.nearest(drone, cfg.sensing_radius, cfg.max_neighbours, paths)
+        neighbour_rows.append([(paths[d][0], paths[d][1], info.radius.get(d, cfg.agent_radius))
+                               for d in neighbours if paths[d] is not None])
         # a drone is in reach when its height is within the bodies' reach of the heights this one passes through
         # (a landed drone is out of reach of the flying swarm, not of a drone descending next to it)
         z = float(state.position[2])
