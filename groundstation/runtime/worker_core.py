@@ -242,27 +242,28 @@ class _GroupView:
         left = tuple(d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap)
         return cls(group, members, positions, distances, left)
 
-    def nearest(self, drone: str, radius: float, most: int,
-                paths: Mapping[str, tuple[Tensor, Tensor] | None]) -> list[str]:
+    def nearest(self, drone: str, radius: float, most: int, paths: np.ndarray) -> list[str]:
         """At most `most` other members within `radius` of `drone` (a member), nearest first: by the closest
-        approach of their predicted paths (paths: member -> (mean [H+1, 2], cov) or None), as the batch
-        simulator ranks them (planner.neighbours.select_neighbours), so that a drone rushing in from beyond the
-        nearest few is seen before it arrives; a member without a path, or all of them when `drone` has none,
-        by its distance now."""
+        approach of their predicted paths (paths [members, H+1, 2] m, NaN for a member without one), as the
+        batch simulator ranks them (planner.neighbours.select_neighbours), so that a drone rushing in from
+        beyond the nearest few is seen before it arrives; a member without a path, or all of them when `drone`
+        has none, by its distance now."""
         i = self.members.index(drone)
         row = self.distances[i]
-        within = [j for j in np.argsort(row, kind="stable") if j != i and row[j] <= radius]
-        own = paths.get(drone)
-        if own is None or not within:
-            return [self.members[j] for j in within][:most]
-        others = [paths.get(self.members[j]) for j in within]
-        approach = row[within].copy()
-        have = [k for k, other in enumerate(others) if other is not None]
+        within = np.array([j for j in np.argsort(row, kind="stable") if j != i and row[j] <= radius], dtype=int)
+        approach = np.linalg.norm(paths[within] - paths[i], axis=-1).min(axis=-1, initial=np.inf)  # NaN: no path
+        approach = np.where(np.isnan(approach), row[within], np.fmin(approach, row[within]))
+        return [self.members[j] for j in within[np.argsort(approach, kind="stable")]][:most]
+
+    def path_array(self, predicted: Mapping[str, tuple[Tensor, Tensor] | None], horizon: int) -> np.ndarray:
+        """The members' predicted mean paths [members, H+1, 2] m (NaN where a member has none), in one copy
+        from the planner's device."""
+        paths = np.full((len(self.members), horizon + 1, 2), np.nan)
+        have = [k for k, d in enumerate(self.members) if predicted.get(d) is not None]
         if have:
-            means = torch.stack([others[k][0] for k in have])  # [M, H+1, 2]
-            closest = torch.linalg.vector_norm(means - own[0], dim=-1).amin(dim=-1)
-            approach[have] = np.minimum(approach[have], closest.cpu().numpy())
-        return [self.members[within[k]] for k in np.argsort(approach, kind="stable")][:most]
+            means = torch.stack([predicted[self.members[k]][0] for k in have])
+            paths[have] = means.detach().to("cpu", torch.float64).numpy()
+        return paths
 
 
 def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor,
@@ -288,6 +289,7 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     groups = {g: _GroupView.of(g, view, info, drones, mocap) for g in hosted_groups}
     predicted = {g: {d: rolled[d] if info.share_plans.get(g, True) and d in rolled else mocap.get(d)
                      for d in groups[g].members} for g in hosted_groups}
+    path_arrays = {g: groups[g].path_array(predicted[g], cfg.horizon) for g in hosted_groups}
     for drone in drones:
         state = view.states[drone]
         group = groups[info.group_of[drone]]
@@ -299,10 +301,10 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         shifts.append(shift)
         frames.append((state.frame_id, state.stamp_s))
         occupants.append(group.positions)
-        paths = predicted[group.name]
-        neighbours = group.nearest(drone, cfg.sensing_radius, cfg.max_neighbours, paths)
-        neighbour_rows.append([(paths[d][0], paths[d][1], info.radius.get(d, cfg.agent_radius))
-                               for d in neighbours if paths[d] is not None])
+        neighbours = group.nearest(drone, cfg.sensing_radius, cfg.max_neighbours, path_arrays[group.name])
+        entities = predicted[group.name]
+        neighbour_rows.append([(entities[d][0], entities[d][1], info.radius.get(d, cfg.agent_radius))
+                               for d in neighbours if entities[d] is not None])
         # a drone is in reach when its height is within the bodies' reach of the heights this one passes through
         # (a landed drone is out of reach of the flying swarm, not of a drone descending next to it)
         z = float(state.position[2])
