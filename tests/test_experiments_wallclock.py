@@ -35,7 +35,8 @@ def test_steal_is_the_hypervisors_share_of_the_cpu_time_between_two_readings():
 
 def _summary(p95: float, hz_min: float, completed: bool = True) -> dict:
     return {"completed": completed, "phases": [{"name": "A", "coverage": 0.95}], "collisions": 0,
-            "min_separation_m": 0.6, "closest_pair": ["cf3", "cf4"], "closest_at_sim_s": 21.43, "wall_time_s": 25.0, "planner_hz": {"min": hz_min, "mean": 10.0},
+            "min_separation_m": 0.6, "closest_pair": ["cf3", "cf4"], "closest_at_sim_s": 21.43, "wall_time_s": 25.0,
+            "planner_hz": {"min": hz_min, "mean": 10.0},
             "latency_ms": {"p50": 25.0, "p95": p95, "stages": {"tracking": {"p50": 4.0, "p95": 8.0},
                                                              "planning": {"p50": 11.0, "p95": 19.0,
                                                                           "cpu_p50": 7.5, "cpu_p95": 9.0},
