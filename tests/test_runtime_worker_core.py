@@ -99,6 +99,18 @@ def test_the_neighbours_are_those_whose_plans_come_closest_not_the_nearest_now()
     assert starts == {(-1.5, -1.8), (-2.1, -1.2), (-0.9, -1.2)}
 
 
+def test_a_neighbour_is_never_ranked_farther_than_it_is_now():
+    """cf2's shared plan says it is 2.6 m off and leaving, but motion capture has it 0.4 m from cf1, nearer than
+    cf4 (0.6 m, hovering): with room for one, cf2 is seen (through its plan, the neighbours' model)."""
+    cfg = PlannerConfig.from_mapping({**CROSSING.planner, "samples": 32, "horizon": 6, "max_neighbours": 1,
+                                      "collision": {"potential": "distance"}})
+    states = _states(t=0.1)
+    states["cf2"] = _state("cf2", [-1.7, -1.8, 1.0], t=0.1)
+    plans = {"cf2": _plan("cf2", "red", [0.5, -1.8], [1.0, 0.0], stamp_s=0.1)}
+    problem = planning_problem(["cf1"], _view(states, plans), INFO, 0.1, Predictor(cfg, "cpu", torch.float32))
+    assert _points(_valid_means(problem.context.neighbours, 0)[:, 0]) == {(0.5, -1.8)}
+
+
 def test_a_group_that_does_not_share_plans_sees_its_members_through_motion_capture():
     info = dataclasses.replace(INFO, share_plans={"red": False, "blue": False})
     plans = {"cf2": _plan("cf2", "red", [-1.5, -1.8], [0.5, 0.0], stamp_s=0.0)}

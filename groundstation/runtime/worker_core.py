@@ -32,7 +32,8 @@ from torch import Tensor
 
 from groundstation.bus.payloads import DroneState, GroupPattern, ObstacleTracks, Plan, PatternUpdate, Setpoint
 from groundstation.mission import Mission
-from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningContext, pattern_batch
+from groundstation.planner import (Entities, GrfMppi, PlannerConfig, PlanningContext, hold_plans, pattern_batch,
+                                   select_neighbours)
 from groundstation.planner import Plan as PlannerPlan
 from groundstation.prediction import NeighbourPredictionConfig, TrackerConfig, roll_forward_shared_trajectory
 from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
@@ -224,12 +225,11 @@ def _pad(rows: Sequence[Sequence[tuple[Tensor, Tensor, float]]], horizon: int, d
 @dataclass(frozen=True)
 class _GroupView:
     """One group as its hosted drones see it this cycle: members (in the swarm or hosted here, with a state),
-    their positions [M, 2] and distances [M, M], and the drones of the group that left the swarm."""
+    their positions [M, 2], and the drones of the group that left the swarm."""
 
     name: str
     members: tuple[str, ...]
     positions: np.ndarray
-    distances: np.ndarray
     left: tuple[str, ...]
 
     @classmethod
@@ -238,32 +238,25 @@ class _GroupView:
         members = tuple(d for d in info.group_of if info.group_of[d] == group and d in view.states
                         and (d in view.swarm or d in hosted))
         positions = np.array([view.states[d].position[:2] for d in members], dtype=float).reshape(len(members), 2)
-        distances = np.linalg.norm(positions[:, None] - positions[None], axis=-1)
         left = tuple(d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap)
-        return cls(group, members, positions, distances, left)
+        return cls(group, members, positions, left)
 
-    def nearest(self, drone: str, radius: float, most: int, paths: np.ndarray) -> list[str]:
-        """At most `most` other members within `radius` of `drone` (a member), nearest first: by the closest
-        approach of their predicted paths (paths [members, H+1, 2] m, NaN for a member without one), as the
-        batch simulator ranks them (planner.neighbours.select_neighbours), so that a drone rushing in from
-        beyond the nearest few is seen before it arrives; a member without a path, or all of them when `drone`
-        has none, by its distance now."""
-        i = self.members.index(drone)
-        row = self.distances[i]
-        within = np.array([j for j in np.argsort(row, kind="stable") if j != i and row[j] <= radius], dtype=int)
-        approach = np.linalg.norm(paths[within] - paths[i], axis=-1).min(axis=-1, initial=np.inf)  # NaN: no path
-        approach = np.where(np.isnan(approach), row[within], np.fmin(approach, row[within]))
-        return [self.members[j] for j in within[np.argsort(approach, kind="stable")]][:most]
-
-    def path_array(self, predicted: Mapping[str, tuple[Tensor, Tensor] | None], horizon: int) -> np.ndarray:
-        """The members' predicted mean paths [members, H+1, 2] m (NaN where a member has none), in one copy
-        from the planner's device."""
-        paths = np.full((len(self.members), horizon + 1, 2), np.nan)
+    def neighbours(self, predicted: Mapping[str, tuple[Tensor, Tensor] | None], cfg: PlannerConfig
+                   ) -> dict[str, list[str]]:
+        """Each member's at most cfg.max_neighbours other members within cfg.sensing_radius, nearest first, by
+        the batch simulator's rule (planner.neighbours.select_neighbours): the closest approach of the predicted
+        mean paths (predicted[d][0] [H+1, 2] m; a member without one held where it is). The positions now lead
+        every path, so that a neighbour is never ranked farther than it is now (a shared plan rolled forward to
+        now need not start at the drone's motion-capture position)."""
+        now = torch.as_tensor(self.positions, dtype=torch.float64)
         have = [k for k, d in enumerate(self.members) if predicted.get(d) is not None]
+        paths = hold_plans(now, cfg.horizon)
         if have:
-            means = torch.stack([predicted[self.members[k]][0] for k in have])
-            paths[have] = means.detach().to("cpu", torch.float64).numpy()
-        return paths
+            paths[have] = torch.stack([predicted[self.members[k]][0] for k in have]).to("cpu", torch.float64)
+        leading = torch.cat((now[:, None], paths), dim=1)[None]
+        index, valid = select_neighbours(now[None], None, cfg.sensing_radius, cfg.max_neighbours, leading)
+        rows = zip(index[0].tolist(), valid[0].tolist())
+        return {d: [self.members[j] for j, seen in zip(*row) if seen] for d, row in zip(self.members, rows)}
 
 
 def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor,
@@ -289,7 +282,7 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     groups = {g: _GroupView.of(g, view, info, drones, mocap) for g in hosted_groups}
     predicted = {g: {d: rolled[d] if info.share_plans.get(g, True) and d in rolled else mocap.get(d)
                      for d in groups[g].members} for g in hosted_groups}
-    path_arrays = {g: groups[g].path_array(predicted[g], cfg.horizon) for g in hosted_groups}
+    ranked = {g: groups[g].neighbours(predicted[g], cfg) for g in hosted_groups}
     for drone in drones:
         state = view.states[drone]
         group = groups[info.group_of[drone]]
@@ -301,10 +294,9 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
         shifts.append(shift)
         frames.append((state.frame_id, state.stamp_s))
         occupants.append(group.positions)
-        neighbours = group.nearest(drone, cfg.sensing_radius, cfg.max_neighbours, path_arrays[group.name])
         entities = predicted[group.name]
         neighbour_rows.append([(entities[d][0], entities[d][1], info.radius.get(d, cfg.agent_radius))
-                               for d in neighbours if entities[d] is not None])
+                               for d in ranked[group.name][drone] if entities[d] is not None])
         # a drone is in reach when its height is within the bodies' reach of the heights this one passes through
         # (a landed drone is out of reach of the flying swarm, not of a drone descending next to it)
         z = float(state.position[2])
