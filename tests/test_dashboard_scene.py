@@ -12,7 +12,7 @@ import torch
 
 from dashboard_synthetic import TEST_MISSION_YAML
 from groundstation.bus.payloads import (DroneState, Event, GroupPattern, ObstacleTrack, PatternUpdate, PhaseUpdate,
-                                        Setpoint)
+                                        Plan, Setpoint)
 from groundstation.cli.dashboard_cmd import split_connect
 from groundstation.dashboard import build_blueprint, log_batch_trial, read_rrd, scene
 from groundstation.dashboard import geometry
@@ -25,8 +25,10 @@ from groundstation.dashboard.viewer import open_outputs
 from groundstation.errors import InputError
 from groundstation.mission import load_mission_text
 from groundstation.patterns import build_pattern
+from groundstation.planner import PlannerConfig
 from groundstation.prediction import CvUkf, TrackerConfig, TrackState
 from groundstation.runtime.formation import region_at
+from groundstation.runtime.worker_core import Predictor
 
 
 @pytest.fixture(autouse=True)
@@ -77,11 +79,32 @@ def test_obstacle_prediction_is_the_planners_ukf_prediction():
     assert np.allclose(means, mu.numpy(), atol=1e-9) and np.allclose(covs, cu.numpy(), atol=1e-9)
 
 
-def test_neighbour_pairs_keep_the_nearest_within_the_sensing_radius():
-    positions = np.array([[0, 0, 1], [1, 0, 1], [2, 0, 1], [10, 0, 1]], dtype=float)
-    assert geometry.neighbour_pairs(positions, sensing_radius=1.5, max_neighbours=8) == [(0, 1), (1, 2)]
-    # one neighbour each: 0-1, 1-0 (or 1-2: ties resolve to the lower index), 2-1
-    assert geometry.neighbour_pairs(positions, sensing_radius=1.5, max_neighbours=1) == [(0, 1), (1, 2)]
+def _links(states, groups, plans=None, max_neighbours: int = 8) -> list[tuple[int, int]]:
+    predictor = Predictor(PlannerConfig(), torch.device("cpu"), torch.float64)
+    return geometry.neighbour_pairs(states, groups, plans or [None] * len(states), 1.0, predictor, 1.5, max_neighbours)
+
+
+def test_neighbour_links_join_the_nearest_of_one_group_within_the_sensing_radius():
+    states = [_state(f"cf{i}", 1.0, xy=(x, 0.0)) for i, x in enumerate((0.0, 1.0, 2.0, 10.0))]
+    assert _links(states, ["a"] * 4) == [(0, 1), (1, 2)]
+    # one neighbour each: 0-1, 1-0 or 1-2 (a tie), 2-1
+    assert _links(states, ["a"] * 4, max_neighbours=1) == [(0, 1), (1, 2)]
+    # groups do not see each other (crossing.yaml): the drone of group b, 1 m from two of a, is linked to none
+    assert _links(states, ["a", "b", "a", "a"]) == []
+
+
+def test_neighbour_links_are_the_workers_neighbours_whose_plans_come_closest():
+    """cf2, 1.4 m off, plans to fly through cf0; cf1, 1.0 m off, hovers: with room for one, cf0 plans against
+    cf2 (as the workers rank them), and its link shows it. cf3 hovers beside cf2, its nearest."""
+    cfg = PlannerConfig()
+    states = [_state(d, 1.0, xy=xy) for d, xy in (("cf0", (0.0, 0.0)), ("cf1", (0.0, 1.0)), ("cf2", (1.4, 0.0)),
+                                                  ("cf3", (1.4, 0.5)))]
+    xy = np.array([1.4, 0.0]) + np.arange(cfg.horizon + 1)[:, None] * cfg.dt * np.array([-1.0, 0.0])
+    plan = Plan(drone="cf2", group="a", worker="w1", cycle=0, tick=0, stamp_s=1.0, dt_s=cfg.dt,
+                trajectory=np.c_[xy, np.ones(len(xy))], covariance=np.tile(np.eye(3) * 1e-4, (len(xy), 1, 1)),
+                planner_hz=10.0)
+    assert _links(states, ["a"] * 4, max_neighbours=1) == [(0, 1), (2, 3)]  # no plans: the nearest now
+    assert _links(states, ["a"] * 4, [None, None, plan, None], max_neighbours=1) == [(0, 1), (0, 2), (2, 3)]
 
 
 def test_unoccupied_cells_are_inside_and_far_from_every_drone():

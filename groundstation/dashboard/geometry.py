@@ -8,18 +8,21 @@ Units: metres, seconds, m^2 for covariances. Positions are [..., 2] (x, y) or [.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
 
 import contourpy
 import numpy as np
 import torch
 
-from groundstation.bus.payloads import GroupPattern, ObstacleTrack
+from groundstation.bus.payloads import DroneState, GroupPattern, ObstacleTrack, Plan
 from groundstation.patterns import Pattern
+from groundstation.planner import hold_plans
 from groundstation.planner.unoccupied import unoccupied_grid
 from groundstation.prediction import TrackerConfig
 from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
 from groundstation.runtime.formation import base_pattern, centre_at
+from groundstation.runtime.worker_core import Predictor, mocap_predictions, ranked_neighbours, usable_plan
 
 OUTLINE_CELLS = 160  # grid cells across a pattern's larger side when its outline is traced
 ELLIPSE_SEGMENTS = 32
@@ -88,20 +91,27 @@ def predict_tracks(tracks: tuple[ObstacleTrack, ...], steps: int, dt_s: float,
     return np.stack(means, axis=1), np.stack(covs, axis=1)
 
 
-def neighbour_pairs(positions: np.ndarray, sensing_radius: float, max_neighbours: int) -> list[tuple[int, int]]:
-    """Pairs (i, j), i < j, where j is one of i's max_neighbours nearest within sensing_radius m or the
-    other way round: who enters whose pairwise terms in the planner. positions [N, 2 or 3] m."""
-    pos = np.asarray(positions, dtype=np.float64)[:, :2]
-    n = len(pos)
-    if n < 2:
-        return []
-    d = np.linalg.norm(pos[:, None, :] - pos[None, :, :], axis=-1)
-    np.fill_diagonal(d, np.inf)
+def neighbour_pairs(states: Sequence[DroneState], groups: Sequence[str], plans: Sequence[Plan | None], t_s: float,
+                    predictor: Predictor, sensing_radius: float, max_neighbours: int) -> list[tuple[int, int]]:
+    """Pairs (i, j), i < j, of drones of one group where j is one of i's neighbours or the other way round:
+    who enters whose pairwise terms in the planner at mission time t_s, by the workers' own rule
+    (runtime.worker_core.ranked_neighbours) on the paths they predict: a drone's plan rolled forward to t_s
+    where it is still in use, else its state's constant-velocity prediction (held where tracking is lost)."""
+    names = [s.drone for s in states]
+    mocap = mocap_predictions(dict(zip(names, states)), t_s, predictor)
+    in_use = [(d, p) for d, p in zip(names, plans) if usable_plan(p, t_s, predictor.cfg)]
+    rolled = dict(zip([d for d, _ in in_use], zip(*predictor.shared([p for _, p in in_use], t_s)))) if in_use else {}
+    now = np.array([s.position[:2] for s in states], dtype=np.float64).reshape(-1, 2)
+    paths = hold_plans(torch.as_tensor(now), predictor.cfg.horizon)
+    for i, d in enumerate(names):
+        predicted = rolled.get(d) or mocap.get(d)
+        if predicted is not None:
+            paths[i] = predicted[0].to("cpu", torch.float64)
     pairs: set[tuple[int, int]] = set()
-    for i in range(n):
-        for j in np.argsort(d[i], kind="stable")[:max_neighbours]:
-            if d[i, j] <= sensing_radius:
-                pairs.add((min(i, int(j)), max(i, int(j))))
+    for group in dict.fromkeys(groups):
+        members = [i for i, g in enumerate(groups) if g == group]
+        for a, row in enumerate(ranked_neighbours(now[members], paths[members], sensing_radius, max_neighbours)):
+            pairs.update((min(members[a], members[b]), max(members[a], members[b])) for b in row)
     return sorted(pairs)
 
 

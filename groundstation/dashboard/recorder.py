@@ -49,7 +49,9 @@ from groundstation.dashboard.settings import DrawSettings
 from groundstation.dashboard.swarm_state import SwarmState
 from groundstation.metrics import min_separation
 from groundstation.mission.schema import Mission
+from groundstation.planner import PlannerConfig
 from groundstation.runtime.formation import base_pattern, formation_figures, pattern_update, region_at
+from groundstation.runtime.worker_core import Predictor
 
 log = logging.getLogger("groundstation.dashboard")
 
@@ -79,6 +81,13 @@ def set_sim_time(rec: rr.RecordingStream, t_s: float) -> None:
     rec.set_time(SIM_TIME, duration=t_s)
 
 
+def _predictor(mission: Mission | None) -> Predictor:
+    """The workers' predictor of the mission's drones (their planner settings and neighbour model), on the CPU."""
+    if mission is None:
+        return Predictor(PlannerConfig(), torch.device("cpu"), torch.float64)
+    return Predictor.for_mission(PlannerConfig.from_mapping(mission.planner), mission, torch.device("cpu"))
+
+
 class Recorder:
     """Bus payloads -> rerun entities (docs/dashboard.md lists them), on a logging thread of its own.
 
@@ -101,6 +110,7 @@ class Recorder:
         self.fetch_status = fetch_status
         self.mission: Mission | None = None
         self.settings = DrawSettings()
+        self.predictor = _predictor(None)  # how the workers predict each other, for the neighbour links
         self.swarm = SwarmState()
         self.logged: dict[str, int] = {}
         self.errors: dict[str, int] = {}
@@ -222,6 +232,7 @@ class Recorder:
     def _take_mission(self, mission: Mission, *, send_blueprint: bool) -> None:
         self.mission = mission
         self.settings = DrawSettings.from_mission(mission)
+        self.predictor = _predictor(mission)
         self.swarm.set_mission(mission)
         if send_blueprint:
             self.rec.send_blueprint(build_blueprint(self.settings))
@@ -386,7 +397,9 @@ class Recorder:
         self._draw_patterns(t_s, outline_all=False)
         self._formation_metrics(t_s)
         if len(flying) >= 2:
-            pairs = geometry.neighbour_pairs(positions, self.settings.sensing_radius, self.settings.max_neighbours)
+            pairs = geometry.neighbour_pairs([r.state_at(t_s) for r in flying], [r.group for r in flying],
+                                             [r.plan for r in flying], t_s, self.predictor,
+                                             self.settings.sensing_radius, self.settings.max_neighbours)
             self.rec.log(scene.LINKS, scene.links(positions, pairs))
             separation = float(min_separation(torch.as_tensor(positions[:, :2])))
             self._scalar(scene.MIN_SEPARATION, separation, name="min separation (m)")

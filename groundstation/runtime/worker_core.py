@@ -193,7 +193,7 @@ def plan_age(plan: Plan, now_s: float, dt_s: float) -> int:
     return max(0, int(round((now_s - plan.stamp_s) / dt_s)))
 
 
-def _usable(plan: Plan | None, now_s: float, cfg: PlannerConfig) -> bool:
+def usable_plan(plan: Plan | None, now_s: float, cfg: PlannerConfig) -> bool:
     """A shared plan is used while it still covers the horizon of the same length and step."""
     return (plan is not None and plan.trajectory.shape[0] == cfg.horizon + 1 and abs(plan.dt_s - cfg.dt) < 1e-9
             and plan_age(plan, now_s, cfg.dt) < cfg.horizon)
@@ -243,20 +243,27 @@ class _GroupView:
 
     def neighbours(self, predicted: Mapping[str, tuple[Tensor, Tensor] | None], cfg: PlannerConfig
                    ) -> dict[str, list[str]]:
-        """Each member's at most cfg.max_neighbours other members within cfg.sensing_radius, nearest first, by
-        the batch simulator's rule (planner.neighbours.select_neighbours): the closest approach of the predicted
-        mean paths (predicted[d][0] [H+1, 2] m; a member without one held where it is). The positions now lead
-        every path, so that a neighbour is never ranked farther than it is now (a shared plan rolled forward to
-        now need not start at the drone's motion-capture position)."""
+        """Each member's neighbours by `ranked_neighbours`, from the predicted mean paths (predicted[d][0]
+        [H+1, 2] m; a member without one held where it is)."""
         now = torch.as_tensor(self.positions, dtype=torch.float64)
-        have = [k for k, d in enumerate(self.members) if predicted.get(d) is not None]
         paths = hold_plans(now, cfg.horizon)
+        have = [k for k, d in enumerate(self.members) if predicted.get(d) is not None]
         if have:
             paths[have] = torch.stack([predicted[self.members[k]][0] for k in have]).to("cpu", torch.float64)
-        leading = torch.cat((now[:, None], paths), dim=1)[None]
-        index, valid = select_neighbours(now[None], None, cfg.sensing_radius, cfg.max_neighbours, leading)
-        rows = zip(index[0].tolist(), valid[0].tolist())
-        return {d: [self.members[j] for j, seen in zip(*row) if seen] for d, row in zip(self.members, rows)}
+        ranked = ranked_neighbours(self.positions, paths, cfg.sensing_radius, cfg.max_neighbours)
+        return {d: [self.members[j] for j in row] for d, row in zip(self.members, ranked)}
+
+
+def ranked_neighbours(positions: np.ndarray, paths: Tensor, sensing_radius: float, most: int) -> list[list[int]]:
+    """The runtime's neighbour rule, for M drones of one group: each one's at most `most` others within
+    `sensing_radius` m of it now, nearest first, by the batch simulator's ranking (planner.select_neighbours:
+    the closest approach of the predicted paths [M, H+1, 2] m) with the positions now [M, 2] m leading every
+    path, so that no neighbour ranks farther than it is now (a shared plan rolled forward to now need not start
+    at the drone's motion-capture position). -> M lists of indices into the M."""
+    now = torch.as_tensor(positions, dtype=torch.float64)
+    leading = torch.cat((now[:, None], paths.to("cpu", torch.float64)), dim=1)
+    index, valid = select_neighbours(now[None], None, sensing_radius, most, leading[None])
+    return [[j for j, seen in zip(row, ok) if seen] for row, ok in zip(index[0].tolist(), valid[0].tolist())]
 
 
 def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor,
@@ -274,8 +281,8 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     obstacle_rows: list[list[tuple[Tensor, Tensor, float]]] = []
     hosted_groups = {info.group_of[d] for d in drones}
     tracked = {g: _track_entities(view.tracks.get(g), sensed_s, predictor) for g in hosted_groups}
-    mocap = _mocap_predictions(view.states, sensed_s, predictor)  # every drone, from its motion-capture state
-    shared_plans = [d for d in view.swarm if d in view.plans and _usable(view.plans.get(d), now_s, cfg)]
+    mocap = mocap_predictions(view.states, sensed_s, predictor)  # every drone, from its motion-capture state
+    shared_plans = [d for d in view.swarm if d in view.plans and usable_plan(view.plans.get(d), now_s, cfg)]
     rolled = dict(zip(shared_plans, zip(*predictor.shared([view.plans[d] for d in shared_plans], now_s)))) \
         if shared_plans else {}
     placed: dict[int, tuple[Pattern, Tensor]] = {}  # one region per target: drones forming it share it (pattern_batch)
@@ -347,8 +354,10 @@ def _track_entities(tracks: ObstacleTracks | None, now_s: float, predictor: Pred
     return [(mean[i], cov_h[i], t.radius) for i, t in enumerate(tracks.tracks)]
 
 
-def _mocap_predictions(states: Mapping[str, DroneState], now_s: float, predictor: Predictor
-                       ) -> dict[str, tuple[Tensor, Tensor]]:
+def mocap_predictions(states: Mapping[str, DroneState], now_s: float, predictor: Predictor
+                      ) -> dict[str, tuple[Tensor, Tensor]]:
+    """Each drone whose tracking is not lost, predicted over the horizon from its motion-capture state (over
+    its age, then the horizon: eq:ukf_obstacle) -> {drone: (mean [H+1, 2] m, cov [H+1, 2, 2] m^2)}."""
     names = [d for d, s in states.items() if not s.lost]
     if not names:
         return {}
