@@ -19,13 +19,16 @@ def test_a_six_drone_two_phase_mission_completes_with_the_expected_summary(tmp_p
     with Launched("tests/data/e2e/two_phase.yaml", tmp_path, "--workers-per-process", "3") as run:
         run.wait_for(lambda s: s.phase == "circle" and all(d.alive for d in s.drones), what="a running phase")
         code, out = run.gs("status", "--json")
+        table_code, table = run.gs("status")
         rc, output, summary = run.finish()
         orphans_gone = run.no_orphans()
     assert code == 0, out
     status = json.loads(out)
-    assert STATUS_FIELDS <= set(status) and status["mission"] == "e2e_two_phase"
+    assert STATUS_FIELDS <= set(status) and status["mission"] == "e2e_two_phase" and status["clock"] == "lockstep"
     assert len(status["drones"]) == 6 and all(DRONE_FIELDS <= set(d) for d in status["drones"])
     assert all(d["alive"] and d["state"] == "flying" and len(d["position"]) == 3 for d in status["drones"])
+    words = " ".join(table.split())  # the console may wrap lines anywhere between words
+    assert table_code == 0 and "e2e_two_phase (lockstep clock)" in words and "planner Hz counts" in words, table
 
     assert rc == 0, output + run.logs()
     assert "Traceback" not in output and orphans_gone

@@ -53,7 +53,7 @@ def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
                           latency_stages=[LatencyStage(stage="tracking", p50_ms=6.3, p95_ms=15.1),
                                           LatencyStage(stage="planning", p50_ms=22.8, p95_ms=38.9, cpu_p50_ms=9.7,
                                                        cpu_p95_ms=14.2),
-                                          LatencyStage(stage="delivery", p50_ms=8.3, p95_ms=15.6)])
+                                          LatencyStage(stage="delivery", p50_ms=8.3, p95_ms=15.6)], clock="realtime")
     session = open_session(listen=[endpoint])
     try:
         queryable = serve(session, keys.CMD_STATUS, None, lambda key, _: report)
@@ -63,9 +63,11 @@ def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
     finally:
         close_quietly(session)
     assert shown.exit_code == 0, shown.output
+    assert shown.output.startswith("mission aero (realtime clock), phase A") and "lockstep" not in shown.output
     assert ("tracking 6.3 / 15.1, planning 22.8 / 38.9 (computing 9.7 / 14.2), delivery 8.3 / 15.6"
             in " ".join(shown.output.split()))
     assert as_json.exit_code == 0, as_json.output
+    assert json.loads(as_json.output)["clock"] == "realtime"
     assert json.loads(as_json.output)["latency_stages"] == {
         "tracking": {"p50": 6.3, "p95": 15.1}, "planning": {"p50": 22.8, "p95": 38.9, "cpu_p50": 9.7, "cpu_p95": 14.2},
         "delivery": {"p50": 8.3, "p95": 15.6}}

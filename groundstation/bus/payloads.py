@@ -495,10 +495,11 @@ class StatusReport(Payload):
     """gs/status (published by the sequencer about once a second) and the reply to gs/cmd/status.
 
     coverage, uniformity and pattern_score are of the current phase (None before the first);
-    latency_stages: the run's latency split by stage so far (RadioStats.run_stages; empty in lockstep).
+    latency_stages: the run's latency split by stage so far (RadioStats.run_stages; empty in lockstep);
+    clock: the run's clock mode, which the rates and latencies are read by (the run summary's `clock`).
     """
 
-    VERSION: ClassVar[int] = 3  # v2: latency_stages; v3: their planning CPU (LatencyStage.cpu_*)
+    VERSION: ClassVar[int] = 4  # v2: latency_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: clock
 
     mission: str
     phase: str | None
@@ -509,6 +510,7 @@ class StatusReport(Payload):
     pattern_score: float | None
     drones: tuple[DroneStatus, ...]
     latency_stages: tuple[LatencyStage, ...] = ()
+    clock: Literal["lockstep", "realtime"] = "realtime"
 
 
 PAYLOAD_TYPES: tuple[type[Payload], ...] = (

@@ -80,6 +80,7 @@ def status_json(report: StatusReport) -> dict:
         "pattern_score": report.pattern_score,
         "stamp_s": report.stamp_s,
         "latency_stages": {st.stage: st.figures() for st in report.latency_stages},
+        "clock": report.clock,
     }
 
 
@@ -98,8 +99,13 @@ def status(
     if as_json:
         print(json.dumps(status_json(report), indent=2))
         return
-    _out.print(f"mission {report.mission}, phase {report.phase}: coverage {_fraction(report.coverage)}, "
-               f"uniformity {_fraction(report.uniformity)}, pattern score {_fraction(report.pattern_score)}")
+    _out.print(f"mission {report.mission} ({report.clock} clock), phase {report.phase}: "
+               f"coverage {_fraction(report.coverage)}, uniformity {_fraction(report.uniformity)}, "
+               f"pattern score {_fraction(report.pattern_score)}")
+    if report.clock == "lockstep":
+        # the sim waits for every planner: their rate is how fast the mission runs, not a deadline met or missed
+        _out.print("lockstep: the sim waits for every planner; planner Hz counts their cycles per wall-clock second "
+                   "(at the mission's planner rate the mission runs in real time), latency ms are sim time")
     table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "worker")
     table.columns[2].no_wrap = True
     for d in report.drones:

@@ -29,7 +29,7 @@ import time
 from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import torch
 import zenoh
@@ -103,6 +103,7 @@ class Sequencer:
         self.session: zenoh.Session = rt.session
         self.log = logging.getLogger("gs.sequencer")
         self.lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
+        self.clock_mode: Literal["lockstep", "realtime"] = "lockstep" if self.lockstep else "realtime"
         self.lock = threading.Lock()
         self.events: queue.Queue[tuple[str, Any]] = queue.Queue()  # not SimpleQueue: processes/work_queue.py
         self.dispatch = Dispatch(mission.drone_names)
@@ -633,7 +634,7 @@ class Sequencer:
             return run_summary(mission=self.mission.name, completed=self.completed, phases=self.records,
                                drones=len(self.mission.drone_names), truth=truth, kills=self.kills,
                                wall_time_s=time.time() - self.started_wall, sim_time_s=sim_time,
-                               clock="lockstep" if self.lockstep else "realtime", rates=self.rates,
+                               clock=self.clock_mode, rates=self.rates,
                                worker_deaths=self.worker_deaths, redispatches=self.redispatches)
 
     # -- status -----------------------------------------------------------------------------------
@@ -669,7 +670,7 @@ class Sequencer:
                             coverage=None if f is None else f.coverage,
                             uniformity=None if f is None else f.uniformity,
                             pattern_score=None if f is None else f.pattern_score, drones=tuple(drones),
-                            latency_stages=self.rates.run_stages)
+                            latency_stages=self.rates.run_stages, clock=self.clock_mode)
 
     # -- the main loop ----------------------------------------------------------------------------
     def _members(self) -> tuple[str, ...]:
