@@ -3,6 +3,7 @@ load (fed directly), the batch-trial logger, and the CLI's argument checks."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -23,7 +24,7 @@ from groundstation.dashboard.swarm_state import SwarmState
 from groundstation.dashboard.urls import check_viewer_url, web_viewer_url
 from groundstation.dashboard.viewer import open_outputs
 from groundstation.errors import InputError
-from groundstation.mission import load_mission_text
+from groundstation.mission import load_mission, load_mission_text
 from groundstation.patterns import build_pattern
 from groundstation.planner import PlannerConfig
 from groundstation.prediction import CvUkf, TrackerConfig, TrackState
@@ -38,8 +39,8 @@ def strict_rerun():
     rr.set_strict_mode(False)
 
 
-def _state(drone: str, t: float, z: float = 1.0, *, lost: bool = False, xy=(0.0, 0.0)) -> DroneState:
-    return DroneState(drone=drone, stamp_s=t, frame_id=int(t * 120), position=[*xy, z], velocity=[0, 0, 0],
+def _state(drone: str, t: float, z: float = 1.0, *, lost: bool = False, xy=(0.0, 0.0), v=(0.0, 0.0)) -> DroneState:
+    return DroneState(drone=drone, stamp_s=t, frame_id=int(t * 120), position=[*xy, z], velocity=[*v, 0.0],
                       covariance=np.eye(6) * 1e-4, lost=lost)
 
 
@@ -79,9 +80,10 @@ def test_obstacle_prediction_is_the_planners_ukf_prediction():
     assert np.allclose(means, mu.numpy(), atol=1e-9) and np.allclose(covs, cu.numpy(), atol=1e-9)
 
 
-def _links(states, groups, plans=None, max_neighbours: int = 8) -> list[tuple[int, int]]:
-    predictor = Predictor(PlannerConfig(), torch.device("cpu"), torch.float64)
-    return geometry.neighbour_pairs(states, groups, plans or [None] * len(states), 1.0, predictor, 1.5, max_neighbours)
+def _links(states, groups, plans=None, max_neighbours: int = 8, share_plans=None) -> list[tuple[int, int]]:
+    cfg = PlannerConfig.from_mapping({"sensing_radius": 1.5, "max_neighbours": max_neighbours})
+    return geometry.neighbour_pairs(states, groups, plans or [None] * len(states), 1.0,
+                                    Predictor(cfg, torch.device("cpu"), torch.float64), share_plans or {})
 
 
 def test_neighbour_links_join_the_nearest_of_one_group_within_the_sensing_radius():
@@ -93,18 +95,52 @@ def test_neighbour_links_join_the_nearest_of_one_group_within_the_sensing_radius
     assert _links(states, ["a", "b", "a", "a"]) == []
 
 
-def test_neighbour_links_are_the_workers_neighbours_whose_plans_come_closest():
-    """cf2, 1.4 m off, plans to fly through cf0; cf1, 1.0 m off, hovers: with room for one, cf0 plans against
-    cf2 (as the workers rank them), and its link shows it. cf3 hovers beside cf2, its nearest."""
+# cf2, 1.4 m off, heads through cf0; cf1, 1.0 m off, hovers; cf3 hovers beside cf2, its nearest. With room for one
+# neighbour, cf0 plans against cf2 when the workers see cf2 coming (its plan, or its motion-capture velocity).
+CROSSING_CF2 = [("cf0", (0.0, 0.0)), ("cf1", (0.0, 1.0)), ("cf2", (1.4, 0.0)), ("cf3", (1.4, 0.5))]
+
+
+def _heading_plan(stamp_s: float) -> Plan:
     cfg = PlannerConfig()
-    states = [_state(d, 1.0, xy=xy) for d, xy in (("cf0", (0.0, 0.0)), ("cf1", (0.0, 1.0)), ("cf2", (1.4, 0.0)),
-                                                  ("cf3", (1.4, 0.5)))]
     xy = np.array([1.4, 0.0]) + np.arange(cfg.horizon + 1)[:, None] * cfg.dt * np.array([-1.0, 0.0])
-    plan = Plan(drone="cf2", group="a", worker="w1", cycle=0, tick=0, stamp_s=1.0, dt_s=cfg.dt,
+    return Plan(drone="cf2", group="a", worker="w1", cycle=0, tick=0, stamp_s=stamp_s, dt_s=cfg.dt,
                 trajectory=np.c_[xy, np.ones(len(xy))], covariance=np.tile(np.eye(3) * 1e-4, (len(xy), 1, 1)),
                 planner_hz=10.0)
-    assert _links(states, ["a"] * 4, max_neighbours=1) == [(0, 1), (2, 3)]  # no plans: the nearest now
-    assert _links(states, ["a"] * 4, [None, None, plan, None], max_neighbours=1) == [(0, 1), (0, 2), (2, 3)]
+
+
+def test_neighbour_links_are_the_workers_neighbours_whose_predicted_paths_come_closest():
+    hovering = [_state(d, 1.0, xy=xy) for d, xy in CROSSING_CF2]
+    plans = [None, None, _heading_plan(1.0), None]
+    assert _links(hovering, ["a"] * 4, max_neighbours=1) == [(0, 1), (2, 3)]  # no plans: the nearest now
+    assert _links(hovering, ["a"] * 4, plans, max_neighbours=1) == [(0, 1), (0, 2), (2, 3)]
+    # a group that does not share plans is seen through motion capture (share_plans: false), here hovering
+    assert _links(hovering, ["a"] * 4, plans, max_neighbours=1, share_plans={"a": False}) == [(0, 1), (2, 3)]
+    moving = [_state(d, 1.0, xy=xy, v=(-1.0, 0.0) if d == "cf2" else (0.0, 0.0)) for d, xy in CROSSING_CF2]
+    assert _links(moving, ["a"] * 4, max_neighbours=1) == [(0, 1), (0, 2), (2, 3)]
+
+
+def test_the_links_of_a_frame_read_the_plans_shared_before_it():
+    swarm = SwarmState()
+    for stamp in (0.9, 1.0, 1.1):
+        swarm.apply_plan(dataclasses.replace(_heading_plan(stamp), cycle=round(stamp * 10)))
+    record = swarm.drone("cf2")
+    assert record.plan_before(1.0).stamp_s == 0.9 and record.plan_before(1.25).stamp_s == 1.1
+    assert record.plan_before(0.9) is None
+
+
+def test_the_recorder_links_drones_of_one_group_only(tmp_path):
+    rec = rr.RecordingStream("groundstation", make_default=False, make_thread_default=False)
+    rec.save(tmp_path / "links.rrd")
+    recorder = Recorder(rec, mission=load_mission("mission_files/crossing.yaml"))  # cf1, cf2 red; cf7 blue
+    for k in range(5):
+        for drone, xy in (("cf1", (0.0, 0.0)), ("cf2", (1.0, 0.0)), ("cf7", (0.0, 0.5))):
+            recorder.enqueue("state", _state(drone, 0.1 * k, xy=xy))
+    recorder.start()
+    recorder.stop()
+    rec.disconnect()
+    links = read_rrd(tmp_path / "links.rrd").strips(scene.LINKS)
+    assert len(links) == 5 and not recorder.errors
+    assert all([s[:, :2].round(6).tolist() for s in strips] == [[[0.0, 0.0], [1.0, 0.0]]] for _, strips in links)
 
 
 def test_unoccupied_cells_are_inside_and_far_from_every_drone():

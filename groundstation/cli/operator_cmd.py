@@ -103,7 +103,6 @@ def status(
                f"coverage {_fraction(report.coverage)}, uniformity {_fraction(report.uniformity)}, "
                f"pattern score {_fraction(report.pattern_score)}")
     if report.clock == "lockstep":
-        # the sim waits for every planner: their rate is how fast the mission runs, not a deadline met or missed
         _out.print("lockstep: the sim waits for every planner; planner Hz counts their cycles per wall-clock second "
                    "(at the mission's planner rate the mission runs in real time), latency ms are sim time")
     table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "worker")

@@ -8,7 +8,7 @@ Units: metres, seconds, m^2 for covariances. Positions are [..., 2] (x, y) or [.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from functools import lru_cache
 
 import contourpy
@@ -92,14 +92,16 @@ def predict_tracks(tracks: tuple[ObstacleTrack, ...], steps: int, dt_s: float,
 
 
 def neighbour_pairs(states: Sequence[DroneState], groups: Sequence[str], plans: Sequence[Plan | None], t_s: float,
-                    predictor: Predictor, sensing_radius: float, max_neighbours: int) -> list[tuple[int, int]]:
+                    predictor: Predictor, share_plans: Mapping[str, bool]) -> list[tuple[int, int]]:
     """Pairs (i, j), i < j, of drones of one group where j is one of i's neighbours or the other way round:
     who enters whose pairwise terms in the planner at mission time t_s, by the workers' own rule
-    (runtime.worker_core.ranked_neighbours) on the paths they predict: a drone's plan rolled forward to t_s
-    where it is still in use, else its state's constant-velocity prediction (held where tracking is lost)."""
+    (runtime.worker_core.ranked_neighbours, with predictor.cfg's sensing_radius and max_neighbours) on the paths
+    they predict: a drone's plan (plans[i], the one shared before t_s) rolled forward to t_s where it is still in
+    use and its group shares plans, else its state's constant-velocity prediction (held where tracking is lost)."""
     names = [s.drone for s in states]
     mocap = mocap_predictions(dict(zip(names, states)), t_s, predictor)
-    in_use = [(d, p) for d, p in zip(names, plans) if usable_plan(p, t_s, predictor.cfg)]
+    in_use = [(d, p) for d, p, g in zip(names, plans, groups)
+              if share_plans.get(g, True) and usable_plan(p, t_s, predictor.cfg)]
     rolled = dict(zip([d for d, _ in in_use], zip(*predictor.shared([p for _, p in in_use], t_s)))) if in_use else {}
     now = np.array([s.position[:2] for s in states], dtype=np.float64).reshape(-1, 2)
     paths = hold_plans(torch.as_tensor(now), predictor.cfg.horizon)
@@ -107,10 +109,12 @@ def neighbour_pairs(states: Sequence[DroneState], groups: Sequence[str], plans: 
         predicted = rolled.get(d) or mocap.get(d)
         if predicted is not None:
             paths[i] = predicted[0].to("cpu", torch.float64)
+    cfg = predictor.cfg
     pairs: set[tuple[int, int]] = set()
     for group in dict.fromkeys(groups):
         members = [i for i, g in enumerate(groups) if g == group]
-        for a, row in enumerate(ranked_neighbours(now[members], paths[members], sensing_radius, max_neighbours)):
+        for a, row in enumerate(ranked_neighbours(now[members], paths[members], cfg.sensing_radius,
+                                                  cfg.max_neighbours)):
             pairs.update((min(members[a], members[b]), max(members[a], members[b])) for b in row)
     return sorted(pairs)
 

@@ -51,7 +51,7 @@ from groundstation.metrics import min_separation
 from groundstation.mission.schema import Mission
 from groundstation.planner import PlannerConfig
 from groundstation.runtime.formation import base_pattern, formation_figures, pattern_update, region_at
-from groundstation.runtime.worker_core import Predictor
+from groundstation.runtime.worker_core import Predictor, SwarmInfo
 
 log = logging.getLogger("groundstation.dashboard")
 
@@ -111,6 +111,7 @@ class Recorder:
         self.mission: Mission | None = None
         self.settings = DrawSettings()
         self.predictor = _predictor(None)  # how the workers predict each other, for the neighbour links
+        self.share_plans: dict[str, bool] = {}  # group -> whether its members read each other's plans
         self.swarm = SwarmState()
         self.logged: dict[str, int] = {}
         self.errors: dict[str, int] = {}
@@ -233,6 +234,7 @@ class Recorder:
         self.mission = mission
         self.settings = DrawSettings.from_mission(mission)
         self.predictor = _predictor(mission)
+        self.share_plans = SwarmInfo.of(mission).share_plans
         self.swarm.set_mission(mission)
         if send_blueprint:
             self.rec.send_blueprint(build_blueprint(self.settings))
@@ -398,8 +400,8 @@ class Recorder:
         self._formation_metrics(t_s)
         if len(flying) >= 2:
             pairs = geometry.neighbour_pairs([r.state_at(t_s) for r in flying], [r.group for r in flying],
-                                             [r.plan for r in flying], t_s, self.predictor,
-                                             self.settings.sensing_radius, self.settings.max_neighbours)
+                                             [r.plan_before(t_s) for r in flying], t_s, self.predictor,
+                                             self.share_plans)
             self.rec.log(scene.LINKS, scene.links(positions, pairs))
             separation = float(min_separation(torch.as_tensor(positions[:, :2])))
             self._scalar(scene.MIN_SEPARATION, separation, name="min separation (m)")

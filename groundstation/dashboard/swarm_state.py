@@ -17,7 +17,7 @@ from groundstation.mission.schema import Mission
 
 DRONE_STATES = ("flying", "landed", "lost", "crashed", "killed")
 LANDED_HEIGHT_M = 0.05  # above the floor: a drone at most this high is on the ground
-HISTORY = 64  # states kept per drone, so that a frame can be drawn from the states of its own time
+HISTORY = 64  # states and plans kept per drone, so that a frame can be drawn from those of its own time
 
 
 @dataclass
@@ -28,17 +28,21 @@ class DroneRecord:
     name: str
     group: str = DEFAULT_GROUP
     state: DroneState | None = None
-    plan: Plan | None = None
     killed_s: float | None = None
     crashed_s: float | None = None
     left_swarm_s: float | None = None
     history: deque[DroneState] = field(default_factory=lambda: deque(maxlen=HISTORY))
+    plans: deque[Plan] = field(default_factory=lambda: deque(maxlen=HISTORY))
 
     def state_at(self, t_s: float | None) -> DroneState | None:
         """The newest state stamped at or before t_s (the newest of all for None)."""
         if t_s is None:
             return self.state
         return next((s for s in reversed(self.history) if s.stamp_s <= t_s + 1e-9), None)
+
+    def plan_before(self, t_s: float) -> Plan | None:
+        """The newest plan stamped before t_s: the one its neighbours' planning cycles at t_s could have read."""
+        return next((p for p in reversed(self.plans) if p.stamp_s < t_s - 1e-9), None)
 
     def status(self, floor: float = 0.0, t_s: float | None = None) -> str:
         """One of DRONE_STATES at mission time t_s (now for None), the worst that applies:
@@ -108,7 +112,7 @@ class SwarmState:
 
     def apply_plan(self, plan: Plan) -> DroneRecord:
         record = self.drone(plan.drone)
-        record.plan = plan
+        record.plans.append(plan)
         record.group = plan.group
         self._saw(plan.stamp_s)
         return record
