@@ -159,7 +159,10 @@ def test_direct_subscribers_see_one_session_s_messages_in_the_order_it_sent_them
         for i in range(n):
             publishers[0].put(ClockTick(tick=i, t_s=0.0, dt_s=0.1).encode())
             publishers[1].put(TickAck(tick=i, source="radio", drones=()).encode())
-        assert subs[1].wait_for(lambda c: c["received"].get(keys.RADIO_ACK) == n, 20.0)
+        # on a timeout, what did arrive tells a lost message from a slow one (a rare CI failure, not reproduced)
+        assert subs[1].wait_for(lambda c: c["received"].get(keys.RADIO_ACK) == n, 20.0), (
+            f"received {subs[0].received | subs[1].received}, dropped {subs[0].dropped | subs[1].dropped}, handler "
+            f"errors {subs[0].handler_errors | subs[1].handler_errors}; the last seen {seen[-3:]}")
         assert seen == [(key, i) for i in range(n) for key in ("sim/air/80", keys.RADIO_ACK)]
     finally:
         close_quietly(sim)
