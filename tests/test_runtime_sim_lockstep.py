@@ -156,14 +156,28 @@ def test_direct_subscribers_see_one_session_s_messages_in_the_order_it_sent_them
             listener = pub.declare_matching_listener(lambda status: status.matching and matched.set())
             assert pub.matching_status.matching or matched.wait(10.0)
             listener.undeclare()
+        # matching is not delivery: CI once lost 2 of 500 acks sent right after it (not the last two), so probes
+        # (tick -1) go out on each publisher until one arrives, and the ordered run starts after that
+        probes = (ClockTick(tick=-1, t_s=0.0, dt_s=0.1), TickAck(tick=-1, source="radio", drones=()))
+        for pub, sub, probe in zip(publishers, subs, probes):
+            for _ in range(200):
+                pub.put(probe.encode())
+                if sub.wait_for(lambda c: sum(c["received"].values()) > 0, 0.05):
+                    break
+            assert sum(sub.received.values()) > 0, "no probe arrived"
         for i in range(n):
             publishers[0].put(ClockTick(tick=i, t_s=0.0, dt_s=0.1).encode())
             publishers[1].put(TickAck(tick=i, source="radio", drones=()).encode())
-        # on a timeout, what did arrive tells a lost message from a slow one (a rare CI failure, not reproduced)
-        assert subs[1].wait_for(lambda c: c["received"].get(keys.RADIO_ACK) == n, 20.0), (
-            f"received {subs[0].received | subs[1].received}, dropped {subs[0].dropped | subs[1].dropped}, handler "
-            f"errors {subs[0].handler_errors | subs[1].handler_errors}; the last seen {seen[-3:]}")
-        assert seen == [(key, i) for i in range(n) for key in ("sim/air/80", keys.RADIO_ACK)]
+        expected = [(key, i) for i in range(n) for key in ("sim/air/80", keys.RADIO_ACK)]
+
+        def arrived() -> list[tuple[str, int]]:
+            return [s for s in list(seen) if s[1] >= 0]
+
+        assert subs[1].wait_for(lambda c: arrived()[-1:] == expected[-1:], 20.0), (
+            f"received {subs[0].received | subs[1].received}, dropped {subs[0].dropped | subs[1].dropped}, "
+            f"handler errors {subs[0].handler_errors | subs[1].handler_errors}; "
+            f"missing {sorted(set(expected) - set(seen))[:6]}")
+        assert arrived() == expected
     finally:
         close_quietly(sim)
         close_quietly(radio)
