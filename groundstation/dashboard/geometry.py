@@ -17,12 +17,11 @@ import torch
 
 from groundstation.bus.payloads import DroneState, GroupPattern, ObstacleTrack, Plan
 from groundstation.patterns import Pattern
-from groundstation.planner import hold_plans
 from groundstation.planner.unoccupied import unoccupied_grid
 from groundstation.prediction import TrackerConfig
 from groundstation.prediction.constant_velocity import cv_process_noise, cv_transition
 from groundstation.runtime.formation import base_pattern, centre_at
-from groundstation.runtime.worker_core import Predictor, mocap_predictions, ranked_neighbours, usable_plan
+from groundstation.runtime.worker_core import Predictor, mocap_predictions, ranked_neighbours, rolled_plans
 
 OUTLINE_CELLS = 160  # grid cells across a pattern's larger side when its outline is traced
 ELLIPSE_SEGMENTS = 32
@@ -100,22 +99,16 @@ def neighbour_pairs(states: Sequence[DroneState], groups: Sequence[str], plans: 
     use and its group shares plans, else its state's constant-velocity prediction (held where tracking is lost)."""
     names = [s.drone for s in states]
     mocap = mocap_predictions(dict(zip(names, states)), t_s, predictor)
-    in_use = [(d, p) for d, p, g in zip(names, plans, groups)
-              if share_plans.get(g, True) and usable_plan(p, t_s, predictor.cfg)]
-    rolled = dict(zip([d for d, _ in in_use], zip(*predictor.shared([p for _, p in in_use], t_s)))) if in_use else {}
+    shared = {d: p for d, p, g in zip(names, plans, groups) if p is not None and share_plans.get(g, True)}
+    rolled = rolled_plans(shared, t_s, predictor)
+    predicted = {d: rolled.get(d) or mocap.get(d) for d in names}
     now = np.array([s.position[:2] for s in states], dtype=np.float64).reshape(-1, 2)
-    paths = hold_plans(torch.as_tensor(now), predictor.cfg.horizon)
-    for i, d in enumerate(names):
-        predicted = rolled.get(d) or mocap.get(d)
-        if predicted is not None:
-            paths[i] = predicted[0].to("cpu", torch.float64)
-    cfg = predictor.cfg
+    index = {d: i for i, d in enumerate(names)}
     pairs: set[tuple[int, int]] = set()
     for group in dict.fromkeys(groups):
-        members = [i for i, g in enumerate(groups) if g == group]
-        for a, row in enumerate(ranked_neighbours(now[members], paths[members], cfg.sensing_radius,
-                                                  cfg.max_neighbours)):
-            pairs.update((min(members[a], members[b]), max(members[a], members[b])) for b in row)
+        members = [d for d, g in zip(names, groups) if g == group]
+        ranked = ranked_neighbours(members, now[[index[d] for d in members]], predicted, predictor.cfg)
+        pairs.update(tuple(sorted((index[d], index[n]))) for d, row in ranked.items() for n in row)
     return sorted(pairs)
 
 

@@ -103,7 +103,6 @@ class Sequencer:
         self.session: zenoh.Session = rt.session
         self.log = logging.getLogger("gs.sequencer")
         self.lockstep = resolve_lockstep(options.lockstep, mission.clock.mode)
-        self.clock_mode: Literal["lockstep", "realtime"] = "lockstep" if self.lockstep else "realtime"
         self.lock = threading.Lock()
         self.events: queue.Queue[tuple[str, Any]] = queue.Queue()  # not SimpleQueue: processes/work_queue.py
         self.dispatch = Dispatch(mission.drone_names)
@@ -636,6 +635,11 @@ class Sequencer:
                                wall_time_s=time.time() - self.started_wall, sim_time_s=sim_time,
                                clock=self.clock_mode, rates=self.rates,
                                worker_deaths=self.worker_deaths, redispatches=self.redispatches)
+
+    @property
+    def clock_mode(self) -> Literal["lockstep", "realtime"]:
+        """The run's clock, as the summary and the status name it."""
+        return "lockstep" if self.lockstep else "realtime"
 
     # -- status -----------------------------------------------------------------------------------
     def _drone_state(self, drone: str) -> str:

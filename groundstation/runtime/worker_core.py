@@ -193,7 +193,7 @@ def plan_age(plan: Plan, now_s: float, dt_s: float) -> int:
     return max(0, int(round((now_s - plan.stamp_s) / dt_s)))
 
 
-def usable_plan(plan: Plan | None, now_s: float, cfg: PlannerConfig) -> bool:
+def _usable(plan: Plan | None, now_s: float, cfg: PlannerConfig) -> bool:
     """A shared plan is used while it still covers the horizon of the same length and step."""
     return (plan is not None and plan.trajectory.shape[0] == cfg.horizon + 1 and abs(plan.dt_s - cfg.dt) < 1e-9
             and plan_age(plan, now_s, cfg.dt) < cfg.horizon)
@@ -241,29 +241,31 @@ class _GroupView:
         left = tuple(d for d in view.states if info.group_of.get(d) == group and d not in members and d in mocap)
         return cls(group, members, positions, left)
 
-    def neighbours(self, predicted: Mapping[str, tuple[Tensor, Tensor] | None], cfg: PlannerConfig
-                   ) -> dict[str, list[str]]:
-        """Each member's neighbours by `ranked_neighbours`, from the predicted mean paths (predicted[d][0]
-        [H+1, 2] m; a member without one held where it is)."""
-        now = torch.as_tensor(self.positions, dtype=torch.float64)
-        paths = hold_plans(now, cfg.horizon)
-        have = [k for k, d in enumerate(self.members) if predicted.get(d) is not None]
-        if have:
-            paths[have] = torch.stack([predicted[self.members[k]][0] for k in have]).to("cpu", torch.float64)
-        ranked = ranked_neighbours(self.positions, paths, cfg.sensing_radius, cfg.max_neighbours)
-        return {d: [self.members[j] for j in row] for d, row in zip(self.members, ranked)}
 
-
-def ranked_neighbours(positions: np.ndarray, paths: Tensor, sensing_radius: float, most: int) -> list[list[int]]:
-    """The runtime's neighbour rule, for M drones of one group: each one's at most `most` others within
-    `sensing_radius` m of it now, nearest first, by the batch simulator's ranking (planner.select_neighbours:
-    the closest approach of the predicted paths [M, H+1, 2] m) with the positions now [M, 2] m leading every
-    path, so that no neighbour ranks farther than it is now (a shared plan rolled forward to now need not start
-    at the drone's motion-capture position). -> M lists of indices into the M."""
+def ranked_neighbours(members: Sequence[str], positions: np.ndarray,
+                      predicted: Mapping[str, tuple[Tensor, Tensor] | None], cfg: PlannerConfig) -> dict[str, list[str]]:
+    """The runtime's neighbour rule, for the members of one group at positions [M, 2] m now: each one's at most
+    cfg.max_neighbours others within cfg.sensing_radius of it now, nearest first, by the batch simulator's ranking
+    (planner.select_neighbours: the closest approach of the predicted mean paths, predicted[d][0] [H+1, 2] m, a
+    member without one held where it is) with the positions now leading every path, so that no neighbour ranks
+    farther than it is now (a shared plan rolled forward to now need not start at the drone's motion-capture
+    position)."""
     now = torch.as_tensor(positions, dtype=torch.float64)
-    leading = torch.cat((now[:, None], paths.to("cpu", torch.float64)), dim=1)
-    index, valid = select_neighbours(now[None], None, sensing_radius, most, leading[None])
-    return [[j for j, seen in zip(row, ok) if seen] for row, ok in zip(index[0].tolist(), valid[0].tolist())]
+    paths = hold_plans(now, cfg.horizon)
+    have = [k for k, d in enumerate(members) if predicted.get(d) is not None]
+    if have:
+        paths[have] = torch.stack([predicted[members[k]][0] for k in have]).to("cpu", torch.float64)
+    leading = torch.cat((now[:, None], paths), dim=1)
+    index, valid = select_neighbours(now[None], None, cfg.sensing_radius, cfg.max_neighbours, leading[None])
+    return {d: [members[j] for j, seen in zip(row, ok) if seen]
+            for d, row, ok in zip(members, index[0].tolist(), valid[0].tolist())}
+
+
+def rolled_plans(plans: Mapping[str, Plan], now_s: float, predictor: Predictor) -> dict[str, tuple[Tensor, Tensor]]:
+    """The shared plans still in use (_usable) rolled forward to now_s (eq:ukf_neighbor):
+    {drone: (mean [H+1, 2] m, cov [H+1, 2, 2] m^2)}."""
+    in_use = [d for d, p in plans.items() if _usable(p, now_s, predictor.cfg)]
+    return dict(zip(in_use, zip(*predictor.shared([plans[d] for d in in_use], now_s)))) if in_use else {}
 
 
 def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_s: float, predictor: Predictor,
@@ -282,14 +284,12 @@ def planning_problem(drones: Sequence[str], view: BusView, info: SwarmInfo, now_
     hosted_groups = {info.group_of[d] for d in drones}
     tracked = {g: _track_entities(view.tracks.get(g), sensed_s, predictor) for g in hosted_groups}
     mocap = mocap_predictions(view.states, sensed_s, predictor)  # every drone, from its motion-capture state
-    shared_plans = [d for d in view.swarm if d in view.plans and usable_plan(view.plans.get(d), now_s, cfg)]
-    rolled = dict(zip(shared_plans, zip(*predictor.shared([view.plans[d] for d in shared_plans], now_s)))) \
-        if shared_plans else {}
+    rolled = rolled_plans({d: view.plans[d] for d in view.swarm if d in view.plans}, now_s, predictor)
     placed: dict[int, tuple[Pattern, Tensor]] = {}  # one region per target: drones forming it share it (pattern_batch)
     groups = {g: _GroupView.of(g, view, info, drones, mocap) for g in hosted_groups}
     predicted = {g: {d: rolled[d] if info.share_plans.get(g, True) and d in rolled else mocap.get(d)
                      for d in groups[g].members} for g in hosted_groups}
-    ranked = {g: groups[g].neighbours(predicted[g], cfg) for g in hosted_groups}
+    ranked = {g: ranked_neighbours(groups[g].members, groups[g].positions, predicted[g], cfg) for g in hosted_groups}
     for drone in drones:
         state = view.states[drone]
         group = groups[info.group_of[drone]]
