@@ -155,6 +155,10 @@ def test_literal_fields_refuse_other_values():
     with pytest.raises(PayloadError, match=r"RadioStats\.run_stages\[0\]\.stage: expected one of 'tracking', "
                                            r"'planning', 'delivery'"):
         P.RadioStats.decode(json.dumps(obj))
+    obj = json.loads(EXAMPLES[P.StatusReport].encode())
+    obj["clock"] = "sundial"
+    with pytest.raises(PayloadError, match=r"StatusReport\.clock: expected one of 'lockstep', 'realtime'"):
+        P.StatusReport.decode(json.dumps(obj))
 
 
 @pytest.mark.parametrize("field", ["planning_ms", "planning_cpu_ms"])
