@@ -48,6 +48,7 @@ def test_killed_drones_leave_the_swarm_and_the_rest_re_cover_then_ctrl_c_lands_e
     heal = summary["phases"][-1]
     assert heal["name"] == "heal" and heal["ended_by"] == "aborted" and heal["agents_alive"] == 4
     assert summary["collisions"] == 0
+    assert summary["tick_timeouts"]["count"] == 0, summary["tick_timeouts"]  # no tick waited on a dead worker
     with lock:
         assert all(p[2] < 0.1 for p in last_truth[0].positions.values())  # everyone landed before the sim stopped
     for log in run.log_dir.glob("*.log"):

@@ -42,4 +42,5 @@ def test_a_six_drone_two_phase_mission_completes_with_the_expected_summary(tmp_p
     assert summary["kills"] == [] and summary["worker_deaths"] == []
     assert summary["sim_time_s"] > summary["phases"][1]["end_s"] > 0 and summary["wall_time_s"] > 0
     assert summary["clock"] == "lockstep" and summary["planner_hz"]["min"] > 0
+    assert summary["tick_timeouts"] == {"count": 0, "first": []}  # every tick answered: the run repeats itself
     assert summary["latency_ms"]["p95"] is not None

@@ -59,6 +59,7 @@ def test_a_killed_workers_drones_are_redispatched_and_never_land(tmp_path):
     assert {(r["drone"], r["from"], r["to"]) for r in summary["redispatches"]} == {
         (d, victim, owners[d]) for d in orphans}
     assert [w["worker"] for w in summary["worker_deaths"]] == [victim]
+    assert summary["tick_timeouts"]["count"] == 0, summary["tick_timeouts"]  # no tick waited on the dead worker
     heal = summary["phases"][-1]
     assert heal["agents_alive"] == 6 and heal["coverage"] > 0.85  # the formation held through the redispatch
     with lock:

@@ -7,7 +7,8 @@ import json
 import pytest
 
 from groundstation.bus.payloads import Event, LatencyStage, LinkStats, RadioStats, SimTruth
-from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
+from groundstation.runtime.summary import (TIMEOUTS_KEPT, PhaseRecord, RateAndLatency, TickTimeouts, TruthMonitor,
+                                           pattern_label, run_summary)
 
 RADII = {"cf1": 0.2, "cf2": 0.2, "cf3": 0.2}
 FIXED = {"mission", "completed", "phases", "survival", "collisions", "min_separation_m", "kills", "wall_time_s",
@@ -68,7 +69,7 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
                         ended_by="converged")
     summary = run_summary(mission="m", completed=True, phases=[phase], drones=3, truth=truth,
                           kills=[{"drone": "cf3", "at_s": 5.0, "mode": "land"}], wall_time_s=20.0, sim_time_s=15.0,
-                          clock="lockstep", rates=rates)
+                          clock="lockstep", rates=rates, tick_timeouts=TickTimeouts())
     assert FIXED <= set(summary) and PHASE_FIXED <= set(summary["phases"][0])
     assert summary["survival"] == 1.0 and summary["collisions"] == 0 and summary["min_separation_m"] == 1.0
     assert summary["closest_pair"] == ["cf1", "cf2"] and summary["closest_at_sim_s"] == 0.0
@@ -78,4 +79,17 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
     assert summary["latency_ms"]["stages"] == {"tracking": {"p50": 4.0, "p95": 8.0},
                                                "planning": {"p50": 11.0, "p95": 19.0, "cpu_p50": 7.0, "cpu_p95": 8.0},
                                                "delivery": {"p50": 6.0, "p95": 9.0}}
+    assert summary["tick_timeouts"] == {"count": 0, "first": []}
     assert json.loads(json.dumps(summary)) == summary
+
+
+def test_every_tick_timeout_is_counted_and_the_first_are_listed_with_the_sims_message():
+    timeouts = TickTimeouts()
+    for tick in range(3, 3 + TIMEOUTS_KEPT + 5):
+        timeouts.add(Event(kind="tick_timeout", stamp_s=0.1 * tick, source="sim",
+                           message=f"tick {tick} (t={0.1 * tick:.2f} s): no answer after 10.0 s from radio acks for cf2; "
+                                   "going on", data={"tick": tick, "waited_s": 10.0, "drones": ["cf2"]}))
+    figures = timeouts.figures()
+    assert figures["count"] == TIMEOUTS_KEPT + 5 and len(figures["first"]) == TIMEOUTS_KEPT
+    assert figures["first"][0] == {"tick": 3, "sim_s": pytest.approx(0.3),
+                                   "message": "tick 3 (t=0.30 s): no answer after 10.0 s from radio acks for cf2; going on"}

@@ -199,3 +199,29 @@ def test_realtime_chain_takes_off(hub, tmp_path):
         assert all(b.t_s - a.t_s == pytest.approx(0.1, abs=1e-6) for a, b in zip(ticks, ticks[1:]) if b.tick == a.tick + 1)
     finally:
         _stop(procs, tmp_path)
+
+
+def test_a_tick_nobody_answers_goes_on_after_its_timeout_and_the_sim_says_so(hub, tmp_path):
+    """The sequencer (here the test) answers ticks 0 and 2 but not 1: the sim waits --tick-timeout, then steps on
+    and publishes a tick_timeout event naming who was missing (the run summary counts them)."""
+    sequencer = hub.session.liveliness().declare_token(keys.process_alive("sequencer"))
+    err = open(tmp_path / "sim.err", "w")
+    procs = {"sim": subprocess.Popen([str(GS), "sim", DEMO, "--connect", f"tcp/127.0.0.1:{hub.port}", "--wait-for",
+                                      "sequencer", "--tick-timeout", "2"], stdout=subprocess.DEVNULL, stderr=err)}
+    try:
+        for k in (0, 1, 2, 3):
+            assert hub.wait(lambda: k in hub.ticks, START_S if k == 0 else WAIT_S), f"no tick {k}"
+            if k != 1:
+                hub.put(keys.SEQUENCER_ACK, TickAck(tick=k, source="sequencer", drones=()))
+        assert hub.wait(lambda: any(e.kind == "tick_timeout" for e in hub.events)), "no tick_timeout event"
+        with hub.cv:
+            timeouts = [e for e in hub.events if e.kind == "tick_timeout"]
+    finally:
+        logs = _stop(procs, tmp_path)
+        sequencer.undeclare()
+    assert len(timeouts) == 1, timeouts
+    (event,) = timeouts
+    assert event.source == "sim" and event.stamp_s == pytest.approx(0.1)
+    assert event.data == {"tick": 1, "waited_s": 2.0, "drones": [], "sequencer": True, "commands": 0, "radio": False}
+    assert event.message == "tick 1 (t=0.10 s): no answer after 2.0 s from the sequencer's ack; going on"
+    assert event.message in logs["sim"]

@@ -21,8 +21,11 @@ def _sequencer(tick, commands=0):
     return TickAck(tick=tick, source="sequencer", drones=(), commands=commands)
 
 
+MISSION_DRONES = ("cf1", "cf2", "cf3", "cf4")
+
+
 def _barrier(*tokens):
-    barrier = TickBarrier()
+    barrier = TickBarrier(MISSION_DRONES)
     for key in (RADIO, *tokens):
         barrier.token(key, True)
     return barrier
@@ -55,8 +58,23 @@ def test_a_vanished_token_is_not_waited_for_and_a_new_one_only_from_the_next_tic
     assert barrier.missing().drones == ("cf1", "cf3")
 
 
+def test_a_token_for_a_drone_the_mission_does_not_fly_is_never_waited_for():
+    barrier = _barrier(keys.alive("cf1"), keys.alive("cf9"))  # cf9: another mission's worker on the same network
+    barrier.open(0)
+    assert barrier.expected_drones() == {"cf1"}
+    barrier.ack(_radio(0, "cf1"))
+    assert barrier.complete
+
+
+def test_what_is_missing_reads_as_json_ready_data():
+    barrier = _barrier(SEQUENCER, keys.alive("cf2"))
+    barrier.open(1)
+    barrier.ack(_sequencer(1, commands=2))
+    assert barrier.missing().data() == {"drones": ["cf2"], "sequencer": False, "commands": 2, "radio": True}
+
+
 def test_without_the_radio_manager_nobody_acknowledges_drones():
-    barrier = TickBarrier()
+    barrier = TickBarrier(MISSION_DRONES)
     barrier.token(keys.alive("cf1"), True)
     barrier.open(0)
     assert barrier.complete and barrier.expected_drones() == frozenset()
@@ -91,7 +109,7 @@ def test_while_the_radio_lives_every_tick_waits_for_its_ack():
 
 
 def test_unrelated_liveliness_keys_are_ignored():
-    barrier = TickBarrier()
+    barrier = TickBarrier(MISSION_DRONES)
     barrier.token("gs/workers/w1", True)
     barrier.open(0)
     assert barrier.complete

@@ -195,6 +195,7 @@ _EVENT_LEVELS = {
     "worker_lost": rr.TextLogLevel.WARN,
     "drone_lost": rr.TextLogLevel.WARN,
     "planner_slow": rr.TextLogLevel.WARN,
+    "tick_timeout": rr.TextLogLevel.WARN,
 }
 
 

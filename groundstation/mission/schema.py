@@ -56,7 +56,8 @@ class Clock:
     planner_hz: float = spec(10.0, gt=0, le=1000, doc="planning rate; one lockstep tick is 1 / planner_hz s")
     physics_hz: float = spec(480.0, gt=0, doc="sim physics rate (at least planner_hz)")
     tick_timeout_s: float = spec(10.0, gt=0, doc="lockstep: wall-clock time the sim waits for a tick's answers "
-                                                  "before it logs who is missing and goes on")
+                                                  "before it reports who is missing (log, tick_timeout event, the "
+                                                  "summary's tick_timeouts) and goes on")
     start_timeout_s: float = spec(60.0, gt=0, doc="lockstep: wall-clock time the sequencer holds the first tick for "
                                                    "the takeoff (the workers' start-up); the sim and the radio manager "
                                                    "wait this much longer for tick 0 than for the others")

@@ -48,7 +48,8 @@ from groundstation.runtime.dispatch import Dispatch
 from groundstation.runtime.formation import (LOW_HOVER_M, FormationFigures, group_figures, hold_update, path_end_s,
                                              pattern_update, warm_metrics)
 from groundstation.runtime.slow_planners import SlowPlanners
-from groundstation.runtime.summary import PhaseRecord, RateAndLatency, TruthMonitor, pattern_label, run_summary
+from groundstation.runtime.summary import (PhaseRecord, RateAndLatency, TickTimeouts, TruthMonitor, pattern_label,
+                                           run_summary)
 from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
 from groundstation.runtime.worker_core import CLIMB_SPEED_M_S
 
@@ -112,6 +113,7 @@ class Sequencer:
         self.slow_planners = SlowPlanners(mission.clock.planner_hz)  # wall-clock mode only
         self.newest_rates: LatestSubscriber[WorkerRate] | None = None  # from wire(); a status can be asked for before
         self.truth = TruthMonitor({r.name: mission.robot_type(r).radius for r in mission.drones})
+        self.tick_timeouts = TickTimeouts()
         self.stage = "waiting"
         self.started_wall = time.time()
         self.first_clock_s: float | None = None
@@ -190,12 +192,17 @@ class Sequencer:
             self.truth.add(truth)
 
     def _on_event(self, _key: str, event: Event) -> None:
-        if event.kind == "crash" and event.source == "sim":
+        if event.source != "sim":
+            return
+        if event.kind == "crash":
             with self.lock:
                 self.truth.add_crash(event)
             for drone in (event.drone, event.data.get("other")):
                 if drone in self.mission.robots:
                     self.events.put(("crashed", drone))
+        elif event.kind == "tick_timeout":
+            with self.lock:
+                self.tick_timeouts.add(event)
 
     def _mission_file(self) -> MissionFile:
         return MissionFile(name=self.mission.name, path=self.options.mission, text=self.text,
@@ -633,7 +640,7 @@ class Sequencer:
             return run_summary(mission=self.mission.name, completed=self.completed, phases=self.records,
                                drones=len(self.mission.drone_names), truth=truth, kills=self.kills,
                                wall_time_s=time.time() - self.started_wall, sim_time_s=sim_time,
-                               clock=self.clock_mode, rates=self.rates,
+                               clock=self.clock_mode, rates=self.rates, tick_timeouts=self.tick_timeouts,
                                worker_deaths=self.worker_deaths, redispatches=self.redispatches)
 
     @property

@@ -5,7 +5,7 @@ mock radio's deliveries from sim/air/* and injects them (delivered when sim
 time passes their arrival); serves CRTP over UDP (udp_base_port + i) when the
 mission flies the cflib driver; publishes mocap/frame (MocapEmitter: rate,
 noise, dropout), sim/clock (ClockTick), sim/truth (once per tick) and gs/events
-(crashes).
+(crashes; in lockstep, a tick that went on without every answer: tick_timeout).
 
 Lockstep (docs/runtime.md "Lockstep"): tick k is published when the world stands
 at t_k, after every mocap frame up to t_k; the sim waits (TickBarrier) for the
@@ -29,7 +29,7 @@ from groundstation.bus.subscriber import LivelinessWatcher, Subscription, subscr
 from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, Publishers, dropped_total, resolve_lockstep
-from groundstation.simulation import TickBarrier, build_world, mocap_config, tick_steps
+from groundstation.simulation import Missing, TickBarrier, build_world, mocap_config, tick_steps
 from groundstation.tracking import RoomCatalog
 from sim_backend.mocap import MocapEmitter
 from sim_backend.mocap_publisher import MocapPublisher
@@ -94,7 +94,7 @@ class SimProcess:
         self.crashes_published = 0
         self.air = {"injected": 0, "late": 0, "unroutable": 0, "wrong_channel": 0}
         self._warned: set[str] = set()
-        self.barrier = TickBarrier()
+        self.barrier = TickBarrier(mission.drone_names)
         self.cond = threading.Condition()
         self.subs: list[Subscription] = []
         if mock:
@@ -227,7 +227,7 @@ class SimProcess:
             self.tick += 1
 
     def _wait_for_answers(self) -> bool:
-        """Until tick `self.tick` is answered (True), its timeout passed (True, logged) or a stop request (False)."""
+        """Until tick `self.tick` is answered (True), its timeout passed (True, reported) or a stop request (False)."""
         # tick 0 waits for the takeoff too: the sequencer holds it up to clock.start_timeout_s
         timeout_s = self.tick_timeout_s + (self.mission.clock.start_timeout_s if self.tick == 0 else 0.0)
         deadline = time.monotonic() + timeout_s
@@ -237,12 +237,23 @@ class SimProcess:
                     return False
                 remaining = deadline - time.monotonic()
                 if remaining <= 0:
-                    self.timeouts += 1
-                    self.log.warning("tick %d (t=%.2f s): no answer after %.1f s from %s; going on", self.tick,
-                                     self.world.time, timeout_s, self.barrier.missing().describe())
-                    return True
+                    missing = self.barrier.missing()
+                    break
                 self.cond.wait(min(remaining, WAIT_SLICE_S))
+            else:
+                return True
+        self._timed_out(timeout_s, missing)  # outside the lock: the ack callbacks wait on it
         return True
+
+    def _timed_out(self, waited_s: float, missing: Missing) -> None:
+        """Going on without every answer: the run from here depends on the host's speed, so say so where the
+        operator and the run summary see it, not only in this log."""
+        self.timeouts += 1
+        message = (f"tick {self.tick} (t={self.world.time:.2f} s): no answer after {waited_s:.1f} s from "
+                   f"{missing.describe()}; going on")
+        self.log.warning("%s", message)
+        self.out.publish(keys.EVENTS, Event(kind="tick_timeout", stamp_s=self.world.time, source="sim", message=message,
+                                            data={"tick": self.tick, "waited_s": waited_s, **missing.data()}))
 
     def _run_realtime(self) -> None:
         def on_step(world: World) -> None:

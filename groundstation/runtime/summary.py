@@ -3,7 +3,9 @@
 Fixed field names (shared/DESIGN.md): mission, completed, phases[name, pattern, start_s, end_s,
 converged, coverage, uniformity, pattern_score, agents_alive], survival, collisions,
 min_separation_m, kills, wall_time_s, sim_time_s. Added: each phase's ended_by, planner_hz and
-latency_ms figures per drone, the clock mode, worker deaths and redispatches.
+latency_ms figures per drone, the clock mode, worker deaths and redispatches, and the lockstep
+ticks that went on without every answer (tick_timeouts: from there on the run depended on the
+host's speed, so its figures may not repeat).
 
 Survival, collisions and the minimum separation come from sim/truth (true positions), never from
 what the planners saw: a collision is two drone centres closer than the sum of their radii
@@ -24,6 +26,7 @@ import numpy as np
 from groundstation.bus.payloads import Event, LatencyStage, RadioStats, SimTruth
 
 SAMPLES_KEPT = 20000  # planner-rate samples kept per drone
+TIMEOUTS_KEPT = 20  # tick timeouts listed in the summary (all are counted)
 
 
 def pattern_label(desc: Any) -> str:
@@ -157,9 +160,25 @@ class RateAndLatency:
         }
 
 
+class TickTimeouts:
+    """The sim's tick_timeout events (gs/events): lockstep ticks it stepped past without every answer."""
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.first: list[dict[str, Any]] = []
+
+    def add(self, event: Event) -> None:
+        self.count += 1
+        if len(self.first) < TIMEOUTS_KEPT:
+            self.first.append({"tick": event.data.get("tick"), "sim_s": event.stamp_s, "message": event.message})
+
+    def figures(self) -> dict[str, Any]:
+        return {"count": self.count, "first": list(self.first)}
+
+
 def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord], drones: int, truth: TruthMonitor,
                 kills: Sequence[Mapping[str, Any]], wall_time_s: float, sim_time_s: float, clock: str,
-                rates: RateAndLatency, worker_deaths: Sequence[Mapping[str, Any]] = (),
+                rates: RateAndLatency, tick_timeouts: TickTimeouts, worker_deaths: Sequence[Mapping[str, Any]] = (),
                 redispatches: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
     """The summary JSON object (docs/cli.md "Run summary")."""
     collided = sorted(truth.collided)
@@ -177,6 +196,7 @@ def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord],
         "wall_time_s": wall_time_s,
         "sim_time_s": sim_time_s,
         "clock": clock,
+        "tick_timeouts": tick_timeouts.figures(),
         **rates.figures(),
         "worker_deaths": [dict(w) for w in worker_deaths],
         "redispatches": [dict(r) for r in redispatches],

@@ -6,7 +6,7 @@ t_k), then waits until:
 - the radio manager acknowledged k (while its token gs/alive/radio is present):
   it does so once the tick's traffic, external poses included, is on air;
 - every *expected* drone is named in a radio/ack TickAck for k: expected are the
-  drones whose swarm/alive/<id> token is present now and was already present
+  mission's drones whose swarm/alive/<id> token is present now and was already present
   when tick k was opened. A worker that declares a token while tick j is open
   is waited for from tick j + 1, the first tick it is sure to receive (it must
   subscribe to sim/clock and the states before it declares the token); a
@@ -20,13 +20,18 @@ t_k), then waits until:
   physics it belongs to is stepped.
 
 The rule cannot deadlock: every wait is on a living token, and the process shell
-adds a wall-clock timeout per tick (mission clock.tick_timeout_s) that logs
-`missing()` and goes on. Not thread-safe: the shell calls it under its lock.
+adds a wall-clock timeout per tick (mission clock.tick_timeout_s) that reports
+`missing()` (its log and a gs/events tick_timeout, which the run summary counts)
+and goes on. A token for a drone the mission does not fly (another mission's
+worker on the same network) is never waited for. Not thread-safe: the shell
+calls it under its lock.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import TickAck
@@ -60,11 +65,17 @@ class Missing:
             parts.append(f"{self.commands} radio command(s) the sequencer issued")
         return "; ".join(parts) or "nothing"
 
+    def data(self) -> dict[str, Any]:
+        """The fields as JSON-ready values (a tick_timeout event's data)."""
+        return {"drones": list(self.drones), "sequencer": self.sequencer, "commands": self.commands,
+                "radio": self.radio}
+
 
 class TickBarrier:
-    """Liveliness and acks in, `complete` / `missing()` out."""
+    """Liveliness and acks in, `complete` / `missing()` out. drones: the mission's, the only ones waited for."""
 
-    def __init__(self) -> None:
+    def __init__(self, drones: Iterable[str]) -> None:
+        self.drones = frozenset(drones)
         self.tick: int | None = None  # the open tick; None before the first
         self._drones: dict[str, int | None] = {}  # live drone token -> tick open when it appeared (None: before start)
         self._processes: dict[str, int | None] = {}
@@ -77,7 +88,7 @@ class TickBarrier:
 
     # -- inputs -------------------------------------------------------------------------------------
     def token(self, key: str, alive: bool) -> None:
-        """A liveliness change on swarm/alive/<id> or gs/alive/<process>; other keys are ignored."""
+        """A liveliness change on swarm/alive/<id> (of a mission drone) or gs/alive/<process>; others are ignored."""
         try:
             table, name = self._drones, keys.drone_of_alive(key)
         except ValueError:
@@ -85,6 +96,8 @@ class TickBarrier:
                 table, name = self._processes, keys.process_of(key)
             except ValueError:
                 return
+        if table is self._drones and name not in self.drones:
+            return
         if alive:
             table.setdefault(name, self.tick)
         else:
