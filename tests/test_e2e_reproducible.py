@@ -43,6 +43,8 @@ def _run(tmp_path) -> tuple[dict, dict[int, dict[str, np.ndarray]]]:
 def test_two_lockstep_runs_of_a_mission_fly_the_same_trajectories(tmp_path):
     (first, first_truth), (second, second_truth) = _run(tmp_path / "first"), _run(tmp_path / "second")
     assert first["completed"] and second["completed"]
+    for summary in (first, second):  # a tick that went on unanswered would depend on the host's speed
+        assert summary["tick_timeouts"]["count"] == 0, summary["tick_timeouts"]
     assert [k["drone"] for k in first["kills"]] == ["cf2"]
     assert first["sim_time_s"] == second["sim_time_s"]
     # sim/truth may drop a sample under load (DROP): compare the ticks both runs heard, most of the flight
