@@ -201,6 +201,10 @@ def test_a_tick_missing_a_drone_goes_out_after_tick_wait_s_of_wall_time():
     wall[0] = 5.0
     out = manager.poll()
     assert _of(out, keys.RADIO_ACK, TickAck) == [TickAck(tick=0, source="radio", drones=("cf1",))]
+    (event,) = _of(out, keys.EVENTS, Event)  # the canonical order is broken from here: said where the summary sees it
+    assert event.kind == "tick_timeout" and event.source == "radio" and event.stamp_s == 0.0
+    assert event.message == "tick 0: the radio sends its traffic without cf2 after 5.0 s"
+    assert event.data == {"tick": 0, "waited_s": 5.0, "drones": ["cf2"], "sequencer": False}
 
 
 def test_tick_0_waits_start_wait_s_longer_for_the_sequencer_which_holds_it_for_the_takeoff():

@@ -83,13 +83,19 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
     assert json.loads(json.dumps(summary)) == summary
 
 
-def test_every_tick_timeout_is_counted_and_the_first_are_listed_with_the_sims_message():
+def test_tick_timeouts_count_each_tick_once_and_list_the_first_events_of_either_source():
+    def timeout(tick: int, source: str) -> Event:
+        return Event(kind="tick_timeout", stamp_s=0.1 * tick, source=source, message=f"tick {tick}: {source} went on",
+                     data={"tick": tick, "waited_s": 10.0, "drones": ["cf2"]})
+
     timeouts = TickTimeouts()
     for tick in range(3, 3 + TIMEOUTS_KEPT + 5):
-        timeouts.add(Event(kind="tick_timeout", stamp_s=0.1 * tick, source="sim",
-                           message=f"tick {tick} (t={0.1 * tick:.2f} s): no answer after 10.0 s from radio acks for cf2; "
-                                   "going on", data={"tick": tick, "waited_s": 10.0, "drones": ["cf2"]}))
+        timeouts.add(timeout(tick, "radio"))  # the radio gives up first (half the sim's timeout) ...
+        if tick == 3:
+            timeouts.add(timeout(tick, "sim"))  # ... and the sim, on the same tick, after it
     figures = timeouts.figures()
     assert figures["count"] == TIMEOUTS_KEPT + 5 and len(figures["first"]) == TIMEOUTS_KEPT
-    assert figures["first"][0] == {"tick": 3, "sim_s": pytest.approx(0.3),
-                                   "message": "tick 3 (t=0.30 s): no answer after 10.0 s from radio acks for cf2; going on"}
+    assert figures["first"][:2] == [{"tick": 3, "sim_s": pytest.approx(0.3), "source": "radio",
+                                     "message": "tick 3: radio went on"},
+                                    {"tick": 3, "sim_s": pytest.approx(0.3), "source": "sim",
+                                     "message": "tick 3: sim went on"}]

@@ -192,15 +192,13 @@ class Sequencer:
             self.truth.add(truth)
 
     def _on_event(self, _key: str, event: Event) -> None:
-        if event.source != "sim":
-            return
-        if event.kind == "crash":
+        if event.kind == "crash" and event.source == "sim":
             with self.lock:
                 self.truth.add_crash(event)
             for drone in (event.drone, event.data.get("other")):
                 if drone in self.mission.robots:
                     self.events.put(("crashed", drone))
-        elif event.kind == "tick_timeout":
+        elif event.kind == "tick_timeout" and event.source in ("sim", "radio"):
             with self.lock:
                 self.tick_timeouts.add(event)
 

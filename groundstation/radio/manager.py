@@ -489,11 +489,16 @@ class RadioManager:
             wait_s = self.config.tick_wait_s + (self.config.start_wait_s if tick == 0 else 0.0)
             if now - self._pending[tick].first_wall >= wait_s:
                 traffic = self._pending[tick]
-                missing = sorted(self._expected - set(traffic.setpoints)) if tick == self._open_tick else []
-                if tick == self._open_tick and self._wait_for_sequencer and traffic.sequencer_commands is None:
-                    missing.append("the sequencer")
-                log.warning("tick %d: sending without %s after %.1f s", tick,
-                            ", ".join(missing) or "the sim's tick or the sequencer's commands", wait_s)
+                drones = sorted(self._expected - set(traffic.setpoints)) if tick == self._open_tick else []
+                sequencer = tick == self._open_tick and self._wait_for_sequencer and traffic.sequencer_commands is None
+                missing = (", ".join(drones + (["the sequencer"] if sequencer else []))
+                           or "the sim's tick or the sequencer's commands")
+                message = f"tick {tick}: the radio sends its traffic without {missing} after {wait_s:.1f} s"
+                log.warning("%s", message)
+                # what comes later goes on air out of the tick's canonical order: the run no longer repeats itself
+                out.put(keys.EVENTS, Event(kind="tick_timeout", stamp_s=self.clock.tick_time(tick), source="radio",
+                                           message=message, data={"tick": tick, "waited_s": wait_s, "drones": drones,
+                                                                  "sequencer": sequencer}))
                 self._flush(tick, out)
         return out
 

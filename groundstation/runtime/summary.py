@@ -161,19 +161,24 @@ class RateAndLatency:
 
 
 class TickTimeouts:
-    """The sim's tick_timeout events (gs/events): lockstep ticks it stepped past without every answer."""
+    """Lockstep ticks that went on without every answer, from the tick_timeout events (gs/events) of the radio
+    manager (it sent a tick's traffic without some of it: what came later went on air out of order) and of the
+    sim (it stepped past the tick). count: distinct ticks; first: the first events, both sources."""
 
     def __init__(self) -> None:
-        self.count = 0
+        self.ticks: set[int] = set()
         self.first: list[dict[str, Any]] = []
 
     def add(self, event: Event) -> None:
-        self.count += 1
+        tick = event.data.get("tick")
+        if isinstance(tick, int):
+            self.ticks.add(tick)
         if len(self.first) < TIMEOUTS_KEPT:
-            self.first.append({"tick": event.data.get("tick"), "sim_s": event.stamp_s, "message": event.message})
+            self.first.append({"tick": tick, "sim_s": event.stamp_s, "source": event.source,
+                               "message": event.message})
 
     def figures(self) -> dict[str, Any]:
-        return {"count": self.count, "first": list(self.first)}
+        return {"count": len(self.ticks), "first": list(self.first)}
 
 
 def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord], drones: int, truth: TruthMonitor,
