@@ -157,3 +157,28 @@ def test_a_session_that_cannot_open_is_an_input_error_naming_the_option(tmp_path
         main(["status", "--zenoh-config", str(broken)])
     err = capsys.readouterr().err
     assert exit_.value.code == 2 and "--zenoh-config" in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize(("option", "endpoint"), [
+    ("listen", "garbage"), ("listen", "tcp/127.0.0.1"), ("connect", "tcp/127.0.0.1:99999"), ("connect", "/x:1"),
+    ("connect", "udp/:7447"), ("connect", "tcp/127.0.0.1:port?iface=lo"),
+])
+def test_a_malformed_endpoint_is_refused_naming_the_option_before_zenoh_sees_it(option, endpoint):
+    with pytest.raises(InputError) as refused:
+        open_session(**{option: [endpoint]})
+    assert refused.value.where == f"--{option}" and repr(endpoint) in str(refused.value)
+
+
+def test_well_formed_endpoints_pass_the_check():
+    from groundstation.bus.session import check_endpoint
+
+    for endpoint in ("tcp/127.0.0.1:7447", "tcp/[::1]:0", "tcp/localhost:7447?iface=lo", "unixsock-stream//tmp/gs.sock",
+                     "udp/127.0.0.1:7447#rel=1"):
+        assert check_endpoint(endpoint, "--connect") == endpoint
+
+
+def test_a_process_given_a_malformed_endpoint_exits_2_without_a_traceback(capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(["sim", "mission_files/demo.yaml", "--listen", "garbage"])
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and "--listen" in err and "garbage" in err and "Traceback" not in err

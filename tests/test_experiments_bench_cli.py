@@ -39,6 +39,7 @@ BAD_FLAGS = [
     ("formation", ["--patterns", "circle,hexagon"], "--patterns"), ("formation", ["--trials", "0"], "--trials"),
     ("formation", ["--methods", "magic"], "--methods"), ("healing", ["--methods", "magic"], "--methods"),
     ("planner", ["--configs", "swarm,warp"], "--configs"), ("planner", ["--repeats", "0"], "--repeats"),
+    ("planner", ["--reference-agents", "0"], "--reference-agents"), ("formation", ["--device", "meta"], "--device"),
     ("sysu", ["--device", "tpu"], "--device"), ("collision", ["--threads", "0"], "--threads"),
     ("coverage", ["--patterns", "U,hexagon"], "--patterns"), ("coverage", ["--starts", "0"], "--starts"),
     ("coverage", ["--area-per-agent", "-1"], "--area-per-agent"),

@@ -36,6 +36,31 @@ def test_the_installed_command_says_so_without_a_traceback_and_bad_input_is_refu
     assert isinstance(bad.exception, InputError) and bad.exception.where == "--connect"  # main(): message, exit 2
 
 
+REFUSED = [
+    (["kill", ""], "AGENT"), (["land", "cf1", "a b"], "DRONES"), (["emergency", "cf1/x"], "DRONES"),
+    (["worker", "--mission", "mission_files/demo.yaml", "--drone", "cf1", "--worker-id", "bad id/x"], "--worker-id"),
+    (["worker", "--mission", "mission_files/demo.yaml", "--drone", "cf1", "--device", "meta"], "--device"),
+    (["sim", "mission_files/demo.yaml", "--max-ticks", "0"], "--max-ticks"),
+    (["sim", "mission_files/demo.yaml", "--tick-timeout", "-1"], "--tick-timeout"),
+    (["sim", "mission_files/demo.yaml", "--start-timeout", "-1"], "--start-timeout"),
+    (["tracker", "mission_files/demo.yaml", "--listen", "garbage"], "--listen"),
+    (["radio", "mission_files/demo.yaml", "--connect", "tcp/127.0.0.1:99999"], "--connect"),
+    (["dashboard", "--grpc-port", "70000"], "--grpc-port"),
+    (["dashboard", "serve", "x.rrd", "--web-port", "0"], "--web-port"),
+]
+
+
+@pytest.mark.parametrize(("argv", "flag"), REFUSED, ids=lambda v: " ".join(v) if isinstance(v, list) else v)
+def test_a_bad_value_is_refused_naming_it_before_anything_starts(monkeypatch, capsys, argv, flag):
+    from groundstation.cli.main import main
+
+    monkeypatch.setattr(sys, "argv", ["gs", *argv])
+    with pytest.raises(SystemExit) as done:
+        main()
+    err = capsys.readouterr().err
+    assert done.value.code == 2 and flag in err and "Traceback" not in err, err
+
+
 def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
     """A stand-in sequencer on the real bus answers gs/cmd/status with a wall-clock run's report."""
     import json

@@ -46,6 +46,23 @@ def _ephemeral_ports_start(path: Path = Path("/proc/sys/net/ipv4/ip_local_port_r
         return 49152
 
 
+_PORTED = ("tcp", "udp", "tls", "quic", "ws")  # zenoh's link protocols whose address is HOST:PORT
+
+
+def check_endpoint(endpoint: str, where: str) -> str:
+    """A zenoh endpoint, <protocol>/<address>[?metadata][#config]; tcp, udp, tls, quic and ws need HOST:PORT with a
+    port in 0-65535. Refused here, naming the option (`where`), rather than by zenoh with a traceback or, for a
+    port it cannot use, by silently never connecting."""
+    protocol, sep, rest = endpoint.partition("/")
+    address = re.split(r"[?#]", rest, maxsplit=1)[0]
+    host, colon, port = address.rpartition(":")
+    if not (sep and protocol and address) or protocol in _PORTED and not (
+            colon and host and port.isdigit() and int(port) <= 65535):
+        raise InputError(f"expected an endpoint like tcp/127.0.0.1:7447 (a port 0-65535), found {endpoint!r}",
+                         where=where)
+    return endpoint
+
+
 def session_config(
     listen: Sequence[str] = (),
     connect: Sequence[str] = (),
@@ -70,18 +87,25 @@ def session_config(
         cfg = zenoh.Config()
         cfg.insert_json5("mode", '"peer"')
         cfg.insert_json5("scouting/multicast/enabled", "false")
+    listen = [check_endpoint(e, "--listen") for e in listen]
+    connect = [check_endpoint(e, "--connect") for e in connect]
+    if config_file is None:
         # Without an explicit listen list zenoh listens on every interface.
-        cfg.insert_json5("listen/endpoints", json.dumps(list(listen) or ["tcp/127.0.0.1:0"]))
-    if config_file is not None and listen:
-        cfg.insert_json5("listen/endpoints", json.dumps(list(listen)))
+        _insert(cfg, "listen/endpoints", listen or ["tcp/127.0.0.1:0"], "--listen")
+    elif listen:
+        _insert(cfg, "listen/endpoints", listen, "--listen")
     if connect:
-        for endpoint in connect:
-            if "/" not in endpoint:
-                raise InputError(f"expected an endpoint like tcp/127.0.0.1:7447, found {endpoint!r}", where="--connect")
-        cfg.insert_json5("connect/endpoints", json.dumps(list(connect)))
+        _insert(cfg, "connect/endpoints", connect, "--connect")
     if lease_ms is not None:
         cfg.insert_json5("transport/link/tx/lease", str(int(lease_ms)))
     return cfg
+
+
+def _insert(cfg: zenoh.Config, path: str, endpoints: list[str], where: str) -> None:
+    try:
+        cfg.insert_json5(path, json.dumps(endpoints))
+    except zenoh.ZError as exc:  # a form zenoh refuses that check_endpoint lets through
+        raise InputError(f"zenoh refuses {', '.join(endpoints)}: {zenoh_reason(exc)}", where=where) from None
 
 
 def open_session(

@@ -11,6 +11,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+from groundstation.cli.device_option import check_device
 from groundstation.errors import InputError
 from groundstation.experiments.allocator import keep_freed_memory
 from groundstation.output_paths import writable_dir_option
@@ -30,19 +31,6 @@ def names(value: str, allowed: tuple[str, ...], flag: str) -> list[str]:
 def positive(value: int, flag: str) -> int:
     if value <= 0:
         raise InputError(f"expected a positive whole number, found {value}", where=flag)
-    return value
-
-
-def check_device(value: str) -> str:
-    """Typer callback of --device: cpu or cuda[:index], and CUDA only where this torch has a GPU."""
-    try:
-        device = torch.device(value)
-    except RuntimeError:
-        raise InputError(f"expected cpu or cuda[:index], found {value!r}", where="--device") from None
-    if device.type not in ("cpu", "cuda"):
-        raise InputError(f"expected cpu or cuda[:index], found {value!r}", where="--device")
-    if device.type == "cuda" and not torch.cuda.is_available():
-        raise InputError("CUDA was asked for but this torch has no GPU", where="--device")
     return value
 
 

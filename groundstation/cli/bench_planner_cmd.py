@@ -33,6 +33,8 @@ def planner(
     use_threads(threads)
     chosen = names(configs, SETTINGS, "--configs")
     positive(repeats, "--repeats")
+    if reference_agents is not None:
+        positive(reference_agents, "--reference-agents")
     began = time.perf_counter()
     rows = []
     with progress_bar() as progress:

@@ -47,8 +47,10 @@ def dashboard(
                                       "running viewer to stream to (rerun+http://HOST:PORT/proxy); repeatable"),
     listen: list[str] = typer.Option([], "--listen", help="zenoh endpoint to listen on (tcp/127.0.0.1:PORT)"),
     zenoh_config: Optional[Path] = typer.Option(None, "--zenoh-config", help="zenoh config file (JSON5)"),
-    grpc_port: int = typer.Option(DEFAULT_GRPC_PORT, "--grpc-port", help="with --web: the viewer's gRPC port"),
-    web_port: int = typer.Option(DEFAULT_WEB_PORT, "--web-port", help="with --web: the web page's port"),
+    grpc_port: int = typer.Option(DEFAULT_GRPC_PORT, "--grpc-port", min=1, max=65535,
+                                  help="with --web: the viewer's gRPC port"),
+    web_port: int = typer.Option(DEFAULT_WEB_PORT, "--web-port", min=1, max=65535,
+                                 help="with --web: the web page's port"),
     queue: int = typer.Option(4096, "--queue", min=1, help="frames queued before the oldest are dropped"),
 ) -> None:
     """Subscribe to the bus and log to rerun. With no --record/--web/--connect it opens a viewer window,
@@ -66,8 +68,8 @@ def dashboard(
 @app.command("serve")
 def serve(
     recordings: list[Path] = typer.Argument(..., help=".rrd files to serve"),
-    grpc_port: int = typer.Option(DEFAULT_GRPC_PORT, "--grpc-port"),
-    web_port: int = typer.Option(DEFAULT_WEB_PORT, "--web-port"),
+    grpc_port: int = typer.Option(DEFAULT_GRPC_PORT, "--grpc-port", min=1, max=65535),
+    web_port: int = typer.Option(DEFAULT_WEB_PORT, "--web-port", min=1, max=65535),
 ) -> None:
     """Serve recordings with rerun's web viewer on 127.0.0.1 (for a machine without a display: ssh -L)."""
     from groundstation.dashboard.viewer import serve_web
@@ -93,7 +95,7 @@ def screenshot(
     out: Path = typer.Option(..., "--out", "-o", help="PNG to write", callback=writable_file_option),
     width: int = typer.Option(1400, "--width", min=200),
     height: int = typer.Option(900, "--height", min=200),
-    timeout: float = typer.Option(90.0, "--timeout", help="seconds to wait for the viewer to settle"),
+    timeout: float = typer.Option(90.0, "--timeout", min=1.0, help="seconds to wait for the viewer to settle"),
     until: Optional[float] = typer.Option(None, "--until", help="show the recording as it was at this sim_time (s) "
                                           "instead of at its end"),
 ) -> None:

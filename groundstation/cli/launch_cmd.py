@@ -57,7 +57,7 @@ def launch(
     mission (or an option) is invalid, 130 after Ctrl-C (every drone lands first).
     """
     from groundstation.processes import launch as process
-    from groundstation.processes.worker import check_device
+    from groundstation.cli.device_option import check_device
 
     check_log_level(log_level)
     options = process.LaunchOptions(

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Sequence
 from typing import Annotated, Optional
 
 import typer
@@ -21,6 +22,7 @@ from groundstation.bus.codec import Payload
 from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand, StatusReport
 from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly
+from groundstation.errors import InputError
 from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
 from groundstation.processes.hub_file import default_connect
 from groundstation.radio.latency import stages_line
@@ -84,6 +86,14 @@ def status_json(report: StatusReport) -> dict:
     }
 
 
+def _checked(drones: Sequence[str], where: str) -> tuple[str, ...]:
+    """Drone names the bus can carry; InputError (exit 2) naming the argument, before anything is asked."""
+    try:
+        return tuple(keys.check_name(drone, "drone") for drone in drones)
+    except ValueError as exc:
+        raise InputError(str(exc), where=where) from None
+
+
 def _fraction(value: float | None) -> str:
     return "-" if value is None else f"{value:.3f}"
 
@@ -125,22 +135,22 @@ def kill(
     timeout: TimeoutOpt = 5.0,
 ) -> None:
     """Remove a drone from the swarm: it lands (or, with --crash, its planner dies); the rest re-cover."""
-    request = KillCommand(drones=(agent,), mode="crash" if crash else "land")
+    request = KillCommand(drones=_checked((agent,), "AGENT"), mode="crash" if crash else "land")
     _reply(_ask(_bus(connect, zenoh_config), keys.CMD_KILL, request, CommandReply, timeout))
 
 
 def land(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
          timeout: TimeoutOpt = 5.0) -> None:
     """Land these drones (none: every drone, which ends the mission)."""
-    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_LAND, DronesCommand(drones=tuple(drones or ())), CommandReply,
-                timeout))
+    request = DronesCommand(drones=_checked(drones or (), "DRONES"))
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_LAND, request, CommandReply, timeout))
 
 
 def emergency(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
               timeout: TimeoutOpt = 5.0) -> None:
     """Cut the motors of these drones (none: every drone) at once."""
-    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_EMERGENCY, DronesCommand(drones=tuple(drones or ())),
-                CommandReply, timeout))
+    request = DronesCommand(drones=_checked(drones or (), "DRONES"))
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_EMERGENCY, request, CommandReply, timeout))
 
 
 def advance(connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None, timeout: TimeoutOpt = 5.0) -> None:

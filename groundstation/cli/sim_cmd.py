@@ -18,10 +18,11 @@ def sim(
         "--wait-for", metavar="NAMES", help="comma-separated processes (gs/alive/<name>) to wait for before the "
         "first tick")] = "radio,tracker,sequencer",
     start_timeout: Annotated[float, typer.Option(
-        "--start-timeout", help="seconds to wait for them before starting anyway")] = 30.0,
+        "--start-timeout", min=0.0, help="seconds to wait for them before starting anyway")] = 30.0,
     tick_timeout: Annotated[Optional[float], typer.Option(
-        "--tick-timeout", help="lockstep: seconds to wait for a tick's answers (default: clock.tick_timeout_s)")] = None,
-    max_ticks: Annotated[Optional[int], typer.Option("--max-ticks", help="stop after this many ticks")] = None,
+        "--tick-timeout", min=0.001, help="lockstep: seconds to wait for a tick's answers (default: "
+        "clock.tick_timeout_s)")] = None,
+    max_ticks: Annotated[Optional[int], typer.Option("--max-ticks", min=1, help="stop after this many ticks")] = None,
     connect: ConnectOpt = None,
     listen: ListenOpt = None,
     zenoh_config: ZenohConfigOpt = None,

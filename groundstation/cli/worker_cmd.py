@@ -33,6 +33,7 @@ def worker(
     log_level: LogLevelOpt = "info",
 ) -> None:
     """Plan drones with GRF-MPPI and stream their setpoints (docs/runtime.md, "Planner workers")."""
+    from groundstation.cli.device_option import check_device
     from groundstation.processes import worker as process
     from groundstation.processes.hub_file import default_connect
 
@@ -40,7 +41,7 @@ def worker(
     drones = tuple(drone or ())
     options = process.WorkerOptions(
         mission=mission, drones=drones, capacity=workers_per_process or max(1, len(drones)), worker_id=worker_id,
-        device=process.check_device(device), bus=BusOptions.from_cli(connect or default_connect(), listen,
+        device=check_device(device), bus=BusOptions.from_cli(connect or default_connect(), listen,
                                                                      zenoh_config),
         lockstep=lockstep, samples=samples, horizon=horizon, phase=phase % 1.0, log_level=log_level)
     raise typer.Exit(process.run(options))

@@ -73,17 +73,6 @@ class WorkerOptions:
     log_level: str = "info"
 
 
-def check_device(device: str) -> str:
-    """A torch device this machine has ("cpu", "cuda", "cuda:1", ...); InputError naming --device otherwise."""
-    try:
-        parsed = torch.device(device)
-    except (RuntimeError, TypeError):
-        raise InputError(f"expected a torch device such as cpu or cuda:0, found {device!r}", where="--device") from None
-    if parsed.type == "cuda" and not torch.cuda.is_available():
-        raise InputError(f"{device} asked for, but torch sees no CUDA device here", where="--device")
-    return device
-
-
 def default_worker_id(drones: Sequence[str]) -> str:
     """w-<first drone> for a worker given drones, else w-<host>-<pid> (unique on a machine)."""
     if drones:
@@ -569,7 +558,10 @@ def run(options: WorkerOptions) -> int:
     if options.capacity < len(options.drones):
         raise InputError(f"capacity {options.capacity} is less than the {len(options.drones)} drones given",
                          where="--workers-per-process")
-    worker_id = keys.check_name(options.worker_id or default_worker_id(options.drones), "worker")
+    try:
+        worker_id = keys.check_name(options.worker_id or default_worker_id(options.drones), "worker")
+    except ValueError as exc:
+        raise InputError(str(exc), where="--worker-id") from None
     torch.set_num_threads(1)  # many workers share the machine's cores; one thread each is the fastest overall
     lease = mission.workers.lease_ms if mission is not None else None
     bus = BusOptions(options.bus.connect, options.bus.listen, options.bus.zenoh_config, lease)
