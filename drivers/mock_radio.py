@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 from drivers.crtp import CrtpPacket
 from drivers.link import Link, LinkStats, RadioDriver
 from drivers.uri import BROADCAST_ADDRESS, DATA_RATES, MAX_CHANNEL, RadioUri, parse_radio_uri
-from groundstation.bus.codec import PayloadError
+from groundstation.bus.codec import MAX_MAGNITUDE, PayloadError
 from groundstation.errors import InputError
 
 DEFAULT_PACKETS_PER_S: Mapping[str, float] = {"2M": 1000.0, "1M": 500.0, "250K": 125.0}
@@ -129,7 +129,8 @@ class AirPacket:
         version, channel, rate, address, arrival = struct.unpack_from(_AIR_HEADER, payload)
         if version != AIR_PACKET_VERSION:
             raise PayloadError(f"AirPacket.v: unsupported version {version} (this reader knows {AIR_PACKET_VERSION})")
-        if channel > MAX_CHANNEL or rate >= len(DATA_RATES) or address >> 40 or not math.isfinite(arrival):
+        if channel > MAX_CHANNEL or rate >= len(DATA_RATES) or address >> 40 or not (
+                math.isfinite(arrival) and 0 <= arrival <= MAX_MAGNITUDE):  # sim seconds: an integer step of them
             raise PayloadError(
                 f"AirPacket: channel {channel}, data rate index {rate}, address {address:#x} or arrival {arrival} out of range"
             )

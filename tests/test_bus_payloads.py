@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
@@ -213,3 +214,80 @@ def test_status_report_carries_the_gs_status_json_fields():
     obj = json.loads(EXAMPLES[P.StatusReport].encode())
     assert {"mission", "phase", "coverage", "drones"} <= set(obj)
     assert {"name", "state", "position", "alive", "planner_hz", "latency_ms"} <= set(obj["drones"][0])
+
+
+def test_any_value_nests_at_most_max_depth_levels():
+    from groundstation.bus.codec import MAX_DEPTH
+
+    deep = b"[" * 1000 + b"]" * 1000  # orjson parses it; walking it would exhaust Python's recursion limit
+    with pytest.raises(PayloadError, match=rf"Event.data.a(\[0\])+: nested deeper than {MAX_DEPTH} levels"):
+        P.Event.decode(b'{"v":1,"kind":"kill","stamp_s":0,"source":"s","message":"m","data":{"a":' + deep + b"}}")
+    shallow = json.loads(EXAMPLES[P.Event].encode())
+    shallow["data"] = {"a": json.loads("[" * (MAX_DEPTH - 1) + "]" * (MAX_DEPTH - 1))}
+    assert P.Event.decode(json.dumps(shallow)).data == shallow["data"]
+
+
+@pytest.mark.parametrize(("payload", "field", "value"), [
+    (P.Setpoint, "position", [1e39, 0, 1]),  # overflowed the radio manager's float32 packet
+    (P.Setpoint, "yaw", -1e300), (P.Plan, "stamp_s", 1e308),  # overflowed a plan's age in ticks
+    (P.RadioCommand, "height", 1e39), (P.Event, "data", {"x": [1, 2e13]}),
+])
+def test_numbers_beyond_the_magnitude_bound_are_refused_naming_the_field(payload, field, value):
+    obj = json.loads(EXAMPLES[payload].encode())
+    obj[field] = value
+    bound = r"expected (a number|numbers) within \+-1e\+12"
+    with pytest.raises(PayloadError, match=rf"{payload.__name__}\.{field}.*: {bound}"):
+        payload.decode(json.dumps(obj))
+
+
+def _covariance_of(payload, obj):
+    """The covariance field of an example payload's JSON: (the object holding it, its name)."""
+    if payload is P.ObstacleTracks:
+        return obj["tracks"][0], "tracks[0].covariance"
+    return obj, "covariance"
+
+
+@pytest.mark.parametrize("payload", [P.DroneState, P.Plan, P.ObstacleTracks])
+def test_covariances_must_be_symmetric_and_positive_semi_definite(payload):
+    obj = json.loads(EXAMPLES[payload].encode())
+    holder, name = _covariance_of(payload, obj)
+    cov = np.asarray(holder["covariance"])
+    holder["covariance"] = (-np.abs(cov)).tolist()  # a receiver's Cholesky factor of it failed
+    with pytest.raises(PayloadError, match=rf"{payload.__name__}\.{re.escape(name)}: expected positive semi-definite"):
+        payload.decode(json.dumps(obj))
+    skew = cov.copy()
+    skew[..., 0, 1] += 1.0
+    holder["covariance"] = skew.tolist()
+    with pytest.raises(PayloadError, match=rf"{payload.__name__}\.{re.escape(name)}: expected symmetric"):
+        payload.decode(json.dumps(obj))
+    holder["covariance"] = np.zeros_like(cov).tolist()  # exact knowledge is a covariance too
+    payload.decode(json.dumps(obj))
+
+
+@pytest.mark.parametrize(("payload", "change", "words"), [
+    (P.ClockTick, {"dt_s": 0.0}, r"ClockTick\.dt_s: expected a positive step"),
+    (P.RadioCommand, {"duration_s": 0.0}, r"RadioCommand\.duration_s: expected a positive duration"),
+    (P.RadioCommand, {"height": -0.5}, r"RadioCommand\.height: expected a height >= 0"),
+])
+def test_values_out_of_their_physical_range_are_refused(payload, change, words):
+    obj = {**json.loads(EXAMPLES[payload].encode()), **change}
+    with pytest.raises(PayloadError, match=words):
+        payload.decode(json.dumps(obj))
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    ({"scale": 0.0}, r"scale: expected a positive factor"), ({"speed": -1.0}, r"speed: expected a speed >= 0"),
+    ({"reference_agents": 0}, r"agents: expected agents >= 0 and reference_agents >= 1"),
+])
+def test_a_group_pattern_out_of_range_is_refused(change, words):
+    obj = json.loads(EXAMPLES[P.PatternUpdate].encode())
+    obj["groups"]["default"].update(change)
+    with pytest.raises(PayloadError, match=rf"PatternUpdate\.groups\.default\.{words}"):
+        P.PatternUpdate.decode(json.dumps(obj))
+
+
+def test_an_obstacle_radius_is_not_negative():
+    obj = json.loads(EXAMPLES[P.ObstacleTracks].encode())
+    obj["tracks"][0]["radius"] = -0.1
+    with pytest.raises(PayloadError, match=r"ObstacleTracks\.tracks\[0\]\.radius: expected a radius >= 0"):
+        P.ObstacleTracks.decode(json.dumps(obj))

@@ -63,6 +63,23 @@ def test_an_exception_in_the_handler_never_escapes(caplog):
     assert len([r for r in caplog.records if "failed" in r.getMessage()]) == 1
 
 
+def test_a_payload_the_handler_refuses_is_dropped_and_logged_like_a_malformed_one(caplog):
+    from groundstation.bus.codec import PayloadError
+
+    def handler(key, tick):
+        if tick.tick < 0:
+            raise PayloadError(f"ClockTick.tick: expected a tick >= 0, found {tick.tick}")
+
+    sub = DecodingSubscriber(ClockTick, handler)
+    with caplog.at_level(logging.WARNING, logger="groundstation.bus"):
+        for _ in range(2):
+            sub(_sample("sim/clock", ClockTick(tick=-1, t_s=0.0, dt_s=0.1).encode()))
+        sub(_sample("sim/clock", GOOD))
+    assert sub.counts() == {"received": {"sim/clock": 3}, "dropped": {"sim/clock": 2}, "handler_errors": {}}
+    (warning,) = [r.getMessage() for r in caplog.records]
+    assert "dropping malformed ClockTick on sim/clock: ClockTick.tick: expected a tick >= 0" in warning
+
+
 def test_a_broken_sample_object_is_caught_too():
     sub = DecodingSubscriber(DroneState, lambda key, state: None)
     sub(object())  # no key_expr, no payload: must not raise into zenoh's thread

@@ -249,6 +249,10 @@ def test_an_air_burst_carries_its_packets_in_order():
         (b"\x01\x02" + bytes([21]) + AirPacket(80, "2M", 1, 0.0, b"\x7c\x00").encode(), "packets\\[1\\]: cut short"),
         (b"\x01\x01" + bytes([5]) + b"\x01\x50\x02\x00\x00", "packets\\[0\\]: AirPacket: expected 20-50 bytes"),
         (b"\x01\x01" + bytes([21]) + AirPacket(80, "2M", 1, 0.0, b"\x7c\x00").encode() + b"\x00", "1 bytes left over"),
+        # an arrival the sim cannot turn into a physics step (it overflowed its integer step count)
+        (b"\x01\x01" + bytes([21]) + AirPacket(80, "2M", 1, 1e308, b"\x7c\x00").encode(),
+         "arrival 1e\\+308 out of range"),
+        (b"\x01\x01" + bytes([21]) + AirPacket(80, "2M", 1, -1.0, b"\x7c\x00").encode(), "arrival -1.0 out of range"),
     ],
 )
 def test_malformed_air_bursts_raise_payload_errors_naming_the_packet(wire, words):

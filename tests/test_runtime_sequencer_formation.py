@@ -12,8 +12,8 @@ from groundstation.bus.payloads import PatternUpdate
 from groundstation.mission import load_mission
 from groundstation.patterns import build_pattern, pattern_area
 from groundstation.patterns.lattice import _inside_points
-from groundstation.runtime.formation import (centre_at, formation_figures, group_figures, group_pattern, hold_update,
-                                             path_end_s, pattern_update, region_at, sized_description)
+from groundstation.runtime.formation import (centre_at, check_update, formation_figures, group_figures, group_pattern,
+                                             hold_update, path_end_s, pattern_update, region_at, sized_description)
 
 HEALING = load_mission("mission_files/self_healing.yaml")  # 15 drones in A (aero.yaml takes long to validate)
 CROSSING = load_mission("mission_files/crossing.yaml")
@@ -97,3 +97,30 @@ def test_the_hold_pattern_is_a_disc_around_each_drone_at_the_landing_height():
     region = region_at(PatternUpdate.decode(update.encode()).groups["red"], 7.0)
     phi = region.sdf(torch.tensor([[0.0, 0.0], [1.0, 0.5], [0.5, 0.25]], dtype=torch.float64))
     assert phi[0] < 0 and phi[1] < 0 and phi[2] > 0
+
+
+@pytest.mark.parametrize("path", ["mission_files/aero.yaml", "mission_files/sysu.yaml", "mission_files/crossing.yaml",
+                                  "mission_files/gate.yaml", "mission_files/self_healing.yaml"])
+def test_every_shipped_phase_passes_the_check_a_worker_makes_of_a_pattern(path):
+    mission = load_mission(path)
+    for index in range(len(mission.phases)):
+        agents = {g: len(mission.group_members(g)) for g in mission.group_names}
+        check_update(pattern_update(mission, index, agents, start_s=0.0, stamp_s=0.0), mission.arena.box)
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    ({"desc": {}}, "expected exactly one of name, polygon"),  # the worker's planning cycle raised it
+    ({"desc": {"name": "circle", "size": 1e6}}, "far outside the arena"),  # a grid no memory holds
+    ({"centre": np.array([1e6, 0.0])}, "far outside the arena"),
+    ({"desc": {"name": "circle", "size": 1e-300}}, "under 0.01 m"),  # its density was not finite: NaN setpoints
+])
+def test_a_pattern_a_worker_could_not_plan_on_is_refused_naming_the_group(change, words):
+    import dataclasses
+
+    from groundstation.bus.payloads import PayloadError
+
+    mission = load_mission("mission_files/demo.yaml")
+    update = pattern_update(mission, 0, {"default": 4}, start_s=0.0, stamp_s=0.0)
+    bad = dataclasses.replace(update, groups={"default": dataclasses.replace(update.groups["default"], **change)})
+    with pytest.raises(PayloadError, match=rf"PatternUpdate\.groups\.default: .*{words}"):
+        check_update(bad, mission.arena.box)

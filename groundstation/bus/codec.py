@@ -10,6 +10,10 @@ publisher's bug surfaces where it is made; `decode` parses JSON, checks the
 schema version "v" and builds the dataclass the same way. Every failure is a
 PayloadError whose reason names the field, e.g.
 "DroneState.position: expected an array of shape (3,), found shape (2,)".
+
+Numbers are physical quantities and stamps: any float beyond MAX_MAGNITUDE is refused like a
+non-finite one (1e308 overflowed a CRTP packet's float32, a tick's integer physics step and a
+pattern's grid in the processes that read it), and `Any` values nest at most MAX_DEPTH deep.
 """
 
 from __future__ import annotations
@@ -25,6 +29,10 @@ from typing import Any, ClassVar, Literal, TypeVar, Union
 
 import numpy as np
 import orjson
+
+
+MAX_MAGNITUDE = 1e12  # above any coordinate (m), speed, duration or Unix-time stamp (s) a payload carries
+MAX_DEPTH = 32  # nesting of an `Any` value (Event.data, a pattern description): orjson parses 1024 levels
 
 
 class PayloadError(ValueError):
@@ -108,16 +116,26 @@ def _converter(tp: Any) -> Converter:
     raise TypeError(f"annotation {tp!r} is not supported by groundstation.bus.codec")
 
 
-def _finite_json(value: Any, where: str) -> Any:
-    """Any JSON value, with every number in it finite (the wire format has no NaN or infinity)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        raise PayloadError(f"{where}: expected a finite number, found {value}")
-    if isinstance(value, (list, tuple)):
+def _finite_json(value: Any, where: str, depth: int = 0) -> Any:
+    """Any JSON value, every number in it finite and within MAX_MAGNITUDE, nested at most MAX_DEPTH deep."""
+    if depth > MAX_DEPTH:
+        raise PayloadError(f"{where}: nested deeper than {MAX_DEPTH} levels")
+    if isinstance(value, float):
+        _bounded(value, where)
+    elif isinstance(value, (list, tuple)):
         for i, item in enumerate(value):
-            _finite_json(item, f"{where}[{i}]")
+            _finite_json(item, f"{where}[{i}]", depth + 1)
     elif isinstance(value, Mapping):
         for k, item in value.items():
-            _finite_json(item, f"{where}.{k}")
+            _finite_json(item, f"{where}.{k}", depth + 1)
+    return value
+
+
+def _bounded(value: float, where: str) -> float:
+    if not math.isfinite(value):
+        raise PayloadError(f"{where}: expected a finite number, found {value}")
+    if abs(value) > MAX_MAGNITUDE:
+        raise PayloadError(f"{where}: expected a number within +-{MAX_MAGNITUDE:g}, found {value:g}")
     return value
 
 
@@ -136,9 +154,7 @@ def _to_int(value: Any, where: str) -> int:
 def _to_float(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise PayloadError(f"{where}: expected a number, found {_show(value)}")
-    if not math.isfinite(value):
-        raise PayloadError(f"{where}: expected a finite number, found {value}")
-    return float(value)
+    return _bounded(float(value), where)
 
 
 def _to_str(value: Any, where: str) -> str:
@@ -201,8 +217,22 @@ def _array(value: Any, shape: Shape, where: str) -> np.ndarray:
     arr = arr.astype(np.float64, copy=arr is value or not isinstance(value, (list, tuple)))
     if not np.isfinite(arr).all():
         raise PayloadError(f"{where}: expected finite numbers, found NaN or infinity")
+    if arr.size and np.abs(arr).max() > MAX_MAGNITUDE:
+        raise PayloadError(f"{where}: expected numbers within +-{MAX_MAGNITUDE:g}, found {np.abs(arr).max():g}")
     arr.flags.writeable = False
     return arr
+
+
+def check_covariance(cov: np.ndarray, where: str) -> None:
+    """cov [..., n, n]: each matrix symmetric and positive semi-definite (the receivers take its Cholesky
+    factor after adding their process noise); PayloadError naming `where` otherwise."""
+    scale = max(1.0, float(np.abs(cov).max(initial=0.0)))
+    if not np.allclose(cov, np.swapaxes(cov, -1, -2), rtol=0.0, atol=1e-9 * scale):
+        raise PayloadError(f"{where}: expected symmetric covariance matrices")
+    lowest = float(np.linalg.eigvalsh(cov).min()) if cov.size else 0.0
+    if lowest < -1e-9 * scale:
+        raise PayloadError(f"{where}: expected positive semi-definite covariance matrices, found an eigenvalue "
+                           f"{lowest:g}")
 
 
 def _to_json(value: Any) -> Any:

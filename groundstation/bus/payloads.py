@@ -20,7 +20,7 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
-from groundstation.bus.codec import Payload, PayloadError, Record, array
+from groundstation.bus.codec import Payload, PayloadError, Record, array, check_covariance
 
 __all__ = [
     "Payload", "PayloadError", "Record",
@@ -55,6 +55,9 @@ class DroneState(Payload):
     velocity: array(3)
     covariance: array(6, 6)
     lost: bool
+
+    def _check(self) -> None:
+        check_covariance(self.covariance, "DroneState.covariance")
 
 
 @dataclass(**_PAYLOAD)
@@ -103,6 +106,7 @@ class Plan(Payload):
                                f"(and at least 1), found {self.covariance.shape[0]}")
         if self.dt_s <= 0:
             raise PayloadError(f"Plan.dt_s: expected a positive step, found {self.dt_s}")
+        check_covariance(self.covariance, "Plan.covariance")
 
 
 @dataclass(**_PAYLOAD)
@@ -146,6 +150,11 @@ class ObstacleTrack(Record):
     velocity: array(2)
     covariance: array(4, 4)
     radius: float
+
+    def _check(self) -> None:
+        if self.radius < 0:
+            raise PayloadError(f"ObstacleTrack.radius: expected a radius >= 0 m, found {self.radius}")
+        check_covariance(self.covariance, "ObstacleTrack.covariance")
 
 
 @dataclass(**_PAYLOAD)
@@ -247,6 +256,15 @@ class GroupPattern(Record):
     start_s: float
     height: float | None = None
 
+    def _check(self) -> None:
+        if self.scale <= 0:
+            raise PayloadError(f"GroupPattern.scale: expected a positive factor, found {self.scale}")
+        if self.speed < 0:
+            raise PayloadError(f"GroupPattern.speed: expected a speed >= 0 m/s, found {self.speed}")
+        if self.agents < 0 or self.reference_agents < 1:
+            raise PayloadError(f"GroupPattern.agents: expected agents >= 0 and reference_agents >= 1, found "
+                               f"{self.agents} and {self.reference_agents}")
+
 
 @dataclass(**_PAYLOAD)
 class PatternUpdate(Payload):
@@ -288,6 +306,10 @@ class ClockTick(Payload):
     tick: int
     t_s: float
     dt_s: float
+
+    def _check(self) -> None:
+        if self.dt_s <= 0:
+            raise PayloadError(f"ClockTick.dt_s: expected a positive step, found {self.dt_s}")
 
 
 @dataclass(**_PAYLOAD)
@@ -428,6 +450,12 @@ class RadioCommand(Payload):
     position: array(3) | None = None
     yaw: float | None = None
     tick: int | None = None
+
+    def _check(self) -> None:
+        if self.duration_s is not None and self.duration_s <= 0:
+            raise PayloadError(f"RadioCommand.duration_s: expected a positive duration, found {self.duration_s}")
+        if self.height is not None and self.height < 0:
+            raise PayloadError(f"RadioCommand.height: expected a height >= 0 m, found {self.height}")
 
 
 # --- operator side -------------------------------------------------------------------------------

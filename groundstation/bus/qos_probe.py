@@ -46,8 +46,10 @@ def _child(port: int) -> None:
 
 
 def _plan(i: int, rng: np.random.Generator) -> bytes:
+    root = rng.normal(size=(16, 3, 3))  # a covariance is R R^T: a Plan refuses any other matrix
     return Plan(drone="cf1", group="probe", worker="probe", cycle=i, tick=i, stamp_s=0.1 * i, dt_s=0.1,
-                trajectory=rng.normal(size=(16, 3)), covariance=rng.normal(size=(16, 3, 3)), planner_hz=10.0).encode()
+                trajectory=rng.normal(size=(16, 3)), covariance=root @ root.transpose(0, 2, 1),
+                planner_hz=10.0).encode()
 
 
 def _wait_matched(publisher: zenoh.Publisher) -> None:

@@ -9,7 +9,9 @@
     snapshot = newest.latest().get(keys.STATES)                           # None until one arrived
 
 The first bad payload on each key is logged once (logging, "groundstation.bus");
-later ones are only counted. An exception raised by the handler is caught,
+later ones are only counted. A handler that finds a well-formed payload it cannot
+use (a pattern that cannot be built) raises PayloadError: the payload is dropped,
+counted and logged the same way. Any other exception raised by the handler is caught,
 counted in `handler_errors` and logged once per key with its traceback, because
 an exception escaping a zenoh callback is lost on zenoh's thread.
 """
@@ -72,17 +74,23 @@ class DecodingSubscriber(Generic[P]):
         if payload is None:
             return
         self._count(self.received, key)
-        self.on_payload(key, payload)
+        try:
+            self.on_payload(key, payload)
+        except PayloadError as exc:  # the handler refused it
+            self._drop(key, exc)
 
     def _decode(self, key: str, data: bytes) -> P | None:
         """The payload, or None after counting (and, the first time on this key, logging) why it is malformed."""
         try:
             return self.payload_type.decode(data)
         except PayloadError as exc:
-            if self._count(self.dropped, key) == 1:
-                self.logger.warning("dropping malformed %s on %s: %s (further ones on this key are only counted)",
-                                    self.payload_type.__name__, key, exc.reason)
+            self._drop(key, exc)
             return None
+
+    def _drop(self, key: str, exc: PayloadError) -> None:
+        if self._count(self.dropped, key) == 1:
+            self.logger.warning("dropping malformed %s on %s: %s (further ones on this key are only counted)",
+                                self.payload_type.__name__, key, exc.reason)
 
     def _count(self, table: dict[str, int], key: str) -> int:
         with self._lock:

@@ -50,7 +50,8 @@ from groundstation.dashboard.swarm_state import SwarmState
 from groundstation.metrics import min_separation
 from groundstation.mission.schema import Mission
 from groundstation.planner import PlannerConfig
-from groundstation.runtime.formation import base_pattern, formation_figures, pattern_update, region_at
+from groundstation.runtime.formation import (base_pattern, check_update, formation_figures, pattern_update,
+                                             region_at)
 from groundstation.runtime.worker_core import Predictor, SwarmInfo
 
 log = logging.getLogger("groundstation.dashboard")
@@ -344,6 +345,8 @@ class Recorder:
     def _on_pattern(self, pattern: PatternUpdate) -> None:
         for group in pattern.groups.values():  # only a pattern that builds enters the swarm's state
             base_pattern(group)
+        if self.mission is not None:  # ... and, once the arena is known, one near it (its grid stays small)
+            check_update(pattern, self.mission.arena.box)
         self.swarm.apply_pattern(pattern)
         self._try_fetch_mission()
         self._draw_patterns(pattern.stamp_s, outline_all=True)

@@ -43,7 +43,7 @@ from groundstation.planner import PlannerConfig
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.processes.work_queue import WorkQueue
 from groundstation.runtime.clock_estimate import ClockEstimate
-from groundstation.runtime.formation import LOW_HOVER_M, full_size_update, hold_update
+from groundstation.runtime.formation import LOW_HOVER_M, check_update, full_size_update, hold_update
 from groundstation.runtime.stages import awaited, plans_for_tick
 from groundstation.runtime.worker_core import (BusView, HostedPlanner, Predictor, SwarmInfo, next_height,
                                                planning_problem, setpoints, shared_plans)
@@ -218,6 +218,7 @@ class Worker:
         return heard
 
     def _on_pattern(self, _key: str, update: PatternUpdate) -> None:
+        check_update(update, self.mission.arena.box)  # PayloadError: the subscriber drops it, counts and logs it
         with self.lock:
             if self.pattern is not None and self.pattern.stamp_s < update.stamp_s:
                 # a rescale publishes one pattern per drone lost, all stamped alike: keep the last one before them

@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 import torch
 
-from groundstation.bus.payloads import GroupPattern, PatternUpdate
+from groundstation.bus.payloads import GroupPattern, PatternUpdate, PayloadError
+from groundstation.errors import InputError
 from groundstation.metrics import formation_metrics
 from groundstation.mission import Mission
 from groundstation.patterns import Pattern, build_pattern
@@ -105,6 +106,32 @@ def _base(desc_json: str) -> Pattern:
 def base_pattern(group: GroupPattern) -> Pattern:
     """The group's pattern in its own frame, built once per description (sizing a pattern is costly)."""
     return _base(json.dumps(group.desc, sort_keys=True))
+
+
+MIN_EXTENT_M = 0.01
+
+
+def check_update(update: PatternUpdate, arena: tuple[float, float, float, float]) -> None:
+    """PayloadError unless every group's pattern builds and stays near the arena (xmin, ymin, xmax, ymax): the
+    arena grown by its own size on every side must hold the scaled pattern at its centre and along its path.
+    A worker samples the region on a grid, so a pattern kilometres wide would take all of its memory, and one
+    under MIN_EXTENT_M across has no area to attract drones to (its density is not finite)."""
+    xmin, ymin, xmax, ymax = arena
+    width, depth = xmax - xmin, ymax - ymin
+    for name, group in update.groups.items():
+        where = f"PatternUpdate.groups.{name}"
+        try:
+            bx0, by0, bx1, by1 = base_pattern(group).scaled(group.scale).bounds
+        except (InputError, ValueError) as exc:
+            raise PayloadError(f"{where}: {exc}") from None
+        if max(bx1 - bx0, by1 - by0) < MIN_EXTENT_M:
+            raise PayloadError(f"{where}: the pattern is {max(bx1 - bx0, by1 - by0):g} m across, under "
+                               f"{MIN_EXTENT_M:g} m")
+        places = np.vstack([np.asarray(group.centre)[None], np.asarray(group.path).reshape(-1, 2)])
+        (lx, ly), (hx, hy) = places.min(axis=0) + (bx0, by0), places.max(axis=0) + (bx1, by1)
+        if lx < xmin - width or ly < ymin - depth or hx > xmax + width or hy > ymax + depth:
+            raise PayloadError(f"{where}: the pattern spans ({lx:g}, {ly:g}) to ({hx:g}, {hy:g}) m, far outside the "
+                               f"arena ({xmin:g}, {ymin:g}) to ({xmax:g}, {ymax:g}) m")
 
 
 def centre_at(group: GroupPattern, t_s: float) -> tuple[float, float]:
