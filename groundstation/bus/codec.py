@@ -226,10 +226,13 @@ def _array(value: Any, shape: Shape, where: str) -> np.ndarray:
 def check_covariance(cov: np.ndarray, where: str) -> None:
     """cov [..., n, n]: each matrix symmetric and positive semi-definite (the receivers take its Cholesky
     factor after adding their process noise); PayloadError naming `where` otherwise."""
-    scale = max(1.0, float(np.abs(cov).max(initial=0.0)))
-    if not np.allclose(cov, np.swapaxes(cov, -1, -2), rtol=0.0, atol=1e-9 * scale):
+    if not cov.size:
+        return
+    # plain max and eigvalsh: np.allclose alone cost 15 us a matrix, on snapshots of 15 states at 40 Hz
+    scale = max(1.0, float(np.abs(cov).max()))
+    if float(np.abs(cov - np.swapaxes(cov, -1, -2)).max()) > 1e-9 * scale:
         raise PayloadError(f"{where}: expected symmetric covariance matrices")
-    lowest = float(np.linalg.eigvalsh(cov).min()) if cov.size else 0.0
+    lowest = float(np.linalg.eigvalsh(cov).min())
     if lowest < -1e-9 * scale:
         raise PayloadError(f"{where}: expected positive semi-definite covariance matrices, found an eigenvalue "
                            f"{lowest:g}")
