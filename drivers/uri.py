@@ -19,6 +19,7 @@ DATA_RATES = ("250K", "1M", "2M")
 DEFAULT_ADDRESS = 0xE7E7E7E7E7
 BROADCAST_ADDRESS = 0xFFE7E7E7E7
 MAX_CHANNEL = 125
+MAX_DONGLE = 15  # Crazyradio dongles one machine addresses, as the mission schema allows
 
 
 @dataclass(frozen=True)
@@ -60,20 +61,26 @@ class UdpUri:
         return f"udp://{self.host}:{self.port}"
 
 
+def _digits(text: str) -> bool:
+    """ASCII digits only: str.isdigit also takes full-width and other scripts' digits, which int() reads."""
+    return text.isascii() and text.isdigit()
+
+
 def parse_radio_uri(uri: str, *, where: str = "uri") -> RadioUri:
     """Parse `radio://0/80/2M/E7E7E7E701`; raise InputError naming `where` when it is not one."""
     if not isinstance(uri, str) or not uri.startswith("radio://"):
         raise InputError(f"expected a radio URI like radio://0/80/2M/E7E7E7E701, found {uri!r}", where=where)
     parsed = urlparse(uri)
-    if not parsed.netloc.isdigit():
-        raise InputError(f"dongle must be a number (radio://0/...), found {parsed.netloc!r} in {uri!r}", where=where)
+    if not _digits(parsed.netloc) or int(parsed.netloc) > MAX_DONGLE:
+        raise InputError(f"dongle must be a number 0-{MAX_DONGLE} (radio://0/...), found {parsed.netloc!r} in {uri!r}",
+                         where=where)
     path = parsed.path.strip("/")
     parts = path.split("/") if path else []
     if len(parts) > 3:
         raise InputError(f"too many path parts in {uri!r}: expected radio://dongle/channel/datarate/address", where=where)
     channel = 2
     if parts:
-        if not parts[0].isdigit() or not 0 <= int(parts[0]) <= MAX_CHANNEL:
+        if not _digits(parts[0]) or not 0 <= int(parts[0]) <= MAX_CHANNEL:
             raise InputError(f"channel must be an integer 0-{MAX_CHANNEL}, found {parts[0]!r} in {uri!r}", where=where)
         channel = int(parts[0])
     datarate = "2M"

@@ -7,7 +7,8 @@ import torch
 
 from groundstation.errors import InputError
 from groundstation.patterns import (ALLOWED_KEYS, LIBRARY_NAMES, build_pattern, elastic_scale, inside_lattice,
-                                    lattice_points, library_shape, moving_sdf, pattern_area, sized_to_area)
+                                    intersection, lattice_points, library_shape, moving_sdf, pattern_area,
+                                    sized_to_area)
 
 
 def _grid(pattern, pad=0.5, spacing=0.05):
@@ -102,10 +103,21 @@ def test_moving_pattern_is_phi_of_p_minus_c_t():
         torch.testing.assert_close(phi[k], star.translated(c_t[k].tolist()).sdf(p[k]))
 
 
-def test_sized_to_area_rejects_an_empty_pattern():
+def test_an_empty_pattern_is_refused_when_built_and_when_sized():
+    apart = [{"name": "circle", "size": 1, "centre": [-3, 0]}, {"name": "circle", "size": 1, "centre": [3, 0]}]
+    with pytest.raises(InputError, match="pattern: the pattern is empty"):  # a mission validated with it
+        build_pattern({"intersection": apart})
+    with pytest.raises(InputError, match="pattern: the pattern is empty"):
+        build_pattern({"name": "circle", "scale": 1e-9, "centre": [0.01, 0.01]})  # between the lattice's points
     with pytest.raises(ValueError, match="empty"):
-        sized_to_area(build_pattern({"intersection": [{"name": "circle", "size": 1, "centre": [-3, 0]},
-                                                      {"name": "circle", "size": 1, "centre": [3, 0]}]}), 5.0)
+        sized_to_area(intersection(*(build_pattern(d) for d in apart)), 5.0)
+
+
+def test_a_pattern_too_large_to_sample_is_refused_before_its_lattice_is_allocated():
+    with pytest.raises(InputError, match=r"pattern.area: the pattern spans .* too large to sample"):
+        build_pattern({"name": "circle", "area": 1e9})  # 4 TB of lattice points
+    with pytest.raises(InputError, match=r"the pattern spans 10000 x 10000 m: too large"):
+        build_pattern({"polygon": [[0, 0], [10000, 0], [10000, 10000], [0, 10000]], "scale": 1})
 
 
 @pytest.mark.parametrize("desc, kwargs, message", [

@@ -110,7 +110,8 @@ def test_every_shipped_phase_passes_the_check_a_worker_makes_of_a_pattern(path):
 
 @pytest.mark.parametrize(("change", "words"), [
     ({"desc": {}}, "expected exactly one of name, polygon"),  # the worker's planning cycle raised it
-    ({"desc": {"name": "circle", "size": 1e6}}, "far outside the arena"),  # a grid no memory holds
+    ({"desc": {"name": "circle", "size": 1e6}}, "too large to sample"),  # a grid no memory holds
+    ({"desc": {"name": "circle", "size": 100.0}}, "far outside the arena"),
     ({"centre": np.array([1e6, 0.0])}, "far outside the arena"),
     ({"desc": {"name": "circle", "size": 1e-300}}, "under 0.01 m"),  # its density was not finite: NaN setpoints
 ])

@@ -95,6 +95,11 @@ def with_radios(m: Mission) -> Mission:
 def check_robots(m: Mission) -> None:
     if not m.drones:
         raise SchemaError(("robots",), "every robot is disabled: enable at least one")
+    last_port = m.drivers.udp_base_port + len(m.drones) - 1
+    if last_port > 65535:
+        raise SchemaError(("drivers", "udp_base_port"),
+                          f"the {len(m.drones)} drones' CRTP-over-UDP ports would run to {last_port}, past 65535: "
+                          f"give at most {65536 - len(m.drones)}")
     types = {**BUILTIN_ROBOT_TYPES, **m.robot_types}
     radios = {r.id: r for r in _radios(m.drivers.radio)}
     seen_uri: dict[tuple, str] = {}
@@ -231,6 +236,12 @@ def _check_placement(m: Mission, phase: Phase, where: tuple) -> None:
     for part_where, part in parts:
         if part.centre is not None and part.path is not None:
             raise SchemaError(part_where, "give centre or path, not both (a path starts at its first point)")
+    for part_where, part in parts:
+        if part.path is not None:
+            for k, (a, b) in enumerate(zip(part.path, part.path[1:]), start=1):
+                if tuple(a) == tuple(b):
+                    raise SchemaError(part_where + ("path", k), f"repeats point {k - 1} ({list(a)}): a path moves "
+                                                                "between distinct points")
     for group in m.group_names:
         own = phase.groups.get(group)
         placed = phase.for_group(group)

@@ -40,7 +40,8 @@ def load_mission_text(text: str, source: str = "<text>") -> Mission:
     except YamlProblem as exc:
         raise MissionError(exc.message, file=source, where=exc.where, line=exc.line, column=exc.column) from None
     if not isinstance(data, dict):
-        found = "an empty file" if data is None else f"a {'list' if isinstance(data, list) else type(data).__name__}"
+        found = "an empty file" if data is None else {list: "a list", str: "a text", int: "a number", float: "a number",
+                                                       bool: "true or false"}.get(type(data), "a single value")
         raise MissionError(f"expected a mapping of mission sections (name, arena, robots, phases, ...), found {found}",
                            file=source, line=1 if data is not None else None, column=1 if data is not None else None)
     try:

@@ -24,7 +24,7 @@ Vec4 = tuple[float, float, float, float]
 
 NAME_HINT = "a name: a letter followed by letters, digits, '_' or '-'"
 # Stricter than cflib (drivers.uri): a mission names channel, datarate and the full address of every drone.
-URI_PATTERN = r"radio://\d{1,2}/\d{1,3}/(250K|1M|2M)/[0-9A-Fa-f]{10}"
+URI_PATTERN = r"radio://[0-9]{1,2}/[0-9]{1,3}/(250K|1M|2M)/[0-9A-Fa-f]{10}"
 URI_HINT = "a Crazyflie radio URI like radio://0/80/2M/E7E7E7E701 (dongle/channel/datarate/10 hex digits)"
 PHASE_NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_ .+-]{0,39}"
 

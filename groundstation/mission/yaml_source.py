@@ -26,15 +26,28 @@ class YamlProblem(Exception):
         super().__init__(message)
 
 
+MAX_DEPTH = 32  # a mission is a few levels deep; PyYAML and the checks recurse, and 1000 levels exhaust Python's stack
+MAX_VALUES = 200_000  # values the document expands to (aliases counted at each use): a few thousand in a big mission
+MAX_INTEGER = 2**53  # beyond it an integer cannot be a float exactly, and torch's seed and float() overflow
+MAX_NUMBER = 1e9  # no mission quantity (m, s, Hz, ports, gains) comes near it; 1e200 overflowed the checks' squares
+
+
 def parse(text: str) -> tuple[Any, Marks]:
-    """(data, marks) of one YAML document; YamlProblem on a syntax error, several documents or a repeated key."""
-    loader = yaml.SafeLoader(text)
+    """(data, marks) of one YAML document; YamlProblem on a syntax error, several documents, a repeated key, or a
+    document that could not be a mission: nested too deep, referring to itself, expanding to too many values, a
+    number beyond MAX_INTEGER / MAX_NUMBER (each named by its path)."""
+    loader = None
     try:
+        loader = yaml.SafeLoader(text)  # a control character is refused here already (ReaderError)
         node = loader.get_single_node()
         marks: Marks = {}
         if node is not None:
-            _index(node, (), marks)
+            _index(node, (), marks, set())
         data = loader.construct_document(node) if node is not None else None
+    except RecursionError:
+        raise YamlProblem(f"YAML nested too deeply (a mission is at most {MAX_DEPTH} levels deep)") from None
+    except ValueError as exc:  # PyYAML's int() of an integer of more than 4300 digits
+        raise YamlProblem(f"YAML value not readable: {exc}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "unreadable"
@@ -44,13 +57,49 @@ def parse(text: str) -> tuple[Any, Marks]:
     except yaml.YAMLError as exc:
         raise YamlProblem(f"YAML syntax error: {exc}") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
+    _check_values(data, marks)
     return data, marks
 
 
-def _index(node: yaml.Node, path: Path, marks: Marks) -> None:
-    if len(path) > 64:
-        return  # a self-referencing alias; the schema refuses what it builds
+def _check_values(data: Any, marks: Marks) -> None:
+    """YamlProblem naming the path (and line) of the first value no mission can hold (see parse)."""
+    stack: list[tuple[Any, Path, frozenset[int]]] = [(data, (), frozenset())]
+    seen = 0
+    while stack:
+        value, path, ancestors = stack.pop()
+        seen += 1
+        if seen > MAX_VALUES:
+            raise YamlProblem(f"the document expands to more than {MAX_VALUES} values (YAML aliases used many times?)")
+        if isinstance(value, bool):
+            continue
+        if isinstance(value, int) and abs(value) > MAX_INTEGER:
+            digits = len(str(abs(value)))
+            raise _problem(f"expected a number within +-{MAX_INTEGER}, found an integer of {digits} digits", path, marks)
+        if isinstance(value, float) and abs(value) > MAX_NUMBER and abs(value) != float("inf"):
+            raise _problem(f"expected a number within +-{MAX_NUMBER:g}, found {value:g}", path, marks)
+        if isinstance(value, (dict, list)):
+            if id(value) in ancestors:
+                raise _problem("a YAML alias refers to a value that contains it", path, marks)
+            if len(path) >= MAX_DEPTH:
+                raise _problem(f"nested deeper than {MAX_DEPTH} levels", path, marks)
+            inner = ancestors | {id(value)}
+            items = value.items() if isinstance(value, dict) else enumerate(value)
+            stack.extend((v, path + (k,), inner) for k, v in items)
+
+
+def _problem(message: str, path: Path, marks: Marks) -> YamlProblem:
+    line, column = locate(marks, path) or (None, None)
+    return YamlProblem(message, line, column, where=format_path(path) or None)
+
+
+def _index(node: yaml.Node, path: Path, marks: Marks, indexed: set[int]) -> None:
+    """marks of every field, each node once: an alias's fields are located at its anchor (an alias of an alias,
+    doubling at each level, made this exponential)."""
+    if id(node) in indexed or len(path) > MAX_DEPTH:
+        return  # nested too deep or referring to itself: _check_values refuses what it builds
+    indexed.add(id(node))
     if isinstance(node, yaml.MappingNode):
         first: dict[str, yaml.Node] = {}
         for key_node, value_node in node.value:
@@ -65,11 +114,11 @@ def _index(node: yaml.Node, path: Path, marks: Marks) -> None:
                                   where=format_path(path + (key,)))
             first[key] = key_node
             marks[path + (key,)] = (key_node.start_mark.line + 1, key_node.start_mark.column + 1)
-            _index(value_node, path + (key,), marks)
+            _index(value_node, path + (key,), marks, indexed)
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
             marks[path + (i,)] = (item.start_mark.line + 1, item.start_mark.column + 1)
-            _index(item, path + (i,), marks)
+            _index(item, path + (i,), marks, indexed)
 
 
 def locate(marks: Marks, path: Path) -> tuple[int, int] | None:

@@ -20,7 +20,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from groundstation.errors import InputError
-from groundstation.patterns.lattice import DEFAULT_SPACING, sized_to_area
+from groundstation.patterns.lattice import DEFAULT_SPACING, pattern_area, sized_to_area
 from groundstation.patterns.library import LIBRARY_NAMES, canonical_name, library_shape
 from groundstation.patterns.pattern import Pattern, intersection, union
 from groundstation.patterns.primitives import Polygon
@@ -42,8 +42,16 @@ def build_pattern(desc: Mapping[str, Any] | str, *, agents: int | None = None, a
         raise InputError(f"expected a positive whole number of agents, found {agents!r}", where="agents")
     if not _is_positive_number(area_per_agent):
         raise InputError(f"expected a positive number, found {area_per_agent!r}", where="area_per_agent")
-    return _build(_as_mapping(desc, where), where, top=True,
-                  default_area=agents * area_per_agent if agents is not None else None)
+    pattern = _build(_as_mapping(desc, where), where, top=True,
+                     default_area=agents * area_per_agent if agents is not None else None)
+    try:  # an intersection of disjoint shapes, or a shape scaled below the lattice: nothing to form
+        area = pattern_area(pattern, DEFAULT_SPACING)
+    except ValueError as exc:  # too large to sample
+        raise InputError(str(exc), where=where) from None
+    if area == 0:
+        raise InputError(f"the pattern is empty: no point of the {DEFAULT_SPACING:g} m lattice lies inside it",
+                         where=where)
+    return pattern
 
 
 def _as_mapping(desc: Any, where: str) -> Mapping[str, Any]:

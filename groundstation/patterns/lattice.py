@@ -25,6 +25,9 @@ def _index_range(lo: float, hi: float, spacing: float) -> tuple[int, int]:
     return math.ceil(lo / spacing - 1e-9), math.floor(hi / spacing + 1e-9)
 
 
+MAX_LATTICE_POINTS = 5e7  # a 350 m square at 5 cm, 0.8 GB of points: a pattern metres in a kilometre wide room is not
+
+
 def lattice_points(bounds: tuple[float, float, float, float], spacing: float = DEFAULT_SPACING,
                    *, device=None, dtype: torch.dtype = torch.float64) -> Tensor:
     """All lattice points (multiples of spacing) inside the box `bounds` = (xmin, ymin, xmax, ymax), [M, 2] metres, row-major in y."""
@@ -32,6 +35,9 @@ def lattice_points(bounds: tuple[float, float, float, float], spacing: float = D
         raise ValueError(f"lattice spacing must be positive, found {spacing}")
     i0, i1 = _index_range(bounds[0], bounds[2], spacing)
     j0, j1 = _index_range(bounds[1], bounds[3], spacing)
+    if (i1 - i0 + 1) * (j1 - j0 + 1) > MAX_LATTICE_POINTS:
+        raise ValueError(f"the pattern spans {bounds[2] - bounds[0]:g} x {bounds[3] - bounds[1]:g} m: too large to "
+                         f"sample on a {spacing:g} m lattice (at most {MAX_LATTICE_POINTS:g} points)")
     xs = torch.arange(i0, i1 + 1, device=device, dtype=torch.float64) * spacing
     ys = torch.arange(j0, j1 + 1, device=device, dtype=torch.float64) * spacing
     gy, gx = torch.meshgrid(ys, xs, indexing="ij")

@@ -47,11 +47,7 @@ class TrackerConfig:
         _positive(self.acceleration_std, "acceleration_std", allow_zero=True)
         _positive(self.measurement_std, "measurement_std")
         _positive(self.initial_velocity_std, "initial_velocity_std")
-        _positive(self.sigma_alpha, "sigma_alpha")
-        if self.sigma_alpha > 1:
-            raise InputError(f"expected a number in (0, 1], found {self.sigma_alpha}", where="sigma_alpha")
-        if not 4 + self.sigma_kappa > 0:
-            raise InputError(f"expected n + kappa > 0 (n = 4), found kappa = {self.sigma_kappa}", where="sigma_kappa")
+        _check_sigma_points(self.sigma_alpha, self.sigma_beta, self.sigma_kappa)
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any] | None, *, where: str = "prediction.tracker") -> TrackerConfig:
@@ -80,12 +76,24 @@ class NeighbourPredictionConfig:
         _positive(self.acceleration_std, "acceleration_std", allow_zero=True)
         _positive(self.position_std, "position_std")
         _positive(self.velocity_std, "velocity_std")
-        _positive(self.sigma_alpha, "sigma_alpha")
+        _check_sigma_points(self.sigma_alpha, self.sigma_beta, self.sigma_kappa)
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, Any] | None, *, where: str = "prediction.neighbours") -> NeighbourPredictionConfig:
         """Typed settings from a mapping; unknown or bad fields raise InputError naming them."""
         return _from_mapping(cls, m, where)
+
+
+def _check_sigma_points(alpha: float, beta: float, kappa: float, n: int = 4) -> None:
+    """Merwe's sigma points of an n-dimensional state (x, y, vx, vy): 0 < alpha <= 1, beta finite, n + kappa > 0
+    (else the weights are NaN or n + lambda negative, and the Cholesky factor of the sigma points fails)."""
+    _positive(alpha, "sigma_alpha")
+    if alpha > 1:
+        raise InputError(f"expected a number in (0, 1], found {alpha}", where="sigma_alpha")
+    if not math.isfinite(beta):
+        raise InputError(f"expected a finite number, found {beta}", where="sigma_beta")
+    if not (math.isfinite(kappa) and n + kappa > 0):
+        raise InputError(f"expected n + kappa > 0 (n = {n}), found kappa = {kappa}", where="sigma_kappa")
 
 
 def _from_mapping(cls, m, where):

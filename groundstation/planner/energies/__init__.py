@@ -66,6 +66,8 @@ def build_collision(data: Any, where: str = "planner.collision") -> CollisionSet
     if not isinstance(data, Mapping):
         raise InputError(f"expected a mapping or 'none', found {type(data).__name__}", where=where)
     name = data.get("potential", "distance")
+    if not isinstance(name, str):
+        raise InputError(f"expected a potential name, found {type(name).__name__}", where=f"{where}.potential")
     if name == NO_COLLISION:
         if len(data) > 1:
             raise InputError("potential none takes no gains", where=where)

@@ -1,0 +1,10 @@
+# a pattern that contains itself through a YAML alias (endless recursion: a traceback)
+# field: phases[0].pattern.union[0]
+# message: a YAML alias refers to a value that contains it
+name: bad
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: &p {union: [*p]}}

@@ -1,0 +1,9 @@
+# a BEL character in a text (PyYAML refused it before the loader's error handling: a traceback)
+# message: special characters are not allowed
+name: bd
+arena: {size: [4.0, 4.0], ceiling: 2.5}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [0.0, 0.0, 0.0]}
+  cf2: {uri: radio://0/80/2M/E7E7E7E702, initial_position: [1.0, 0.0, 0.0]}
+phases:
+  - {name: one, pattern: circle}
