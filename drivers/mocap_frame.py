@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import orjson
 
-from groundstation.bus.codec import PayloadError, parse_json
+from groundstation.bus.codec import MAX_MAGNITUDE, PayloadError, parse_json
 
 PAYLOAD_VERSION = 1
 
@@ -85,14 +85,14 @@ class MocapFrame:
             raise _error("", exc.reason) from None
         if not isinstance(doc, dict):
             raise _error("", f"expected a JSON object, found {type(doc).__name__}")
-        if doc.get("v") != PAYLOAD_VERSION:
+        if doc.get("v") != PAYLOAD_VERSION or isinstance(doc.get("v"), bool):
             raise _error("v", f"unsupported payload version {doc.get('v')!r} (this reader knows {PAYLOAD_VERSION})")
         frame = doc.get("frame")
         if not isinstance(frame, int) or isinstance(frame, bool) or frame < 0:
             raise _error("frame", f"expected a non-negative integer, found {frame!r}")
         t = doc.get("t")
-        if not isinstance(t, (int, float)) or isinstance(t, bool) or not math.isfinite(t):
-            raise _error("t", f"expected a finite number of seconds, found {t!r}")
+        if not isinstance(t, (int, float)) or isinstance(t, bool) or not (math.isfinite(t) and 0 <= t <= MAX_MAGNITUDE):
+            raise _error("t", f"expected a finite number of seconds 0-{MAX_MAGNITUDE:g}, found {t!r}")
         raw_bodies = doc.get("bodies")
         if not isinstance(raw_bodies, list):
             raise _error("bodies", f"expected a list, found {type(raw_bodies).__name__}")
@@ -112,7 +112,8 @@ class MocapFrame:
                 continue
             p, q = b.get("p"), b.get("q")
             if not _numbers(p, 3):
-                raise _error(f"{where}.p", f"expected [x, y, z] finite numbers, found {p!r}")
+                raise _error(f"{where}.p",
+                             f"expected [x, y, z] finite numbers within +-{MAX_MAGNITUDE:g} m, found {p!r}")
             if not _numbers(q, 4):
                 raise _error(f"{where}.q", f"expected [qx, qy, qz, qw] finite numbers, found {q!r}")
             norm = math.sqrt(sum(v * v for v in q))
@@ -127,7 +128,8 @@ def _numbers(value: object, n: int) -> bool:
     return (
         isinstance(value, list)
         and len(value) == n
-        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in value)
+        and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and abs(v) <= MAX_MAGNITUDE
+                for v in value)
     )
 
 

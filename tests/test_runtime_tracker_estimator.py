@@ -152,6 +152,40 @@ def test_every_publication_carries_the_snapshot_of_every_drone_at_that_frame():
     assert [s.lost for s in loss.snapshot.states] == [d.name == "cf3" for d in mission.drones]
 
 
+def test_a_long_occlusion_is_predicted_for_max_coast_s_then_held():
+    """900 s unseen took the covariance past what a DroneState may carry; the estimate now stops moving after 10 s."""
+    est = DroneEstimator("cf1", (0.0, 0.0, 1.0))
+    est.step(0.0, (0.0, 0.0, 1.0))
+    est.step(10.0, None)
+    held = est.covariance.copy()
+    est.step(900.0, None)
+    assert est.lost and np.array_equal(est.covariance, held) and held.max() < 1e6
+    est.step(900.0 + 1 / RATE, (1.0, 0.0, 1.0))  # seen again: the fix takes over at once
+    assert not est.lost and est.position[0] == pytest.approx(1.0, abs=0.01)
+
+
+def test_an_obstacle_seen_again_after_its_timeout_starts_a_new_track():
+    """Frames that stop for long (1e9 s) made the UKF predict over the gap until its covariance broke."""
+    mission = load_mission(f"{MISSIONS}/gate.yaml")
+    tracker = Tracker(RoomCatalog.from_mission(mission))
+    drones = {d.name: d.initial_position for d in mission.drones}
+    for k in range(120):
+        tracker.on_frame(_frame(k, {**drones, "entry": (-2.0, -1.0 + 0.5 * k / RATE, 1.0)}))
+    out = tracker.on_frame(replace(_frame(120, {**drones, "entry": (1.0, 1.0, 1.0)}), timestamp=1e9))
+    entry = next(t for t in out.tracks[keys.OBSTACLE_TRACKS].tracks if t.id == "entry")
+    assert entry.position == pytest.approx([1.0, 1.0]) and not entry.velocity.any()
+
+
+def test_frames_not_newer_than_the_last_one_are_left_out_and_counted():
+    mission = load_mission(f"{MISSIONS}/demo.yaml")
+    tracker = Tracker(RoomCatalog.from_mission(mission))
+    drones = {d.name: d.initial_position for d in mission.drones}
+    assert tracker.on_frame(_frame(5, drones)).states
+    for k in (5, 3):  # the same instant again, then a source whose clock went back
+        assert not tracker.on_frame(_frame(k, drones)).states
+    assert (tracker.frames, tracker.stale_frames) == (1, 2)
+
+
 def test_obstacles_come_from_moving_bodies_and_the_static_map():
     mission = load_mission(f"{MISSIONS}/gate.yaml")
     tracker = Tracker(RoomCatalog.from_mission(mission))

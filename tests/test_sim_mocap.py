@@ -132,6 +132,12 @@ def test_a_frame_with_a_non_finite_number_is_refused_when_encoded(position, time
         (b'{"v": 1, "frame": 0, "t": 0, "bodies": [{"name": "a", "p": [0, 0], "q": [0, 0, 0, 1], "occluded": false}]}', "bodies[0].p", "[x, y, z]"),
         (b'{"v": 1, "frame": 0, "t": 0, "bodies": [{"name": "a", "p": [0, 0, 0], "q": [0, 0, 0, 2], "occluded": false}]}', "bodies[0].q", "unit quaternion"),
         (b'{"v": 1, "frame": 0, "t": 0, "bodies": [{"name": "a", "p": [0, 0, 0], "q": [0, 0, 0, 1]}]}', "bodies[0].occluded", "true or false"),
+        # beyond what a payload may carry: the tracker's states, the radio's float32 poses and stats raised
+        (b'{"v": 1, "frame": 0, "t": 0, "bodies": [{"name": "a", "p": [1e13, 0, 1], "q": [0, 0, 0, 1], '
+         b'"occluded": false}]}', "bodies[0].p", "within +-1e+12 m"),
+        (b'{"v": 1, "frame": 0, "t": 2e12, "bodies": []}', "t", "finite number of seconds 0-1e+12"),
+        (b'{"v": 1, "frame": 0, "t": -1, "bodies": []}', "t", "finite number of seconds 0-1e+12"),
+        (b'{"v": true, "frame": 0, "t": 0, "bodies": []}', "v", "unsupported payload version True"),
     ],
 )
 def test_malformed_payloads_are_rejected_with_the_field(payload, field, words):

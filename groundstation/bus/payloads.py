@@ -220,6 +220,10 @@ class AssignmentRequest(Payload):
     epoch: int
     mission: str
 
+    def _check(self) -> None:
+        if len(set(self.drones)) != len(self.drones):  # ["cf1"] * 4 filled a worker's capacity with one drone
+            raise PayloadError(f"AssignmentRequest.drones: expected distinct drones, found {list(self.drones)}")
+
 
 @dataclass(**_PAYLOAD)
 class AssignmentReply(Payload):

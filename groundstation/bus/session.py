@@ -58,7 +58,8 @@ def check_endpoint(endpoint: str, where: str) -> str:
     host, colon, port = address.rpartition(":")
     if not (sep and protocol and address) or protocol in _PORTED and not (
             colon and host and port.isdigit() and int(port) <= 65535):
-        raise InputError(f"expected an endpoint like tcp/127.0.0.1:7447 (a port 0-65535), found {endpoint!r}",
+        shown = endpoint if len(endpoint) <= 80 else endpoint[:77] + "..."
+        raise InputError(f"expected an endpoint like tcp/127.0.0.1:7447 (a port 0-65535), found {shown!r}",
                          where=where)
     return endpoint
 

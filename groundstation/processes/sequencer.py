@@ -87,6 +87,16 @@ class _Command:
     request: Any
     reply: CommandReply | None = None
     done: threading.Event = field(default_factory=threading.Event)
+    state: str = "waiting"  # -> "running" (the main loop took it) or "cancelled" (the asker stopped waiting)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def claim(self, state: str) -> bool:
+        """Move from waiting to `state`; only the first of the main loop and the asker wins."""
+        with self.lock:
+            if self.state != "waiting":
+                return False
+            self.state = state
+            return True
 
 
 @dataclass
@@ -210,8 +220,15 @@ class Sequencer:
         """Hand an operator query to the main loop and wait for its reply."""
         command = _Command(kind, request)
         self.events.put(("command", command))
-        if not command.done.wait(COMMAND_TIMEOUT_S) or command.reply is None:
-            return CommandReply(ok=False, message=f"the sequencer did not handle {kind} within {COMMAND_TIMEOUT_S:g} s")
+        # a command whose asker was told it failed must not run later (a land queued before the first lockstep
+        # tick went out, for every drone, once the tick came); one the main loop has begun is waited for
+        if not command.done.wait(COMMAND_TIMEOUT_S) and command.claim("cancelled"):
+            return CommandReply(ok=False, message=f"the sequencer did not handle {kind} within "
+                                                  f"{COMMAND_TIMEOUT_S:g} s; it will not be carried out")
+        command.done.wait(COMMAND_TIMEOUT_S)
+        if command.reply is None:
+            return CommandReply(ok=False, message=f"the sequencer began {kind} but did not finish it within "
+                                                  f"{2 * COMMAND_TIMEOUT_S:g} s")
         return command.reply
 
     # -- publishing -------------------------------------------------------------------------------
@@ -392,7 +409,9 @@ class Sequencer:
                 return CommandReply(ok=False, message=f"no phase is running (stage {self.stage})")
             self.advance_requested = True
             return CommandReply(ok=True, message=f"phase {self.mission.phases[self.phase_index].name} will end")
-        names = list(request.drones)
+        names = list(dict.fromkeys(request.drones))  # each once, in the order given
+        if kind == "kill" and not names:
+            return CommandReply(ok=False, message="name the drones to kill")
         unknown = [d for d in names if d not in self.mission.drone_names]
         if unknown:
             return CommandReply(ok=False, message=f"not drones of mission {self.mission.name}: {', '.join(unknown)}")
@@ -400,7 +419,8 @@ class Sequencer:
             results = [(d, *self._kill(d, request.mode, "operator")) for d in names]
             return CommandReply(ok=all(ok for _, ok, _ in results), message="; ".join(m for _, _, m in results),
                                 drones=tuple(d for d, ok, _ in results if ok))
-        everyone = not names or set(names) >= set(self.flying)
+        # before the takeoff nothing flies: naming some drones is not naming them all
+        everyone = not names or (bool(self.flying) and set(names) >= set(self.flying))
         if kind == "emergency":
             self._radio("emergency", names)
             self._event("emergency", f"emergency stop of {', '.join(names) or 'every drone'}")
@@ -748,6 +768,8 @@ class Sequencer:
         elif kind == "crashed" and item in self.flying:
             self._leave_swarm(item, reason="it crashed", land=False)
         elif kind == "command":
+            if not item.claim("running"):
+                return  # its asker has been told it failed
             item.reply = self._command(item)
             self.status = self._status_report()
             item.done.set()

@@ -82,11 +82,18 @@ def run(options: TrackerOptions) -> int:
         while not rt.stopping:
             for kind, item in work.take(timeout=0.1):
                 if kind == "frame":
+                    stale = tracker.stale_frames
                     _publish(out, tracker.on_frame(item), quiet)  # type: ignore[arg-type]
+                    if stale == 0 and tracker.stale_frames == 1:
+                        rt.log.warning("mocap frame %d (t=%.3f s) is not newer than the last one fused (t=%.3f s): "
+                                       "left out, as every frame until the source's clock passes it (further ones "
+                                       "are only counted)", item.frame, item.timestamp,  # type: ignore[attr-defined]
+                                       tracker.frame.timestamp if tracker.frame else float("nan"))
                 else:
                     _publish(out, tracker.on_tick(item.t_s), quiet)  # type: ignore[attr-defined]
-        rt.log.info("%d frames fused, %d left out behind newer ones; %d malformed payloads dropped %s", tracker.frames,
-                    work.left_out, dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})
+        rt.log.info("%d frames fused, %d left out behind newer ones, %d not newer than the last fused; %d malformed "
+                    "payloads dropped %s", tracker.frames, work.left_out, tracker.stale_frames,
+                    dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})
     return 0
 
 

@@ -41,17 +41,20 @@ def _model(dt: float, variance: float) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True)
 class EstimatorConfig:
-    """acceleration_std m/s^2, measurement_std m, initial_*_std m and m/s, loss_timeout_s s of mocap time."""
+    """acceleration_std m/s^2, measurement_std m, initial_*_std m and m/s, loss_timeout_s s of mocap time;
+    max_coast_s: how long past its last fix a drone's estimate is predicted on, then held (its covariance grows
+    with the cube of the time: 900 s of occlusion took it past what a DroneState may carry)."""
 
     acceleration_std: float = 3.0
     measurement_std: float = 0.001
     initial_position_std: float = 0.5
     initial_velocity_std: float = 1.0
     loss_timeout_s: float = 0.25
+    max_coast_s: float = 10.0
 
     def __post_init__(self) -> None:
         for name in ("acceleration_std", "measurement_std", "initial_position_std", "initial_velocity_std",
-                     "loss_timeout_s"):
+                     "loss_timeout_s", "max_coast_s"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
                 raise InputError(f"expected a positive number, found {value!r}", where=f"tracker.{name}")
@@ -78,9 +81,11 @@ class DroneEstimator:
         if self.time is None:
             self.time = self.last_fix_time = t  # the loss timeout counts from the first frame seen
         elif t > self.time + _EPS_S:
-            # rounded to the ns: intervals of k / rate computed from different frames differ in the last bits
-            self.kf.F, self.kf.Q = _model(round(t - self.time, 9), self.config.acceleration_std**2)
-            self.kf.predict()
+            until = t if self.last_fix_time is None else min(t, self.last_fix_time + self.config.max_coast_s)
+            if until > self.time + _EPS_S:
+                # rounded to the ns: intervals of k / rate computed from different frames differ in the last bits
+                self.kf.F, self.kf.Q = _model(round(until - self.time, 9), self.config.acceleration_std**2)
+                self.kf.predict()
             self.time = t
         elif t < self.time - _EPS_S:
             return  # a frame from the past (reordered): the filter has moved on

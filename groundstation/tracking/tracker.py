@@ -96,6 +96,7 @@ class Tracker:
         self.obstacles: dict[str, _ObstacleTrack] = {}
         self.frame: MocapFrame | None = None
         self.frames = 0
+        self.stale_frames = 0  # frames not newer than the last one fused, left out
         self._lost = dict.fromkeys(self.drones, False)
         self._published: dict[str, int] = {}  # drone or tracks key -> frame id it was last published for
         self._next_publish_t: float | None = None
@@ -109,6 +110,7 @@ class Tracker:
         """Fuse one frame (frames older than the last one are ignored) and return what to publish."""
         out = TrackerOutput()
         if self.frame is not None and frame.timestamp <= self.frame.timestamp + _EPS_S:
+            self.stale_frames += 1  # the process says so once: a source whose clock went back would freeze tracking
             return out
         self.frame = frame
         self.frames += 1
@@ -213,19 +215,21 @@ class Tracker:
 
     # -- obstacles ----------------------------------------------------------------------------------
     def _step_obstacles(self, t: float, fixes: dict[str, tuple[float, float, float] | None]) -> None:
+        timeout = self.config.obstacle_timeout_s
+        for name in [n for n, track in self.obstacles.items() if t - track.last_fix_time >= timeout]:
+            # gone from the room (or out of the volume): stop planning around it; seen again after so long (the
+            # frames stopped), it starts afresh below rather than from a prediction over the gap (1e9 s broke the UKF)
+            del self.obstacles[name]
         for name, p in fixes.items():
             if name not in self.obstacles and p is not None:
                 self.obstacles[name] = _ObstacleTrack(ObstacleTracker(np.array(p[:2]), self.config.obstacle), t)
-        for name in list(self.obstacles):
-            track = self.obstacles[name]
+        for name, track in self.obstacles.items():
             p = fixes.get(name)
             if t > track.time + _EPS_S:
                 track.ukf.step(None if p is None else np.array(p[:2]), dt=t - track.time)
                 track.time = t
             if p is not None:
                 track.last_fix_time = t
-            elif t - track.last_fix_time >= self.config.obstacle_timeout_s:
-                del self.obstacles[name]  # gone from the room (or out of the volume): stop planning around it
 
     def _radius(self, name: str) -> float:
         info = self.catalog.obstacle(name)
