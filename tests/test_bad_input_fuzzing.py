@@ -155,3 +155,33 @@ def test_a_plan_snapshot_or_track_that_decodes_never_breaks_a_planning_cycle():
                 pytest.fail(f"{payload_type.__name__}, {what}: {type(exc).__name__}: {exc}")
             planned[payload_type.__name__] = planned.get(payload_type.__name__, 0) + 1
     assert len(planned) == len(readers) and min(planned.values()) >= 20, planned
+
+
+def test_a_mocap_frame_that_decodes_never_breaks_the_tracker_or_the_radio_manager():
+    """Frames in sequence, each mutated once: a decoded one is fused and forwarded, whatever it carries."""
+    from drivers.mocap_frame import MocapFrame, RigidBody
+    from groundstation.mission import load_mission
+    from groundstation.radio import RadioManager, RadioManagerConfig
+    from groundstation.tracking import RoomCatalog
+    from groundstation.tracking.tracker import Tracker
+
+    mission = load_mission("mission_files/gate.yaml")
+    tracker = Tracker(RoomCatalog.from_mission(mission))
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=False, require_takeoff=False, pose_hz=25.0))
+    bodies = [RigidBody(r.name, tuple(r.initial_position), (0.0, 0.0, 0.0, 1.0)) for r in mission.drones]
+    rng = random.Random("mocap")
+    fused = 0
+    for k in range(CONSUMER_CASES):
+        frame = MocapFrame(k, k / 120, (*bodies, RigidBody("entry", (-2.0, 0.01 * k, 1.0), (0.0, 0.0, 0.0, 1.0))))
+        what, mutated = next(mutations(json.loads(frame.encode()), rng, 1))
+        try:
+            decoded = MocapFrame.decode(json.dumps(mutated))
+        except PayloadError:
+            continue
+        try:
+            tracker.on_frame(decoded)
+            manager.on_frame(decoded)
+        except Exception as exc:  # noqa: BLE001
+            pytest.fail(f"frame {k}, {what}: {type(exc).__name__}: {exc}")
+        fused += 1
+    assert fused >= 20
