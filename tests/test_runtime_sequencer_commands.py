@@ -48,3 +48,16 @@ def test_a_command_its_asker_gave_up_on_is_never_carried_out(sequencer, monkeypa
 def test_the_main_loop_and_the_asker_cannot_both_claim_a_command():
     command = _Command("advance", None)
     assert command.claim("running") and not command.claim("cancelled") and command.state == "running"
+
+
+def test_a_drone_whose_motors_were_cut_before_the_takeoff_stays_on_the_ground(sequencer, monkeypatch):
+    sent = []
+    monkeypatch.setattr(sequencer, "_put", lambda key, payload: sent.append(payload))
+    reply = sequencer._command(_Command("emergency", DronesCommand(drones=("cf4",))))
+    assert reply.ok and sent[0].action == "emergency" and sent[0].drones == ("cf4",)
+    assert sequencer._drone_state("cf4") == "killed"
+    sequencer.dispatch.owner.update({d: "w1" for d in sequencer.mission.drone_names})
+    sequencer._take_off()
+    takeoff = sent[-1]
+    assert takeoff.action == "takeoff" and "cf4" not in takeoff.drones and "cf4" not in sequencer.flying
+    assert len(sequencer.flying) == len(sequencer.mission.drone_names) - 1

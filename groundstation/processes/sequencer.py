@@ -432,6 +432,8 @@ class Sequencer:
                 for d in names:
                     if d in self.flying:
                         self._leave_swarm(d, reason="emergency stop", land=False)
+                    elif self.stage == "waiting":
+                        self.killed[d] = "emergency"  # motors cut before the takeoff: it must not be told to fly
             return CommandReply(ok=True, message="motors cut", drones=tuple(names or self.mission.drone_names))
         if everyone:
             self._end_early()
@@ -489,12 +491,13 @@ class Sequencer:
         self.status = self._status_report()
 
     def _take_off(self) -> None:
-        self.flying = [d for d in self.mission.drone_names if d in self.dispatch.owner]
-        left = [d for d in self.mission.drone_names if d not in self.flying]
+        self.flying = [d for d in self.mission.drone_names if d in self.dispatch.owner and d not in self.killed]
+        left = [d for d in self.mission.drone_names if d not in self.dispatch.owner]
         if left:
             self.log.warning("no worker for %s after %.0f s: they stay on the ground", ", ".join(left),
                              self.options.worker_wait_s)
-            for d in left:
+        for d in self.mission.drone_names:
+            if d not in self.flying:
                 self.dispatch.retire(d)
         t = self.mission.takeoff
         self._radio("takeoff", self.flying, height=t.height, duration_s=t.duration_s)
