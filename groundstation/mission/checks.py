@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 
 from drivers.uri import BROADCAST_ADDRESS, RadioUri
 from groundstation.bus.keys import RESERVED_NAMES
@@ -101,6 +102,12 @@ def check_robots(m: Mission) -> None:
                           f"the {len(m.drones)} drones' CRTP-over-UDP ports would run to {last_port}, past 65535: "
                           f"give at most {65536 - len(m.drones)}")
     types = {**BUILTIN_ROBOT_TYPES, **m.robot_types}
+    for name, robot_type in m.robot_types.items():
+        battery = robot_type.battery
+        if battery.voltage_critical >= battery.voltage_warning:
+            raise SchemaError(("robot_types", name, "battery", "voltage_critical"),
+                              f"expected a voltage under voltage_warning ({battery.voltage_warning:g} V), found "
+                              f"{battery.voltage_critical:g} V: the drone would land before the operator is warned")
     radios = {r.id: r for r in _radios(m.drivers.radio)}
     seen_uri: dict[tuple, str] = {}
     box = m.arena.box
@@ -206,6 +213,21 @@ def check_obstacles(m: Mission) -> None:
             raise SchemaError(where, "give exactly one of speed (peak, m/s) and omega (rad/s)")
         if ob.speed is not None and ob.amplitude == 0:
             raise SchemaError(where + ("speed",), "a speed needs a positive amplitude (omega = speed / amplitude)")
+        for robot in m.drones:  # a drone waits on the floor for the takeoff: the obstacle must not sweep over it
+            d = _segment_distance(robot.initial_position[:2], ob.centre, ob.direction, ob.amplitude)
+            if d < ob.radius + types[robot.type].radius:
+                raise SchemaError(("robots", robot.name, "initial_position"),
+                                  f"{d:.2f} m from the path of dynamic obstacle {i} ({ob.name or 'unnamed'}): it "
+                                  "would hit the drone waiting there")
+
+
+def _segment_distance(point: Sequence[float], centre: Sequence[float], direction: Sequence[float],
+                      amplitude: float) -> float:
+    """Distance from `point` to the segment centre +- amplitude * unit(direction) that an oscillating obstacle sweeps."""
+    ux, uy = direction[0] / math.hypot(*direction), direction[1] / math.hypot(*direction)
+    px, py = point[0] - centre[0], point[1] - centre[1]
+    s = max(-amplitude, min(amplitude, px * ux + py * uy))
+    return math.hypot(px - s * ux, py - s * uy)
 
 
 def check_phases(m: Mission) -> None:
