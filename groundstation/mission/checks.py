@@ -223,7 +223,8 @@ def check_obstacles(m: Mission) -> None:
 
 def _segment_distance(point: Sequence[float], centre: Sequence[float], direction: Sequence[float],
                       amplitude: float) -> float:
-    """Distance from `point` to the segment centre +- amplitude * unit(direction) that an oscillating obstacle sweeps."""
+    """Distance from `point` to the segment centre +- amplitude * unit(direction), which an oscillating obstacle
+    sweeps."""
     ux, uy = direction[0] / math.hypot(*direction), direction[1] / math.hypot(*direction)
     px, py = point[0] - centre[0], point[1] - centre[1]
     s = max(-amplitude, min(amplitude, px * ux + py * uy))

@@ -76,7 +76,8 @@ def _check_values(data: Any, marks: Marks) -> None:
             continue
         if isinstance(value, int) and abs(value) > MAX_INTEGER:
             digits = len(str(abs(value)))
-            raise _problem(f"expected a number within +-{MAX_INTEGER}, found an integer of {digits} digits", path, marks)
+            raise _problem(f"expected a number within +-{MAX_INTEGER}, found an integer of {digits} digits", path,
+                           marks)
         if isinstance(value, float) and abs(value) > MAX_NUMBER and abs(value) != float("inf"):
             raise _problem(f"expected a number within +-{MAX_NUMBER:g}, found {value:g}", path, marks)
         if isinstance(value, (dict, list)):
