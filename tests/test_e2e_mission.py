@@ -25,6 +25,7 @@ def test_a_six_drone_two_phase_mission_completes_with_the_expected_summary(tmp_p
     assert code == 0, out
     status = json.loads(out)
     assert STATUS_FIELDS <= set(status) and status["mission"] == "e2e_two_phase" and status["clock"] == "lockstep"
+    assert status["tick_timeouts"] == 0
     assert len(status["drones"]) == 6 and all(DRONE_FIELDS <= set(d) for d in status["drones"])
     assert all(d["alive"] and d["state"] == "flying" and len(d["position"]) == 3 for d in status["drones"])
     words = " ".join(table.split())  # the console may wrap lines anywhere between words

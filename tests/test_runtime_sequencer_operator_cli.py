@@ -96,3 +96,27 @@ def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
     assert json.loads(as_json.output)["latency_stages"] == {
         "tracking": {"p50": 6.3, "p95": 15.1}, "planning": {"p50": 22.8, "p95": 38.9, "cpu_p50": 9.7, "cpu_p95": 14.2},
         "delivery": {"p50": 8.3, "p95": 15.6}}
+
+
+def test_status_says_when_lockstep_ticks_went_on_without_every_answer():
+    """A stand-in sequencer on the real bus reports two tick timeouts: the table warns, --json counts them."""
+    import json
+
+    from groundstation.bus import keys
+    from groundstation.bus.payloads import StatusReport
+    from groundstation.bus.query import serve
+    from groundstation.bus.session import close_quietly, open_session
+
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    report = StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93, uniformity=0.8,
+                          pattern_score=1.0, drones=[], clock="lockstep", tick_timeouts=2)
+    session = open_session(listen=[endpoint])
+    try:
+        queryable = serve(session, keys.CMD_STATUS, None, lambda key, _: report)
+        shown = CliRunner().invoke(app, ["status", "--connect", endpoint, "--timeout", "5"])
+        as_json = CliRunner().invoke(app, ["status", "--json", "--connect", endpoint, "--timeout", "5"])
+        queryable.undeclare()
+    finally:
+        close_quietly(session)
+    assert shown.exit_code == 0 and "2 tick(s) went on without every answer" in " ".join(shown.output.split())
+    assert json.loads(as_json.output)["tick_timeouts"] == 2

@@ -83,6 +83,7 @@ def status_json(report: StatusReport) -> dict:
         "stamp_s": report.stamp_s,
         "latency_stages": {st.stage: st.figures() for st in report.latency_stages},
         "clock": report.clock,
+        "tick_timeouts": report.tick_timeouts,
     }
 
 
@@ -115,6 +116,9 @@ def status(
     if report.clock == "lockstep":
         _out.print("lockstep: the sim waits for every planner; planner Hz counts their cycles per wall-clock second "
                    "(at the mission's planner rate the mission runs in real time), latency ms are sim time")
+    if report.tick_timeouts:
+        _out.print(f"[yellow]lockstep: {report.tick_timeouts} tick(s) went on without every answer: from the first "
+                   "one on, this run depends on the machine's speed (gs/events tick_timeout names who was missing)[/]")
     table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "worker")
     table.columns[2].no_wrap = True
     for d in report.drones:

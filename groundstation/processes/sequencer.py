@@ -702,7 +702,8 @@ class Sequencer:
                             coverage=None if f is None else f.coverage,
                             uniformity=None if f is None else f.uniformity,
                             pattern_score=None if f is None else f.pattern_score, drones=tuple(drones),
-                            latency_stages=self.rates.run_stages, clock=self.clock_mode)
+                            latency_stages=self.rates.run_stages, clock=self.clock_mode,
+                            tick_timeouts=len(self.tick_timeouts.ticks))
 
     # -- the main loop ----------------------------------------------------------------------------
     def _members(self) -> tuple[str, ...]:
