@@ -61,24 +61,13 @@ def test_a_bad_value_is_refused_naming_it_before_anything_starts(monkeypatch, ca
     assert done.value.code == 2 and flag in err and "Traceback" not in err, err
 
 
-def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
-    """A stand-in sequencer on the real bus answers gs/cmd/status with a wall-clock run's report."""
-    import json
-
+def _status_of(report):
+    """`gs status` and `gs status --json` against a stand-in sequencer on the real bus that answers with `report`."""
     from groundstation.bus import keys
-    from groundstation.bus.payloads import DroneStatus, LatencyStage, StatusReport
     from groundstation.bus.query import serve
     from groundstation.bus.session import close_quietly, open_session
 
     endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
-    report = StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93, uniformity=0.8,
-                          pattern_score=1.0, drones=[DroneStatus(name="cf1", state="flying", position=[0, 0, 1],
-                                                                 alive=True, planner_hz=10.0, latency_ms=31.0,
-                                                                 worker="w1")],
-                          latency_stages=[LatencyStage(stage="tracking", p50_ms=6.3, p95_ms=15.1),
-                                          LatencyStage(stage="planning", p50_ms=22.8, p95_ms=38.9, cpu_p50_ms=9.7,
-                                                       cpu_p95_ms=14.2),
-                                          LatencyStage(stage="delivery", p50_ms=8.3, p95_ms=15.6)], clock="realtime")
     session = open_session(listen=[endpoint])
     try:
         queryable = serve(session, keys.CMD_STATUS, None, lambda key, _: report)
@@ -87,6 +76,24 @@ def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
         queryable.undeclare()
     finally:
         close_quietly(session)
+    return shown, as_json
+
+
+def test_status_shows_the_latency_by_stage_when_the_sequencer_reports_it():
+    """A stand-in sequencer on the real bus answers gs/cmd/status with a wall-clock run's report."""
+    import json
+
+    from groundstation.bus.payloads import DroneStatus, LatencyStage, StatusReport
+
+    report = StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93, uniformity=0.8,
+                          pattern_score=1.0, drones=[DroneStatus(name="cf1", state="flying", position=[0, 0, 1],
+                                                                 alive=True, planner_hz=10.0, latency_ms=31.0,
+                                                                 worker="w1")],
+                          latency_stages=[LatencyStage(stage="tracking", p50_ms=6.3, p95_ms=15.1),
+                                          LatencyStage(stage="planning", p50_ms=22.8, p95_ms=38.9, cpu_p50_ms=9.7,
+                                                       cpu_p95_ms=14.2),
+                                          LatencyStage(stage="delivery", p50_ms=8.3, p95_ms=15.6)], clock="realtime")
+    shown, as_json = _status_of(report)
     assert shown.exit_code == 0, shown.output
     assert shown.output.startswith("mission aero (realtime clock), phase A") and "lockstep" not in shown.output
     assert ("tracking 6.3 / 15.1, planning 22.8 / 38.9 (computing 9.7 / 14.2), delivery 8.3 / 15.6"
@@ -102,21 +109,10 @@ def test_status_says_when_lockstep_ticks_went_on_without_every_answer():
     """A stand-in sequencer on the real bus reports two tick timeouts: the table warns, --json counts them."""
     import json
 
-    from groundstation.bus import keys
     from groundstation.bus.payloads import StatusReport
-    from groundstation.bus.query import serve
-    from groundstation.bus.session import close_quietly, open_session
 
-    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
     report = StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93, uniformity=0.8,
                           pattern_score=1.0, drones=[], clock="lockstep", tick_timeouts=2)
-    session = open_session(listen=[endpoint])
-    try:
-        queryable = serve(session, keys.CMD_STATUS, None, lambda key, _: report)
-        shown = CliRunner().invoke(app, ["status", "--connect", endpoint, "--timeout", "5"])
-        as_json = CliRunner().invoke(app, ["status", "--json", "--connect", endpoint, "--timeout", "5"])
-        queryable.undeclare()
-    finally:
-        close_quietly(session)
+    shown, as_json = _status_of(report)
     assert shown.exit_code == 0 and "2 tick(s) went on without every answer" in " ".join(shown.output.split())
     assert json.loads(as_json.output)["tick_timeouts"] == 2
