@@ -186,6 +186,15 @@ def test_frames_not_newer_than_the_last_one_are_left_out_and_counted():
     assert (tracker.frames, tracker.stale_frames) == (1, 2)
 
 
+def test_a_source_whose_frame_ids_repeat_still_gets_every_frame_published():
+    mission = load_mission(f"{MISSIONS}/demo.yaml")
+    tracker = Tracker(RoomCatalog.from_mission(mission))
+    drones = {d.name: d.initial_position for d in mission.drones}
+    for k in range(3):  # a bridge that always sends frame 0, at advancing times
+        out = tracker.on_frame(replace(_frame(k, drones), frame=0))
+        assert len(out.states) == len(drones) and out.states[0].stamp_s == pytest.approx(k / RATE)
+
+
 def test_obstacles_come_from_moving_bodies_and_the_static_map():
     mission = load_mission(f"{MISSIONS}/gate.yaml")
     tracker = Tracker(RoomCatalog.from_mission(mission))

@@ -98,7 +98,9 @@ class Tracker:
         self.frames = 0
         self.stale_frames = 0  # frames not newer than the last one fused, left out
         self._lost = dict.fromkeys(self.drones, False)
-        self._published: dict[str, int] = {}  # drone or tracks key -> frame id it was last published for
+        # drone or tracks key -> the fused frame (its count, not its id: a bridge whose ids repeat froze the
+        # states) it was last published for
+        self._published: dict[str, int] = {}
         self._next_publish_t: float | None = None
         self._pending_tick_t: float | None = None
         self._static = tuple(self._static_track(o.name, o.source.centre, o.radius)
@@ -125,7 +127,7 @@ class Tracker:
         elif changed:
             out.states.extend(self._state(name) for name in changed)
             for name in changed:
-                self._published[name] = frame.frame
+                self._published[name] = self.frames
         if self._pending_tick_t is not None and t >= self._pending_tick_t - _EPS_S:
             self._pending_tick_t = None
             self._publish_all(out)
@@ -157,14 +159,14 @@ class Tracker:
 
     def _publish_all(self, out: TrackerOutput) -> None:
         assert self.frame is not None
-        fid = self.frame.frame
+        fused = self.frames
         for name in self.drones:
-            if self._published.get(name) != fid:
+            if self._published.get(name) != fused:
                 out.states.append(self._state(name))
-                self._published[name] = fid
-        if self._published.get(keys.OBSTACLE_TRACKS) != fid:
+                self._published[name] = fused
+        if self._published.get(keys.OBSTACLE_TRACKS) != fused:
             out.tracks.update(self.tracks())
-            self._published[keys.OBSTACLE_TRACKS] = fid
+            self._published[keys.OBSTACLE_TRACKS] = fused
 
     def _with_snapshot(self, out: TrackerOutput) -> TrackerOutput:
         if out.states:
