@@ -305,6 +305,8 @@ def test_event_levels_and_texts():
     assert crash.level.as_arrow_array().to_pylist() == ["ERROR"]
     done = scene.event_text(Event(kind="mission_completed", stamp_s=9.0, source="sequencer", message="done"))
     assert done.level.as_arrow_array().to_pylist() == ["INFO"]
+    late = scene.event_text(Event(kind="tick_timeout", stamp_s=3.7, source="sim", message="tick 37: going on"))
+    assert late.level.as_arrow_array().to_pylist() == ["WARN"]  # the run no longer repeats itself
 
 
 def test_with_no_display_and_no_output_it_records_to_a_named_file(tmp_path, monkeypatch):
