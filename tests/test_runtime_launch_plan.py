@@ -87,3 +87,22 @@ def test_a_hub_endpoint_that_cannot_be_listened_on_is_refused_before_anything_st
     assert not (tmp_path / "logs").exists()
     free = f"tcp/127.0.0.1:{free_tcp_port()}"
     assert check_hub_endpoint(free) == free
+
+
+def test_the_launch_prints_the_events_an_operator_must_see_and_not_the_others():
+    from rich.console import Console
+
+    from groundstation.bus import keys
+    from groundstation.bus.payloads import Event
+    from groundstation.processes.launch import MissionProgress
+
+    console = Console(record=True, width=200)
+    progress = MissionProgress(load_mission("mission_files/demo.yaml"), console)
+    with progress:
+        for kind, message in (("tick_timeout", "tick 37 (t=3.70 s): no answer after 10.0 s from radio acks for cf3; "
+                                               "going on"), ("kill", "cf2 killed (land, operator)"),
+                              ("worker_joined", "w1 joined")):
+            progress.on_event(keys.EVENTS, Event(kind=kind, stamp_s=3.7, source="sim", message=message))
+    text = console.export_text()
+    assert "tick_timeout: tick 37 (t=3.70 s): no answer after 10.0 s from radio acks for cf3; going on" in text
+    assert "kill: cf2 killed" in text and "w1 joined" not in text
