@@ -41,7 +41,6 @@ def worker(
     drones = tuple(drone or ())
     options = process.WorkerOptions(
         mission=mission, drones=drones, capacity=workers_per_process or max(1, len(drones)), worker_id=worker_id,
-        device=check_device(device), bus=BusOptions.from_cli(connect or default_connect(), listen,
-                                                                     zenoh_config),
+        device=check_device(device), bus=BusOptions.from_cli(connect or default_connect(), listen, zenoh_config),
         lockstep=lockstep, samples=samples, horizon=horizon, phase=phase % 1.0, log_level=log_level)
     raise typer.Exit(process.run(options))

@@ -343,10 +343,13 @@ class Recorder:
         self.swarm.apply_tracks(tracks)
 
     def _on_pattern(self, pattern: PatternUpdate) -> None:
-        for group in pattern.groups.values():  # only a pattern that builds enters the swarm's state
-            base_pattern(group)
-        if self.mission is not None:  # ... and, once the arena is known, one near it (its grid stays small)
+        # only a pattern that builds enters the swarm's state, and once the arena is known one near it (its grid
+        # stays small), as a worker checks it
+        if self.mission is not None:
             check_update(pattern, self.mission.arena.box)
+        else:
+            for group in pattern.groups.values():
+                base_pattern(group)
         self.swarm.apply_pattern(pattern)
         self._try_fetch_mission()
         self._draw_patterns(pattern.stamp_s, outline_all=True)

@@ -259,12 +259,10 @@ def _check_placement(m: Mission, phase: Phase, where: tuple) -> None:
     for part_where, part in parts:
         if part.centre is not None and part.path is not None:
             raise SchemaError(part_where, "give centre or path, not both (a path starts at its first point)")
-    for part_where, part in parts:
-        if part.path is not None:
-            for k, (a, b) in enumerate(zip(part.path, part.path[1:]), start=1):
-                if tuple(a) == tuple(b):
-                    raise SchemaError(part_where + ("path", k), f"repeats point {k - 1} ({list(a)}): a path moves "
-                                                                "between distinct points")
+        for k, (a, b) in enumerate(zip(part.path or (), (part.path or ())[1:]), start=1):
+            if tuple(a) == tuple(b):
+                raise SchemaError(part_where + ("path", k), f"repeats point {k - 1} ({list(a)}): a path moves "
+                                                            "between distinct points")
     for group in m.group_names:
         own = phase.groups.get(group)
         placed = phase.for_group(group)

@@ -703,7 +703,7 @@ class Sequencer:
                             uniformity=None if f is None else f.uniformity,
                             pattern_score=None if f is None else f.pattern_score, drones=tuple(drones),
                             latency_stages=self.rates.run_stages, clock=self.clock_mode,
-                            tick_timeouts=len(self.tick_timeouts.ticks))
+                            tick_timeouts=self.tick_timeouts.count)
 
     # -- the main loop ----------------------------------------------------------------------------
     def _members(self) -> tuple[str, ...]:

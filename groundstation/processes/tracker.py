@@ -88,7 +88,7 @@ def run(options: TrackerOptions) -> int:
                         rt.log.warning("mocap frame %d (t=%.3f s) is not newer than the last one fused (t=%.3f s): "
                                        "left out, as every frame until the source's clock passes it (further ones "
                                        "are only counted)", item.frame, item.timestamp,  # type: ignore[attr-defined]
-                                       tracker.frame.timestamp if tracker.frame else float("nan"))
+                                       tracker.frame.timestamp)  # type: ignore[union-attr]
                 else:
                     _publish(out, tracker.on_tick(item.t_s), quiet)  # type: ignore[attr-defined]
         rt.log.info("%d frames fused, %d left out behind newer ones, %d not newer than the last fused; %d malformed "

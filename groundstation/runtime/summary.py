@@ -177,8 +177,12 @@ class TickTimeouts:
             self.first.append({"tick": tick, "sim_s": event.stamp_s, "source": event.source,
                                "message": event.message})
 
+    @property
+    def count(self) -> int:
+        return len(self.ticks)
+
     def figures(self) -> dict[str, Any]:
-        return {"count": len(self.ticks), "first": list(self.first)}
+        return {"count": self.count, "first": list(self.first)}
 
 
 def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord], drones: int, truth: TruthMonitor,

@@ -81,7 +81,8 @@ class DroneEstimator:
         if self.time is None:
             self.time = self.last_fix_time = t  # the loss timeout counts from the first frame seen
         elif t > self.time + _EPS_S:
-            until = t if self.last_fix_time is None else min(t, self.last_fix_time + self.config.max_coast_s)
+            assert self.last_fix_time is not None  # set with time, at the first frame
+            until = min(t, self.last_fix_time + self.config.max_coast_s)
             if until > self.time + _EPS_S:
                 # rounded to the ns: intervals of k / rate computed from different frames differ in the last bits
                 self.kf.F, self.kf.Q = _model(round(until - self.time, 9), self.config.acceleration_std**2)
