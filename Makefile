@@ -17,6 +17,7 @@ demo: $(BIN)/.installed
 	$(BIN)/gs launch mission_files/aero.yaml
 
 test: $(BIN)/.installed
+	$(BIN)/ruff check groundstation drivers sim_backend tests
 	$(BIN)/python -m pytest
 
 bench-smoke: $(BIN)/.installed

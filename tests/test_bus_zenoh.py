@@ -161,7 +161,8 @@ def test_a_session_that_cannot_open_is_an_input_error_naming_the_option(tmp_path
 
 @pytest.mark.parametrize(("option", "endpoint"), [
     ("listen", "garbage"), ("listen", "tcp/127.0.0.1"), ("connect", "tcp/127.0.0.1:99999"), ("connect", "/x:1"),
-    ("connect", "udp/:7447"), ("connect", "tcp/127.0.0.1:port?iface=lo"),
+    ("connect", "udp/:7447"), ("connect", "tcp/127.0.0.1:port?iface=lo"), ("connect", "tcp/127.0.0.1:\u00b2"),
+    ("listen", "tcp/127.0.0.1:\uff17\uff14\uff14\uff17"),
 ])
 def test_a_malformed_endpoint_is_refused_naming_the_option_before_zenoh_sees_it(option, endpoint):
     with pytest.raises(InputError) as refused:

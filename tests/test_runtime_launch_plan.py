@@ -78,7 +78,8 @@ def test_an_unknown_way_to_spawn_is_refused_by_name_before_anything_starts(capsy
 
 def test_a_hub_endpoint_that_cannot_be_listened_on_is_refused_before_anything_starts(tmp_path, capsys):
     for endpoint, why in (("tcp/192.0.2.1:7447", "cannot listen on"), ("tcp/127.0.0.1:0", "expected tcp/HOST:PORT"),
-                          ("udp/127.0.0.1:7447", "expected tcp/HOST:PORT")):
+                          ("udp/127.0.0.1:7447", "expected tcp/HOST:PORT"),
+                          ("tcp/127.0.0.1:\u00b2", "expected an endpoint")):
         with pytest.raises(SystemExit) as exit_:
             main(["launch", "mission_files/demo.yaml", "--headless", "--listen", endpoint,
                   "--log-dir", str(tmp_path / "logs")])

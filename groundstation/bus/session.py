@@ -49,18 +49,25 @@ def _ephemeral_ports_start(path: Path = Path("/proc/sys/net/ipv4/ip_local_port_r
 _PORTED = ("tcp", "udp", "tls", "quic", "ws")  # zenoh's link protocols whose address is HOST:PORT
 
 
-def check_endpoint(endpoint: str, where: str) -> str:
-    """A zenoh endpoint, <protocol>/<address>[?metadata][#config]; tcp, udp, tls, quic and ws need HOST:PORT with a
-    port in 0-65535. Refused here, naming the option (`where`), rather than by zenoh with a traceback or, for a
-    port it cannot use, by silently never connecting."""
+def split_endpoint(endpoint: str, where: str) -> tuple[str, str, int | None]:
+    """(protocol, host, port) of a zenoh endpoint, <protocol>/<address>[?metadata][#config]; tcp, udp, tls, quic
+    and ws need HOST:PORT with a port in 0-65535 (ASCII digits: str.isdigit also takes digits int() cannot read),
+    the others have no port (None). Refused here, naming the option (`where`), rather than by zenoh with a
+    traceback or, for a port it cannot use, by silently never connecting."""
     protocol, sep, rest = endpoint.partition("/")
     address = re.split(r"[?#]", rest, maxsplit=1)[0]
     host, colon, port = address.rpartition(":")
-    if not (sep and protocol and address) or protocol in _PORTED and not (
-            colon and host and port.isdigit() and int(port) <= 65535):
-        shown = endpoint if len(endpoint) <= 80 else endpoint[:77] + "..."
-        raise InputError(f"expected an endpoint like tcp/127.0.0.1:7447 (a port 0-65535), found {shown!r}",
-                         where=where)
+    if sep and protocol and address and protocol not in _PORTED:
+        return protocol, address, None
+    if sep and protocol and colon and host and re.fullmatch(r"[0-9]{1,5}", port) and int(port) <= 65535:
+        return protocol, host, int(port)
+    shown = endpoint if len(endpoint) <= 80 else endpoint[:77] + "..."
+    raise InputError(f"expected an endpoint like tcp/127.0.0.1:7447 (a port 0-65535), found {shown!r}", where=where)
+
+
+def check_endpoint(endpoint: str, where: str) -> str:
+    """`endpoint` when split_endpoint takes it."""
+    split_endpoint(endpoint, where)
     return endpoint
 
 

@@ -84,7 +84,7 @@ def log_batch_trial(rrd_path: str | Path, positions: Any, alive: Any, pattern: P
     rec.log(scene.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     for entity, strips in scene.arena_outline(arena, 0.0, flight_height + 0.5):
         rec.log(entity, strips, static=True)
-    for name, values in series.items():
+    for name in series:
         rec.log(_METRIC_PATHS.get(name, f"telemetry/batch/{scene.slug(name)}"), rr.SeriesLines(names=name), static=True)
     rec.log(scene.AGENTS_ALIVE, rr.SeriesLines(names="agents alive"), static=True)
 

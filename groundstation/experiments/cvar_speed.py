@@ -21,7 +21,7 @@ from torch import Tensor
 from groundstation.experiments.collision import CollisionProtocol, NEIGHBOUR_PREDICTION, planner_config
 from groundstation.experiments.collision_scenarios import FieldGeometry, ObstacleField
 from groundstation.experiments.planner_speed import time_cycles, time_ms
-from groundstation.planner import Entities, GrfMppi, PlannerConfig, PlanningContext, neighbour_entities
+from groundstation.planner import GrfMppi, PlannerConfig, PlanningContext, neighbour_entities
 from groundstation.planner.energies.cvar import standard_normal_draws, tail_count, violation_cost
 from groundstation.planner.energies.risk_pairs import cholesky_2x2
 from groundstation.planner.sampler import sample_perturbations

@@ -41,7 +41,7 @@ from rich.progress import BarColumn, Progress, TextColumn
 from groundstation.bus import keys
 from groundstation.bus.payloads import CommandReply, DronesCommand, Event, LatencyStage, PhaseUpdate, StatusReport
 from groundstation.bus.query import call, serve
-from groundstation.bus.session import close_quietly, free_tcp_port, open_session
+from groundstation.bus.session import close_quietly, free_tcp_port, open_session, split_endpoint
 from groundstation.bus.subscriber import subscribe
 from groundstation.errors import InputError
 from groundstation.mission import Mission, load_mission
@@ -153,14 +153,14 @@ def check_wait_for(names: str) -> tuple[str, ...]:
 def check_hub_endpoint(endpoint: str) -> str:
     """--listen: tcp/HOST:PORT that this machine can bind, checked before any child is started (the children are
     forked before the launcher's session opens, and would all be told to connect to it)."""
-    host, sep, port = endpoint.removeprefix("tcp/").rpartition(":")
-    if not endpoint.startswith("tcp/") or not sep or not port.isdigit() or not 0 < int(port) < 65536:
+    protocol, host, port = split_endpoint(endpoint, "--listen")
+    if protocol != "tcp" or not port:
         raise InputError(f"expected tcp/HOST:PORT with a port the processes can connect to, found {endpoint!r}",
                          where="--listen")
     try:
         with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as probe:
             probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            probe.bind((host.strip("[]"), int(port)))
+            probe.bind((host.strip("[]"), port))
     except OSError as exc:
         raise InputError(f"cannot listen on {endpoint}: {exc.strerror or exc}", where="--listen") from None
     return endpoint

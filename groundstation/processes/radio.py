@@ -61,7 +61,7 @@ def run(options: RadioOptions) -> int:
             (keys.MOCAP_FRAME, MocapFrame, "frame"), (keys.SIM_CLOCK, ClockTick, "tick"),
             (keys.SEQUENCER_ACK, TickAck, "sequencer_ack"))]
         # held for the process's life (a watcher that is dropped stops watching)
-        watchers = [LivelinessWatcher(rt.session, key_expr, lambda key, up, kind=kind: work.put((kind, key, up)))
+        _watchers = [LivelinessWatcher(rt.session, key_expr, lambda key, up, kind=kind: work.put((kind, key, up)))
                     for key_expr, kind in ((keys.ALL_ALIVE, "token"), (keys.process_alive("sequencer"), "sequencer"))]
         out = Publishers(rt.session, lockstep=lockstep)
         rt.announce()

@@ -18,7 +18,7 @@ from torch import Tensor
 
 if TYPE_CHECKING:
     from groundstation.planner.config import PlannerConfig
-    from groundstation.planner.context import Entities, PlanningContext
+    from groundstation.planner.context import PlanningContext
     from groundstation.planner.rollout import Rollout
 
 # pair_cost(positions [P, T, K, 2], mean [P, T, 2], cov [P, T, 2, 2] | None, r_ref [P]) -> cost [P, T, K]
