@@ -127,3 +127,16 @@ def test_a_phase_s_own_gains_are_kept_as_written_and_named_in_the_summary():
     m = load_mission_text(text, source="tiny.yaml")
     assert m.phases[0].planner == {} and m.phases[1].planner == {"repulsion": {"gain": 3}, "boundary": {"margin": 0.2}}
     assert "2 phases: one (converged), two (converged, own repulsion.gain, boundary.margin)" in describe(m)
+
+
+def test_a_pattern_is_refused_as_too_small_only_when_no_arrangement_holds_its_drones():
+    from groundstation.mission.checks import packing_bound
+
+    # four drones at the corners of a 0.45 m square are 0.45 m apart, beyond the 0.4 m collision distance
+    assert packing_bound(0.45, 0.45, 0.4) >= 4 and packing_bound(0.3, 0.3, 0.4) < 4
+    four = MINIMAL.replace("  cf9:", "  cf3: {uri: radio://0/80/2M/E7E7E7E703, initial_position: [-1, 0, 0]}\n"
+                                     "  cf4: {uri: radio://0/80/2M/E7E7E7E704, initial_position: [0, 1, 0]}\n  cf9:")
+    assert len(load_mission_text(four.replace("pattern: circle", "pattern: {name: square, size: 0.45}")).drones) == 4
+    with pytest.raises(MissionError) as refused:
+        load_mission_text(four.replace("pattern: circle", "pattern: {name: square, size: 0.3}"))
+    assert refused.value.where == "phases[0].pattern" and "at most 3 fit" in str(refused.value)

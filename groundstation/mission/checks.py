@@ -299,12 +299,25 @@ def _check_patterns(m: Mission, phase: Phase, where: tuple) -> None:
             placements = [(desc_where, (0.0, 0.0))]
         xmin, ymin, xmax, ymax = pattern.bounds
         n = len(m.group_members(group))
+        gap = 2 * max(m.robot_type(m.robots[d]).radius for d in m.group_members(group))
+        fit = packing_bound(xmax - xmin, ymax - ymin, gap)
+        if n > fit:
+            raise SchemaError(desc_where, f"the pattern ({xmax - xmin:.3g} x {ymax - ymin:.3g} m across) cannot hold "
+                                          f"{n} drones of group {group!r} {gap:g} m apart (their collision distance): "
+                                          f"at most {fit} fit in it")
         for field, (cx, cy) in placements:
             reach = (xmin + cx, ymin + cy, xmax + cx, ymax + cy)
             if not (box[0] <= reach[0] and box[1] <= reach[1] and reach[2] <= box[2] and reach[3] <= box[3]):
                 raise SchemaError(field, f"the pattern reaches x {reach[0]:.2f}..{reach[2]:.2f}, y {reach[1]:.2f}.."
                                          f"{reach[3]:.2f} m (group {group!r}, {n} drone{'' if n == 1 else 's'}), "
                                          f"outside the arena x {box[0]:g}..{box[2]:g}, y {box[1]:g}..{box[3]:g} m")
+
+
+def packing_bound(width: float, height: float, gap: float) -> int:
+    """The most points `gap` apart that fit in a width x height rectangle: Groemer's inequality for a convex region
+    of area A and perimeter P, N <= 2A / (sqrt(3) gap^2) + P / (2 gap) + 1. A bound, so a pattern (which its
+    bounding box holds) is refused only when its drones cannot form it without coming within collision distance."""
+    return math.floor(2 * width * height / (math.sqrt(3) * gap * gap) + (width + height) / gap + 1)
 
 
 def check_events(m: Mission) -> None:
@@ -319,6 +332,9 @@ def check_events(m: Mission) -> None:
             if name in killed:
                 raise SchemaError(where, f"{name!r} is already killed by events[{killed[name]}]")
             killed[name] = i
+    if m.events and len(killed) == len(enabled):
+        raise SchemaError(("events",), f"the events kill all {len(enabled)} enabled drones: leave at least one "
+                                       "flying (`gs land` ends a mission)")
 
 
 def with_vehicle_dynamics(m: Mission) -> Mission:
