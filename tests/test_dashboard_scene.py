@@ -307,6 +307,9 @@ def test_event_levels_and_texts():
     assert done.level.as_arrow_array().to_pylist() == ["INFO"]
     late = scene.event_text(Event(kind="tick_timeout", stamp_s=3.7, source="sim", message="tick 37: going on"))
     assert late.level.as_arrow_array().to_pylist() == ["WARN"]  # the run no longer repeats itself
+    fenced = scene.event_text(Event(kind="geofence", stamp_s=4.0, source="radio", drone="cf2",
+                                    message="cf2: setpoint 0.30 m outside the arena, held at its edge"))
+    assert fenced.level.as_arrow_array().to_pylist() == ["WARN"]  # a planner sent a drone at a wall
 
 
 def test_with_no_display_and_no_output_it_records_to_a_named_file(tmp_path, monkeypatch):

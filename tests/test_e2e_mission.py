@@ -44,4 +44,5 @@ def test_a_six_drone_two_phase_mission_completes_with_the_expected_summary(tmp_p
     assert summary["sim_time_s"] > summary["phases"][1]["end_s"] > 0 and summary["wall_time_s"] > 0
     assert summary["clock"] == "lockstep" and summary["planner_hz"]["min"] > 0
     assert summary["tick_timeouts"] == {"count": 0, "first": []}  # every tick answered: the run repeats itself
+    assert summary["geofence"] == {"count": 0, "first": []}  # no planner sent a drone out of the arena
     assert summary["latency_ms"]["p95"] is not None

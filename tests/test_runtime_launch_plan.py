@@ -102,8 +102,10 @@ def test_the_launch_prints_the_events_an_operator_must_see_and_not_the_others():
     with progress:
         for kind, message in (("tick_timeout", "tick 37 (t=3.70 s): no answer after 10.0 s from radio acks for cf3; "
                                                "going on"), ("kill", "cf2 killed (land, operator)"),
+                              ("geofence", "cf4: setpoint 0.30 m outside the arena, held at its edge"),
                               ("worker_joined", "w1 joined")):
             progress.on_event(keys.EVENTS, Event(kind=kind, stamp_s=3.7, source="sim", message=message))
     text = console.export_text()
     assert "tick_timeout: tick 37 (t=3.70 s): no answer after 10.0 s from radio acks for cf3; going on" in text
     assert "kill: cf2 killed" in text and "w1 joined" not in text
+    assert "geofence: cf4: setpoint 0.30 m outside the arena, held at its edge" in text

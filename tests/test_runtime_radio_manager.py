@@ -7,6 +7,7 @@ from the same mission, as `gs sim` does with what it receives on sim/air/<channe
 from __future__ import annotations
 
 import socket
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -235,10 +236,12 @@ def test_wrong_or_unencodable_setpoints_are_counted():
     assert loop.manager.bad == 2
 
 
-def test_beyond_the_int16_range_setpoints_and_poses_go_out_as_floats():
+def test_beyond_the_int16_range_setpoints_and_poses_go_out_as_floats(tmp_path):
     """|x| > 32.767 m does not fit the full-state setpoint or the packed pose: the float packets carry it, the
     setpoint's feedforward folded into its position."""
-    loop = Loop(require_takeoff=False, pose_hz=25.0)
+    outdoor = tmp_path / "outdoor.yaml"  # an arena that reaches past the int16 range
+    outdoor.write_text(Path(DEMO).read_text().replace("size: [4.0, 4.0]", "size: [100.0, 100.0]"))
+    loop = Loop(outdoor, require_takeoff=False, pose_hz=25.0)
     far = RigidBody("cf1", (40.0, 0.5, 1.0), (0.0, 0.0, 0.0, 1.0))
     near = RigidBody("cf2", (1.0, 0.5, 1.0), (0.0, 0.0, 0.0, 1.0))
     loop.manager.on_frame(MocapFrame(0, 0.0, (far, near)))
@@ -285,7 +288,7 @@ def test_the_folded_position_setpoint_flies_the_virtual_firmware_like_the_full_s
 
     def folded(t, lead=fold):
         p, v, a = _reference(t)
-        return PositionSetpoint(*lead.position(_setpoint("cf1", 0, p, velocity=v, acceleration=a)), yaw_deg=0.0)
+        return PositionSetpoint(*lead.position(tuple(p), tuple(v), tuple(a)), yaw_deg=0.0)
 
     by_full, ref = _fly(config, full)
     by_folded, _ = _fly(config, folded)
@@ -314,6 +317,32 @@ def test_latency_and_link_statistics():
     idle = next(link for link in stats.links if link.drone == "cf2")
     assert idle.sent == 0 and idle.ack_rate is None and idle.frame_latency_ms_p50 is None
     assert stats.run_stages == ()  # lockstep setpoints carry no planning time: the latency is not split
+
+
+def test_a_setpoint_outside_the_arena_is_held_at_its_edge_with_one_event_per_excursion():
+    loop = Loop(require_takeoff=False, stats_period_s=0.5)
+    loop.open_tick()  # demo.yaml: x, y -2..2 m, z 0..2 m
+    events = []
+    # out through the +x wall and the ceiling, still speeding outwards (and sideways, which the fence keeps)
+    for k, (x, z) in enumerate(((1.9, 1.0), (2.5, 2.4), (3.0, 1.0), (1.5, 1.0), (2.6, 1.0))):
+        out = loop.deliver(loop.manager.on_setpoint("cf1", _setpoint(
+            "cf1", loop.tick, [x, 0.2, z], velocity=[0.8, 0.3, 0.5], acceleration=[0.4, -0.1, 0.2])))
+        (packet,) = {decode(a.raw) for a in _air(out)}
+        events += _of(out, keys.EVENTS, Event)
+        outside_x, outside_z = x > 2.0, z > 2.0
+        assert packet.position == pytest.approx((min(x, 2.0), 0.2, min(z, 2.0)), abs=1e-3)
+        assert packet.velocity == pytest.approx((0.0 if outside_x else 0.8, 0.3, 0.0 if outside_z else 0.5), abs=1e-3)
+        assert packet.acceleration == pytest.approx((0.0 if outside_x else 0.4, -0.1, 0.0 if outside_z else 0.2),
+                                                    abs=1e-3)
+        loop.step()
+        if k < 4:
+            loop.open_tick()
+    assert [(e.kind, e.source, e.drone, e.data["outside_m"]) for e in events] == [
+        ("geofence", "radio", "cf1", pytest.approx(np.hypot(0.5, 0.4), abs=1e-3)),  # the first excursion
+        ("geofence", "radio", "cf1", pytest.approx(0.6, abs=1e-3))]  # back in at 1.5 m, then out again
+    (stats,) = _of(loop.open_tick(), keys.RADIO_STATS, RadioStats)
+    cf1 = next(link for link in stats.links if link.drone == "cf1")
+    assert (cf1.setpoints, cf1.fenced) == (5, 3)
 
 
 def test_realtime_latency_is_split_into_tracking_planning_and_delivery_with_the_planning_cpu():

@@ -7,8 +7,8 @@ import json
 import pytest
 
 from groundstation.bus.payloads import Event, LatencyStage, LinkStats, RadioStats, SimTruth
-from groundstation.runtime.summary import (TIMEOUTS_KEPT, PhaseRecord, RateAndLatency, TickTimeouts, TruthMonitor,
-                                           pattern_label, run_summary)
+from groundstation.runtime.summary import (EVENTS_KEPT, PhaseRecord, RateAndLatency, TruthMonitor, geofence_holds,
+                                           pattern_label, run_summary, tick_timeouts)
 
 RADII = {"cf1": 0.2, "cf2": 0.2, "cf3": 0.2}
 FIXED = {"mission", "completed", "phases", "survival", "collisions", "min_separation_m", "kills", "wall_time_s",
@@ -69,7 +69,7 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
                         ended_by="converged")
     summary = run_summary(mission="m", completed=True, phases=[phase], drones=3, truth=truth,
                           kills=[{"drone": "cf3", "at_s": 5.0, "mode": "land"}], wall_time_s=20.0, sim_time_s=15.0,
-                          clock="lockstep", rates=rates, tick_timeouts=TickTimeouts())
+                          clock="lockstep", rates=rates, tick_timeouts=tick_timeouts(), geofence=geofence_holds())
     assert FIXED <= set(summary) and PHASE_FIXED <= set(summary["phases"][0])
     assert summary["survival"] == 1.0 and summary["collisions"] == 0 and summary["min_separation_m"] == 1.0
     assert summary["closest_pair"] == ["cf1", "cf2"] and summary["closest_at_sim_s"] == 0.0
@@ -79,7 +79,7 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
     assert summary["latency_ms"]["stages"] == {"tracking": {"p50": 4.0, "p95": 8.0},
                                                "planning": {"p50": 11.0, "p95": 19.0, "cpu_p50": 7.0, "cpu_p95": 8.0},
                                                "delivery": {"p50": 6.0, "p95": 9.0}}
-    assert summary["tick_timeouts"] == {"count": 0, "first": []}
+    assert summary["tick_timeouts"] == {"count": 0, "first": []} and summary["geofence"] == {"count": 0, "first": []}
     assert json.loads(json.dumps(summary)) == summary
 
 
@@ -88,14 +88,25 @@ def test_tick_timeouts_count_each_tick_once_and_list_the_first_events_of_either_
         return Event(kind="tick_timeout", stamp_s=0.1 * tick, source=source, message=f"tick {tick}: {source} went on",
                      data={"tick": tick, "waited_s": 10.0, "drones": ["cf2"]})
 
-    timeouts = TickTimeouts()
-    for tick in range(3, 3 + TIMEOUTS_KEPT + 5):
+    timeouts = tick_timeouts()
+    for tick in range(3, 3 + EVENTS_KEPT + 5):
         timeouts.add(timeout(tick, "radio"))  # the radio gives up first (half the sim's timeout) ...
         if tick == 3:
             timeouts.add(timeout(tick, "sim"))  # ... and the sim, on the same tick, after it
     figures = timeouts.figures()
-    assert figures["count"] == TIMEOUTS_KEPT + 5 and len(figures["first"]) == TIMEOUTS_KEPT
+    assert figures["count"] == EVENTS_KEPT + 5 and len(figures["first"]) == EVENTS_KEPT
     assert figures["first"][:2] == [{"tick": 3, "sim_s": pytest.approx(0.3), "source": "radio",
                                      "message": "tick 3: radio went on"},
                                     {"tick": 3, "sim_s": pytest.approx(0.3), "source": "sim",
                                      "message": "tick 3: sim went on"}]
+
+
+def test_geofence_holds_count_every_excursion_with_the_drone_and_how_far_out():
+    holds = geofence_holds()
+    for k, (drone, outside) in enumerate((("cf2", 0.4), ("cf2", 0.6), ("cf5", 0.1))):
+        holds.add(Event(kind="geofence", stamp_s=k, source="radio", drone=drone, message=f"{drone} out",
+                        data={"drone": drone, "outside_m": outside}))
+    assert holds.figures() == {"count": 3, "first": [
+        {"drone": "cf2", "outside_m": 0.4, "sim_s": 0.0, "source": "radio", "message": "cf2 out"},
+        {"drone": "cf2", "outside_m": 0.6, "sim_s": 1.0, "source": "radio", "message": "cf2 out"},
+        {"drone": "cf5", "outside_m": 0.1, "sim_s": 2.0, "source": "radio", "message": "cf5 out"}]}

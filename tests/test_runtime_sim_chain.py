@@ -115,11 +115,15 @@ def test_lockstep_chain_flies_lands_a_dropped_drone_and_survives_bad_payloads(hu
     try:
         flying = list(names)
 
+        def target(d: str, k: int) -> np.ndarray:
+            # ticks 50-69: cf1 sent 1 m past the arena's +x wall (x 2 m), which the radio's geofence holds it at
+            return np.array([3.0, *targets[d][1:]]) if d == "cf1" and 50 <= k < 70 else targets[d]
+
         def answer(k: int, drones, *, ack: bool = True) -> None:
             for d in drones:
                 s = hub.states[d]
                 hub.put(keys.setpoint(d), Setpoint(drone=d, cycle=k, tick=k, stamp_s=hub.ticks[k].t_s,
-                                                   frame_id=s.frame_id, frame_stamp_s=s.stamp_s, position=targets[d],
+                                                   frame_id=s.frame_id, frame_stamp_s=s.stamp_s, position=target(d, k),
                                                    velocity=[0, 0, 0], acceleration=[0, 0, 0], yaw=0.0))
             if ack:
                 hub.put(keys.SEQUENCER_ACK, TickAck(tick=k, source="sequencer", drones=(), commands=int(k == 0)))
@@ -158,6 +162,9 @@ def test_lockstep_chain_flies_lands_a_dropped_drone_and_survives_bad_payloads(hu
                     assert hub.truth[k].positions[d] == pytest.approx(targets[d], abs=0.03), d
                 tokens.pop("cf6").undeclare()  # its worker is gone: no more setpoints, no more waiting for it
                 flying.remove("cf6")
+            if k == 69:
+                assert hub.wait(lambda: k in hub.truth)
+                assert hub.truth[k].positions["cf1"] == pytest.approx([2.0, *targets["cf1"][1:]], abs=0.03)
         assert hub.wait(lambda: 95 in hub.truth)
         final = hub.truth[95]
         assert final.crashed == ()
@@ -176,6 +183,9 @@ def test_lockstep_chain_flies_lands_a_dropped_drone_and_survives_bad_payloads(hu
         cf1 = next(link for link in stats.links if link.drone == "cf1")
         assert cf1.setpoints == 5 and cf1.ack_rate == 1.0  # 0.5 s of 10 Hz setpoints, lossless air
         assert not any(e.kind == "crash" for e in hub.events)
+        fenced = [e for e in hub.events if e.kind == "geofence"]
+        assert [(e.source, e.drone, e.stamp_s) for e in fenced] == [("radio", "cf1", pytest.approx(5.0))]
+        assert fenced[0].data["outside_m"] == pytest.approx(3.0 - 2.0)
     finally:
         logs = _stop(procs, tmp_path)
     assert "dropping malformed AirBurst on sim/air/80" in logs["sim"]

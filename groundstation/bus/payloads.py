@@ -353,7 +353,8 @@ class LinkStats(Record):
 
     acked, ack_rate and latency_ms_* (send to arrival) are None where the driver cannot observe
     them (cflib) or nothing was sent. setpoints: setpoints forwarded; suppressed: setpoints held
-    back (during a high-level takeoff / go_to, after a land). frame_latency_ms_*: mocap frame the
+    back (during a high-level takeoff / go_to, after a land); fenced: setpoints outside the arena,
+    sent held at its edge (groundstation.radio.geofence). frame_latency_ms_*: mocap frame the
     setpoint was planned from -> its arrival at the drone (cflib: its send), mission-clock ms.
     """
 
@@ -366,6 +367,7 @@ class LinkStats(Record):
     latency_ms_max: float | None
     setpoints: int = 0
     suppressed: int = 0
+    fenced: int = 0
     frame_latency_ms_p50: float | None = None
     frame_latency_ms_p95: float | None = None
 
@@ -420,7 +422,7 @@ class RadioStats(Payload):
     dropped since it started (every key).
     """
 
-    VERSION: ClassVar[int] = 3  # v2: run_stages; v3: their planning CPU (LatencyStage.cpu_*)
+    VERSION: ClassVar[int] = 4  # v2: run_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: LinkStats.fenced
 
     radio: str
     stamp_s: float
@@ -466,7 +468,7 @@ class RadioCommand(Payload):
 
 EventKind = Literal["phase_started", "phase_ended", "kill", "land", "crash", "emergency", "watchdog", "tracking_lost",
                     "tracking_regained", "worker_joined", "worker_lost", "redispatch", "drone_lost", "planner_slow",
-                    "tick_timeout", "mission_completed"]
+                    "tick_timeout", "geofence", "mission_completed"]
 EVENT_KINDS: tuple[str, ...] = typing.get_args(EventKind)
 
 

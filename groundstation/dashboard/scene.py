@@ -196,6 +196,7 @@ _EVENT_LEVELS = {
     "drone_lost": rr.TextLogLevel.WARN,
     "planner_slow": rr.TextLogLevel.WARN,
     "tick_timeout": rr.TextLogLevel.WARN,
+    "geofence": rr.TextLogLevel.WARN,
 }
 
 

@@ -48,8 +48,8 @@ from groundstation.runtime.dispatch import Dispatch
 from groundstation.runtime.formation import (LOW_HOVER_M, FormationFigures, group_figures, hold_update, path_end_s,
                                              pattern_update, warm_metrics)
 from groundstation.runtime.slow_planners import SlowPlanners
-from groundstation.runtime.summary import (PhaseRecord, RateAndLatency, TickTimeouts, TruthMonitor, pattern_label,
-                                           run_summary)
+from groundstation.runtime.summary import (PhaseRecord, RateAndLatency, TruthMonitor, geofence_holds, pattern_label,
+                                           run_summary, tick_timeouts)
 from groundstation.runtime.transitions import PhaseEnd, PhaseWatch
 from groundstation.runtime.worker_core import CLIMB_SPEED_M_S
 
@@ -123,7 +123,8 @@ class Sequencer:
         self.slow_planners = SlowPlanners(mission.clock.planner_hz)  # wall-clock mode only
         self.newest_rates: LatestSubscriber[WorkerRate] | None = None  # from wire(); a status can be asked for before
         self.truth = TruthMonitor({r.name: mission.robot_type(r).radius for r in mission.drones})
-        self.tick_timeouts = TickTimeouts()
+        self.tick_timeouts = tick_timeouts()
+        self.geofence = geofence_holds()
         self.stage = "waiting"
         self.started_wall = time.time()
         self.first_clock_s: float | None = None
@@ -211,6 +212,9 @@ class Sequencer:
         elif event.kind == "tick_timeout" and event.source in ("sim", "radio"):
             with self.lock:
                 self.tick_timeouts.add(event)
+        elif event.kind == "geofence" and event.source == "radio":
+            with self.lock:
+                self.geofence.add(event)
 
     def _mission_file(self) -> MissionFile:
         return MissionFile(name=self.mission.name, path=self.options.mission, text=self.text,
@@ -662,7 +666,8 @@ class Sequencer:
                                drones=len(self.mission.drone_names), truth=truth, kills=self.kills,
                                wall_time_s=time.time() - self.started_wall, sim_time_s=sim_time,
                                clock=self.clock_mode, rates=self.rates, tick_timeouts=self.tick_timeouts,
-                               worker_deaths=self.worker_deaths, redispatches=self.redispatches)
+                               geofence=self.geofence, worker_deaths=self.worker_deaths,
+                               redispatches=self.redispatches)
 
     @property
     def clock_mode(self) -> Literal["lockstep", "realtime"]:

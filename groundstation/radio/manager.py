@@ -78,6 +78,7 @@ from groundstation.bus.payloads import ClockTick, Event, LinkStats, Payload, Rad
 from groundstation.errors import InputError
 from groundstation.mission import Mission, RadioLink
 from groundstation.radio.flight_gate import FlightGate
+from groundstation.radio.geofence import Fenced, Geofence, Vec3
 from groundstation.radio.latency import LatencySamples, StageSamples
 from groundstation.runtime.clock_estimate import ClockEstimate
 
@@ -105,9 +106,9 @@ class PositionFold:
             if not (math.isfinite(value) and value >= 0):
                 raise InputError(f"expected a number >= 0, found {value!r}", where=f"--fallback-lead {name}")
 
-    def position(self, sp: Setpoint) -> tuple[float, float, float]:
+    def position(self, position: Vec3, velocity: Vec3, acceleration: Vec3) -> Vec3:
         return tuple(float(p + self.velocity_s * v + self.acceleration_s2 * a)  # type: ignore[return-value]
-                     for p, v, a in zip(sp.position, sp.velocity, sp.acceleration))
+                     for p, v, a in zip(position, velocity, acceleration))
 
 
 @dataclass(frozen=True)
@@ -181,6 +182,7 @@ class _Window:
     delivered: int = 0
     setpoints: int = 0
     suppressed: int = 0
+    fenced: int = 0
     latency: LatencySamples = field(default_factory=LatencySamples)
     frame_latency: LatencySamples = field(default_factory=LatencySamples)
 
@@ -194,6 +196,7 @@ class _Drone:
     radio_key: str
     gate: FlightGate
     window: _Window = field(default_factory=_Window)
+    outside: bool = False  # its last setpoint was held at the geofence (one event per excursion)
 
 
 @dataclass
@@ -280,6 +283,7 @@ class RadioManager:
                  unix: Callable[[], float] = time.time) -> None:
         self.mission = mission
         self.config = config
+        self.geofence = Geofence.of(mission)
         self.clock = RadioClock(config.lockstep, mission.clock.dt_s, wall)
         self._unix = unix  # the workers' clock in realtime (Setpoint.stamp_s): for the latency's stages
         self._send_time = 0.0
@@ -510,15 +514,18 @@ class RadioManager:
             drone.window.suppressed += 1
             log.debug("%s: setpoint held back: %s", drone.name, why)
             return
+        held = self._fence(drone, sp, t, out)
         try:
-            packet = FullStateSetpoint(tuple(sp.position), tuple(sp.velocity), tuple(sp.acceleration),
+            packet = FullStateSetpoint(held.position, held.velocity, held.acceleration,
                                        _yaw_quaternion(sp.yaw), 0.0, 0.0, 0.0).encode()
         except ValueError as exc:
             # beyond what the full-state setpoint's int16 fields hold (|p| > 32.767 m, a large outdoor-sized
             # arena): the position setpoint carries floats but no feedforward, so the feedforward rides in its
             # position, else the drone lags its plan by kd / kp * v (0.75 m at 1 m/s)
             self._warn_once(f"encode-{drone.name}", "%s: %s; sending position setpoints instead", drone.name, exc)
-            packet = PositionSetpoint(*self.config.fallback_lead.position(sp), yaw_deg=math.degrees(sp.yaw)).encode()
+            lead = self.config.fallback_lead.position(held.position, held.velocity, held.acceleration)
+            packet = PositionSetpoint(*self.geofence.hold(lead, (0.0,) * 3, (0.0,) * 3).position,
+                                      yaw_deg=math.degrees(sp.yaw)).encode()
         relayed = self._unicast(drone, packet, t, out)
         drone.window.setpoints += 1
         drone.gate.forwarded(t)
@@ -532,6 +539,20 @@ class RadioManager:
             if since_read_ms is not None:
                 tracking = 1000.0 * (t - sp.frame_stamp_s) - since_read_ms
                 self.run_stages.add(tracking, sp.planning_ms, ms - tracking - sp.planning_ms, sp.planning_cpu_ms)
+
+    def _fence(self, drone: _Drone, sp: Setpoint, t: float, out: Outbox) -> Fenced:
+        """The setpoint held inside the arena; a geofence event when the drone's setpoints first leave it."""
+        held = self.geofence.hold(sp.position, sp.velocity, sp.acceleration)
+        if held.outside_m > 0:
+            drone.window.fenced += 1
+            if not drone.outside:
+                message = f"{drone.name}: setpoint {held.outside_m:.2f} m outside the arena, held at its edge"
+                log.warning("%s", message)
+                out.put(keys.EVENTS, Event(kind="geofence", stamp_s=t, source="radio", drone=drone.name,
+                                           message=message, data={"drone": drone.name,
+                                                                  "outside_m": round(held.outside_m, 3)}))
+        drone.outside = held.outside_m > 0
+        return held
 
     def _execute(self, cmd: RadioCommand, t: float, out: Outbox) -> None:
         """A high-level command on air at time t: broadcast for every drone, else unicast to each named one."""
@@ -685,7 +706,8 @@ class RadioManager:
                 links.append(LinkStats(drone=name, uri=drone.uri, sent=w.sent, acked=acked,
                                        ack_rate=(acked / w.sent) if observed and w.sent else None,
                                        latency_ms_mean=mean, latency_ms_max=worst, setpoints=w.setpoints,
-                                       suppressed=w.suppressed, frame_latency_ms_p50=p50, frame_latency_ms_p95=p95))
+                                       suppressed=w.suppressed, fenced=w.fenced, frame_latency_ms_p50=p50,
+                                       frame_latency_ms_p95=p95))
                 frame_latency.extend(w.frame_latency)
                 drone.window = _Window()
             pps = radio.packets / window_s if window_s > 0 else 0.0

@@ -26,7 +26,7 @@ import numpy as np
 from groundstation.bus.payloads import Event, LatencyStage, RadioStats, SimTruth
 
 SAMPLES_KEPT = 20000  # planner-rate samples kept per drone
-TIMEOUTS_KEPT = 20  # tick timeouts listed in the summary (all are counted)
+EVENTS_KEPT = 20  # events of a kind listed in the summary (all are counted)
 
 
 def pattern_label(desc: Any) -> str:
@@ -160,35 +160,51 @@ class RateAndLatency:
         }
 
 
-class TickTimeouts:
-    """Lockstep ticks that went on without every answer, from the tick_timeout events (gs/events) of the radio
-    manager (it sent a tick's traffic without some of it: what came later went on air out of order) and of the
-    sim (it stepped past the tick). count: distinct ticks; first: the first events, both sources."""
+class EventTally:
+    """Events of one kind from gs/events, as the summary reports them: count, the distinct values of
+    data[`distinct`] (every event where None); first: the first EVENTS_KEPT events, each with its data[`fields`]."""
 
-    def __init__(self) -> None:
-        self.ticks: set[int] = set()
+    def __init__(self, *, fields: tuple[str, ...], distinct: str | None = None) -> None:
+        self.fields = fields
+        self.distinct = distinct
+        self.seen: set[Any] = set()
+        self.events = 0
         self.first: list[dict[str, Any]] = []
 
     def add(self, event: Event) -> None:
-        tick = event.data.get("tick")
-        if isinstance(tick, int):
-            self.ticks.add(tick)
-        if len(self.first) < TIMEOUTS_KEPT:
-            self.first.append({"tick": tick, "sim_s": event.stamp_s, "source": event.source,
-                               "message": event.message})
+        self.events += 1
+        if self.distinct is not None:
+            value = event.data.get(self.distinct)
+            if isinstance(value, (int, str)):
+                self.seen.add(value)
+        if len(self.first) < EVENTS_KEPT:
+            self.first.append({**{f: event.data.get(f) for f in self.fields}, "sim_s": event.stamp_s,
+                               "source": event.source, "message": event.message})
 
     @property
     def count(self) -> int:
-        return len(self.ticks)
+        return self.events if self.distinct is None else len(self.seen)
 
     def figures(self) -> dict[str, Any]:
         return {"count": self.count, "first": list(self.first)}
 
 
+def tick_timeouts() -> EventTally:
+    """Lockstep ticks that went on without every answer, from the tick_timeout events of the radio manager (it
+    sent a tick's traffic without some of it: what came later went on air out of order) and of the sim (it
+    stepped past the tick): distinct ticks, both sources."""
+    return EventTally(fields=("tick",), distinct="tick")
+
+
+def geofence_holds() -> EventTally:
+    """Setpoints the radio manager held inside the arena (radio.geofence), one geofence event per excursion."""
+    return EventTally(fields=("drone", "outside_m"))
+
+
 def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord], drones: int, truth: TruthMonitor,
                 kills: Sequence[Mapping[str, Any]], wall_time_s: float, sim_time_s: float, clock: str,
-                rates: RateAndLatency, tick_timeouts: TickTimeouts, worker_deaths: Sequence[Mapping[str, Any]] = (),
-                redispatches: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
+                rates: RateAndLatency, tick_timeouts: EventTally, geofence: EventTally,
+                worker_deaths: Sequence[Mapping[str, Any]] = (), redispatches: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
     """The summary JSON object (docs/cli.md "Run summary")."""
     collided = sorted(truth.collided)
     return {
@@ -206,6 +222,7 @@ def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord],
         "sim_time_s": sim_time_s,
         "clock": clock,
         "tick_timeouts": tick_timeouts.figures(),
+        "geofence": geofence.figures(),
         **rates.figures(),
         "worker_deaths": [dict(w) for w in worker_deaths],
         "redispatches": [dict(r) for r in redispatches],
