@@ -3,7 +3,7 @@
 Parse only: nothing runs, nothing opens a bus. Each line is walked from the root `gs` group through its subcommands
 with click's own parsing (`make_context` on a copy of each command), so that an unknown subcommand or option, a
 missing option value, an extra argument, or a value of the wrong type or out of its range (or choices) fails, and
-the failure names the doc file and line, the command as written and what the CLI said.
+the failure names the doc file and line, the command as written and the first thing the CLI refused in it.
 
 Where commands are found:
 - Code lines: fenced blocks with no info string or a shell one (bash, sh, shell, console, zsh), except pictures (a
@@ -11,7 +11,7 @@ Where commands are found:
   ` | `; the inside of `$(...)` is a segment of its own) whose command word is `gs` or `.venv/bin/gs`, after
   VAR=value prefixes and wrappers (`nice -n 10`, `time`, ...), is checked. A `# comment` is dropped, a `\\` at the
   end of a line joins the next one, and an indented line that starts with `[` or `-` right after a line continues
-  it (that is how the synopses wrap). Redirections (`> out.txt`, `2>&1`) are dropped.
+  it (that is how the synopses wrap). Redirections (`> out.txt`, `2>&1`) and a `$ ` prompt are dropped.
 - Mentions: inline code spans outside fences (also those that wrap onto the next line of a paragraph) that start
   with `gs ` or `.venv/bin/gs `.
 
@@ -68,7 +68,7 @@ SEPARATORS = {"&&", "||", "|", ";", "&"}
 PLACEHOLDER = re.compile(r"(?<![A-Za-z0-9])[A-Z][A-Z0-9_]*(?![a-z])|<[^<>\s]+>|\$")
 REDIRECT = re.compile(r"\d*(>>?|<)(&\d+)?")
 REDIRECT_GLUED = re.compile(r"\d*(>>?|<)\S+")
-FENCE = re.compile(r"^ {0,3}(`{3,}|~{3,})\s*([^`\s]*)")
+FENCE = re.compile(r"^\s*(`{3,}|~{3,})\s*([^`\s]*)")  # indented too: a fence inside a list item
 ASSIGNMENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*=")
 SUBSTITUTION = re.compile(r"\$\(([^()]*)\)")
 
@@ -91,7 +91,7 @@ class DocCommand:
         return f"{shown}:{self.line}"
 
 
-def _shell_prepare(text: str) -> str:
+def _shell_prepare(text: str, space_operators: bool = True) -> str:
     """The line up to a shell comment (a `#` that starts a word outside quotes, not the `#` of a URL), with the
     operators `;`, `&&` and `||` outside quotes set apart as words of their own."""
     quote = ""
@@ -105,7 +105,7 @@ def _shell_prepare(text: str) -> str:
             quote = char
         elif char == "#" and (i == 0 or text[i - 1].isspace()):
             break
-        elif char == ";" or text.startswith(("&&", "||"), i):
+        elif space_operators and (char == ";" or text.startswith(("&&", "||"), i)):
             operator = text[i:i + 1] if char == ";" else text[i:i + 2]
             out.append(f" {operator} ")
             i += len(operator)
@@ -165,7 +165,7 @@ def _fenced_lines(lines: list[str]) -> tuple[list[tuple[int, str]], set[int]]:
             continue
         marker, info = opening[1], opening[2].lower()
         end = i + 1
-        while end < len(lines) and not re.fullmatch(rf" {{0,3}}{marker[0]}{{{len(marker)},}}\s*", lines[end]):
+        while end < len(lines) and not re.fullmatch(rf"\s*{marker[0]}{{{len(marker)},}}\s*", lines[end]):
             end += 1
         fenced.update(range(i + 1, end + 2))  # 1-based: the opening fence to the closing one
         body = list(enumerate(lines[i + 1:end], start=i + 2))
@@ -177,18 +177,21 @@ def _fenced_lines(lines: list[str]) -> tuple[list[tuple[int, str]], set[int]]:
 
 
 def _logical_lines(body: list[tuple[int, str]]) -> list[tuple[int, str]]:
-    """Join `\\` continuations and the indented `[`/`-` lines that wrap a synopsis onto the line they continue."""
+    """Join `\\` continuations, and the lines indented deeper that start with `[` or `-` (how a synopsis wraps),
+    onto the line they continue."""
     joined: list[tuple[int, str]] = []
     open_continuation = False
+    line_indent = 0
     for number, text in body:
-        text = re.sub(r"^\s*\$\s+", "", text)  # a `$ ` prompt
+        text = re.sub(r"^(\s*)\$\s+", r"\1", text)  # a `$ ` prompt
         indent = len(text) - len(text.lstrip())
-        wraps = joined and indent > 0 and text.lstrip()[:1] in ("[", "-")
+        wraps = joined and indent > line_indent and text.lstrip()[:1] in ("[", "-")
         if joined and (open_continuation or wraps):
             start, before = joined[-1]
             joined[-1] = (start, before + " " + text.strip())
         else:
             joined.append((number, text))
+            line_indent = indent
         open_continuation = joined[-1][1].rstrip().endswith("\\")
         if open_continuation:
             start, before = joined[-1]
@@ -220,7 +223,8 @@ def extract_commands(paths: list[Path]) -> list[DocCommand]:
         lines = path.read_text(encoding="utf-8").splitlines()
         code, fenced = _fenced_lines(lines)
         for number, text in code:
-            found.extend(DocCommand(path, number, text.strip(), words, True) for words in _gs_segments(text))
+            shown = _shell_prepare(text, space_operators=False).strip()  # the failure need not repeat the comment
+            found.extend(DocCommand(path, number, shown, words, True) for words in _gs_segments(text))
         for number, text in _code_spans(lines, fenced):
             if text.startswith(("gs ", ".venv/bin/gs ")):
                 found.extend(DocCommand(path, number, text, words, False) for words in _gs_segments(text))
@@ -301,7 +305,8 @@ def _parse(command: Any, path: str, args: list[str], parent: Any, complete: bool
     if not hasattr(command, "commands"):
         return None
     # a group's context keeps the subcommand's name apart from its arguments (click 8.2 made it private)
-    named = list(getattr(ctx, "_protected_args", None) or getattr(ctx, "protected_args", None) or [])
+    named = getattr(ctx, "_protected_args", None)
+    named = list(getattr(ctx, "protected_args", []) if named is None else named)
     if not named:
         if complete and not getattr(command, "invoke_without_command", False):
             return f"{path}: a subcommand is missing ({', '.join(command.list_commands(ctx))})"
@@ -403,6 +408,12 @@ gs sim: a picture, not a command
 ```python
 # gs sim: a comment in Python
 ```
+
+- In a list item:
+
+  ```console
+  $ gs validate mission_files/demo.yaml
+  ```
 """
 
 BAD = """\
@@ -410,7 +421,7 @@ BAD = """\
 --timeout soon`.
 
 ```
-gs kill cf3 cf4
+gs advance cf3
 gs worker --phase 1.5
 gs sim MISSION [--max-ticks N] [--no-such-flag]
 echo "$(gs status --jsn)"
@@ -436,6 +447,7 @@ def test_the_notation_reads_as_the_cli_means_it(tmp_path: Path) -> None:
         (12, ("advance",)),
         (12, ("kill", "cf1", "--crash")),
         (13, ("dashboard", "--mission", "M", "--connect", "<hub>", "[--record", "PATH]")),
+        (28, ("validate", "mission_files/demo.yaml")),
     ]
     mentions = [(c.line, c.words[0]) for c in commands if not c.complete and c.words]
     assert mentions == [(1, "validate"), (1, "kill"), (1, "bench"), (1, "worker"), (2, "patterns"), (2, "launch")]
@@ -446,7 +458,7 @@ def test_a_wrong_line_fails_naming_file_line_and_fault(tmp_path: Path) -> None:
     doc = tmp_path / "bad.md"
     doc.write_text(BAD, encoding="utf-8")
     expected = [
-        (5, "Got unexpected extra argument(s) (cf4)"),
+        (5, "Got unexpected extra argument(s) (cf3)"),
         (6, "'--phase'"),
         (7, "No such option: --no-such-flag"),
         (8, "No such option: --jsn"),

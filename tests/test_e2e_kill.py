@@ -45,6 +45,9 @@ def test_killed_drones_leave_the_swarm_and_the_rest_re_cover_then_ctrl_c_lands_e
     assert rc == 130 and "Traceback" not in output and orphans_gone
     assert summary["completed"] is False
     assert [(k["drone"], k["mode"]) for k in summary["kills"]] == [("cf2", "land"), ("cf5", "crash")]
+    crashed_worker = summary["kills"][1]["worker"]
+    assert [(w["worker"], w["drones"]) for w in summary["worker_deaths"]] == [(crashed_worker, ["cf5"])]
+    assert f"worker_lost: worker {crashed_worker} is gone (planned cf5; cf5 killed by crash)" in output
     heal = summary["phases"][-1]
     assert heal["name"] == "heal" and heal["ended_by"] == "aborted" and heal["agents_alive"] == 4
     assert summary["collisions"] == 0

@@ -61,3 +61,43 @@ def test_a_drone_whose_motors_were_cut_before_the_takeoff_stays_on_the_ground(se
     takeoff = sent[-1]
     assert takeoff.action == "takeoff" and "cf4" not in takeoff.drones and "cf4" not in sequencer.flying
     assert len(sequencer.flying) == len(sequencer.mission.drone_names) - 1
+
+
+def _flying(sequencer: Sequencer, monkeypatch) -> list:
+    sent: list = []
+    monkeypatch.setattr(sequencer, "_put", lambda key, payload: sent.append(payload))
+    sequencer.dispatch.owner.update({d: "w1" for d in sequencer.mission.drone_names})
+    sequencer._take_off()
+    sequencer._start_phase(0)
+    return sent
+
+
+def test_advance_ends_only_a_phase_whose_trigger_is_operator(sequencer, monkeypatch, tmp_path):
+    _flying(sequencer, monkeypatch)  # demo.yaml's circle ends on convergence
+    reply = sequencer._command(_Command("advance", None))
+    assert (reply.ok, reply.message) == (False, "phase circle ends on converged, not operator: gs advance ends only "
+                                                "phases whose trigger is operator")
+    assert not sequencer.advance_requested
+    operated = tmp_path / "operated.yaml"
+    operated.write_text(open(DEMO).read().replace("trigger: {type: converged, coverage: 0.9, hold_s: 1.0}",
+                                                  "trigger: {type: operator}", 1))
+    by_hand = Sequencer(sequencer.rt, load_mission(operated), SequencerOptions(mission=str(operated),
+                                                                               bus=BusOptions()), "")
+    _flying(by_hand, monkeypatch)
+    reply = by_hand._command(_Command("advance", None))
+    assert (reply.ok, reply.message, by_hand.advance_requested) == (True, "phase circle will end", True)
+
+
+def test_a_drone_whose_motors_were_cut_in_flight_is_killed_not_landed(sequencer, monkeypatch):
+    sent = _flying(sequencer, monkeypatch)
+    reply = sequencer._command(_Command("emergency", DronesCommand(drones=("cf5",))))
+    assert (reply.ok, reply.message, reply.drones) == (True, "motors cut: cf5", ("cf5",))
+    assert any(p.action == "emergency" and p.drones == ("cf5",) for p in sent if hasattr(p, "action"))
+    assert sequencer._drone_state("cf5") == "killed" and sequencer._drone_state("cf4") == "flying"
+
+
+def test_a_drone_name_not_in_the_mission_is_refused_with_the_one_meant(sequencer):
+    reply = sequencer._command(_Command("kill", KillCommand(drones=("CF2",))))
+    assert (reply.ok, reply.message) == (False, "not a drone of mission demo: CF2 (did you mean cf2?)")
+    reply = sequencer._command(_Command("land", DronesCommand(drones=("cf2", "zz", "cf77"))))
+    assert reply.message == "not drones of mission demo: zz, cf77"  # nothing close to either

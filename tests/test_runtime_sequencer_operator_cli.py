@@ -37,7 +37,8 @@ def test_the_installed_command_says_so_without_a_traceback_and_bad_input_is_refu
 
 
 REFUSED = [
-    (["kill", ""], "AGENT"), (["land", "cf1", "a b"], "DRONES"), (["emergency", "cf1/x"], "DRONES"),
+    (["kill", ""], "AGENT"), (["kill", "cf1", "3cf"], "AGENT"), (["land", "cf1", "a b"], "DRONE"),
+    (["emergency", "cf1/x"], "DRONE"),
     (["worker", "--mission", "mission_files/demo.yaml", "--drone", "cf1", "--worker-id", "bad id/x"], "--worker-id"),
     (["worker", "--mission", "mission_files/demo.yaml", "--drone", "cf1", "--device", "meta"], "--device"),
     (["sim", "mission_files/demo.yaml", "--max-ticks", "0"], "--max-ticks"),

@@ -148,7 +148,7 @@ def test_gs_sim_refuses_a_mission_without_a_sim_and_bad_process_names(tmp_path):
     hardware.write_text(text)
     with pytest.raises(InputError, match="drivers.sim: this mission flies real drones"):
         run(SimOptions(str(hardware), BusOptions()))
-    with pytest.raises(InputError, match="--wait-for: process 'no such' cannot be a key chunk"):
+    with pytest.raises(InputError, match="--wait-for: process 'no such' is not a name the bus can carry"):
         run(SimOptions("mission_files/demo.yaml", BusOptions(), wait_for=("radio", "no such")))
 
 

@@ -66,7 +66,8 @@ DEFAULT_GROUP = "default"
 def check_name(name: str, what: str = "name") -> str:
     """`name` if it can be one key chunk (NAME_PATTERN, not reserved); ValueError naming `what` otherwise."""
     if not isinstance(name, str) or not _NAME_RE.fullmatch(name):
-        raise ValueError(f"{what} {name!r} cannot be a key chunk: expected a letter then letters, digits, '_' or '-' (at most 63)")
+        raise ValueError(f"{what} {name!r} is not a name the bus can carry: expected a letter, then letters, digits, "
+                         "'_' or '-' (at most 63)")
     if name in RESERVED_NAMES:
         raise ValueError(f"{what} {name!r} is reserved (it is a fixed chunk of the bus keys)")
     return name

@@ -8,6 +8,7 @@ running) or the sequencer refused; 2 bad arguments. Never a traceback.
 from __future__ import annotations
 
 import json
+import socket
 import time
 from collections.abc import Sequence
 from typing import Annotated, Optional
@@ -24,18 +25,32 @@ from groundstation.bus.query import call
 from groundstation.bus.session import close_quietly
 from groundstation.errors import InputError
 from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
-from groundstation.processes.hub_file import default_connect
+from groundstation.processes.hub_file import default_connect, hub_dir
 from groundstation.radio.latency import stages_line
 
 _out = Console(highlight=False, soft_wrap=True)
 _err = Console(stderr=True, highlight=False, soft_wrap=True)
 
 TimeoutOpt = Annotated[float, typer.Option("--timeout", min=0.1, help="seconds to wait for the sequencer's answer")]
-DronesArg = Annotated[Optional[list[str]], typer.Argument(metavar="[DRONE]...", help="drones (none: every drone)")]
+DronesArg = Annotated[Optional[list[str]], typer.Argument(metavar="[DRONE]...", help="drones (none: every drone)",
+                                                          show_default=False)]
+
+
+FALLBACK_HOST, FALLBACK_PORT = "127.0.0.1", 7447  # zenoh's own default port, where a hand-started hub may listen
 
 
 def _bus(connect: list[str] | None, zenoh_config: str | None) -> BusOptions:
-    endpoints = tuple(connect or ()) or (() if zenoh_config else default_connect()) or ("tcp/127.0.0.1:7447",)
+    endpoints = tuple(connect or ()) or (() if zenoh_config else default_connect())
+    if not endpoints and not zenoh_config:
+        # no launch here: the fallback port, and if nothing listens there, say so now rather than after --timeout
+        try:
+            socket.create_connection((FALLBACK_HOST, FALLBACK_PORT), timeout=1.0).close()
+        except OSError:
+            _err.print(f"[bold red]error:[/] no mission is running: no gs launch on this machine (none in "
+                       f"{escape(str(hub_dir()))}) and nothing listens on tcp/{FALLBACK_HOST}:{FALLBACK_PORT} (start "
+                       "one with `gs launch MISSION`, or give --connect)")
+            raise typer.Exit(1) from None
+        endpoints = (f"tcp/{FALLBACK_HOST}:{FALLBACK_PORT}",)
     return BusOptions.from_cli(endpoints, None, zenoh_config)
 
 
@@ -131,29 +146,29 @@ def status(
 
 
 def kill(
-    agent: Annotated[str, typer.Argument(metavar="AGENT", help="the drone to remove from the swarm")],
+    agents: Annotated[list[str], typer.Argument(metavar="AGENT...", help="the drones to remove from the swarm")],
     crash: Annotated[bool, typer.Option("--crash", help="SIGKILL its worker instead of landing it: liveliness "
                                                         "drops, the Crazyflie watchdog lands it")] = False,
     connect: ConnectOpt = None,
     zenoh_config: ZenohConfigOpt = None,
     timeout: TimeoutOpt = 5.0,
 ) -> None:
-    """Remove a drone from the swarm: it lands (or, with --crash, its planner dies); the rest re-cover."""
-    request = KillCommand(drones=_checked((agent,), "AGENT"), mode="crash" if crash else "land")
+    """Remove drones from the swarm: each lands (or, with --crash, its planner dies); the rest re-cover."""
+    request = KillCommand(drones=_checked(agents, "AGENT"), mode="crash" if crash else "land")
     _reply(_ask(_bus(connect, zenoh_config), keys.CMD_KILL, request, CommandReply, timeout))
 
 
 def land(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
          timeout: TimeoutOpt = 5.0) -> None:
     """Land these drones (none: every drone, which ends the mission)."""
-    request = DronesCommand(drones=_checked(drones or (), "DRONES"))
+    request = DronesCommand(drones=_checked(drones or (), "DRONE"))
     _reply(_ask(_bus(connect, zenoh_config), keys.CMD_LAND, request, CommandReply, timeout))
 
 
 def emergency(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
               timeout: TimeoutOpt = 5.0) -> None:
     """Cut the motors of these drones (none: every drone) at once."""
-    request = DronesCommand(drones=_checked(drones or (), "DRONES"))
+    request = DronesCommand(drones=_checked(drones or (), "DRONE"))
     _reply(_ask(_bus(connect, zenoh_config), keys.CMD_EMERGENCY, request, CommandReply, timeout))
 
 

@@ -1,38 +1,90 @@
-"""Where a running `gs launch` leaves its hub endpoint, so that `gs status`, `gs kill` and a joining `gs worker`
-find the bus without --connect. A module of its own: the operator's commands read it without importing the
-launcher (and with it the planner and torch)."""
+"""Where each running `gs launch` leaves its hub endpoint, so that `gs status`, `gs kill` and a joining
+`gs worker` find the bus without --connect. One file per launch (named by its pid, holding the endpoint and the
+mission), so that a second launch on the machine neither hides the first nor, when it ends, takes the first's
+file with it; with two running, a command without --connect is refused, naming both, rather than reaching
+whichever started last. A module of its own: the operator's commands read it without importing the launcher
+(and with it the planner and torch)."""
 
 from __future__ import annotations
 
 import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from groundstation.bus.session import check_endpoint
 from groundstation.errors import InputError
 
 
-def hub_file() -> Path:
-    """The file a running launch writes its hub endpoint to (one per user)."""
-    return Path(tempfile.gettempdir()) / f"groundstation-{os.getuid()}" / "hub"
+@dataclass(frozen=True)
+class RunningLaunch:
+    """A live `gs launch`: its pid, hub endpoint and mission name, from its file."""
+
+    pid: int
+    endpoint: str
+    mission: str
+
+    def __str__(self) -> str:
+        return f"{self.mission} (gs launch pid {self.pid}, --connect {self.endpoint})"
+
+
+def hub_dir() -> Path:
+    """The folder the running launches write their hub files to (one per user)."""
+    return Path(tempfile.gettempdir()) / f"groundstation-{os.getuid()}" / "hubs"
+
+
+def register(endpoint: str, mission: str) -> Path:
+    """This process's hub file (the launcher's; it removes it when it ends)."""
+    path = hub_dir() / str(os.getpid())
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(f"{endpoint}\n{mission}\n", encoding="utf-8")
+    return path
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's process: alive
+        return True
+    return True
+
+
+def running_launches(folder: Path | None = None) -> list[RunningLaunch]:
+    """The launches whose process lives, by pid (a file a killed launcher left behind is passed over). InputError
+    naming the file when one holds something no launch writes (binary, not an endpoint), rather than a traceback
+    or an error that blames a --connect nobody gave."""
+    folder = hub_dir() if folder is None else folder
+    try:
+        paths = sorted(folder.iterdir())
+    except OSError:
+        return []
+    launches = []
+    for path in paths:
+        if not (path.name.isascii() and path.name.isdigit()) or not _alive(int(path.name)):
+            continue
+        try:
+            lines = path.read_text(encoding="utf-8").splitlines()
+        except OSError:
+            continue  # removed as it ended
+        except UnicodeDecodeError:
+            lines = ["<binary>"]
+        endpoint, mission = (lines + ["", ""])[:2]
+        try:
+            check_endpoint(endpoint.strip(), str(path))
+        except InputError:
+            shown = endpoint if len(endpoint) <= 80 else endpoint[:77] + "..."
+            raise InputError(f"holds {shown!r}, not the endpoint of a gs launch: remove the file, or give --connect",
+                             where=str(path)) from None
+        launches.append(RunningLaunch(int(path.name), endpoint.strip(), mission.strip() or "?"))
+    return launches
 
 
 def default_connect() -> tuple[str, ...]:
-    """The endpoint of the running launch (hub file), or () when there is none; InputError naming the file when it
-    holds something no launch writes (binary, several lines, not an endpoint), rather than a traceback or an
-    error that blames a --connect nobody gave."""
-    path = hub_file()
-    try:
-        endpoint = path.read_text(encoding="utf-8").strip()
-    except OSError:
-        return ()
-    except UnicodeDecodeError:
-        endpoint = "<binary>"
-    if not endpoint:
-        return ()
-    try:
-        return (check_endpoint(endpoint, str(path)),)
-    except InputError:
-        shown = endpoint if len(endpoint) <= 80 else endpoint[:77] + "..."
-        raise InputError(f"holds {shown!r}, not the endpoint of a gs launch: remove the file, or give --connect",
-                         where=str(path)) from None
+    """The hub endpoint of the one running launch, or () when there is none; InputError when several run."""
+    launches = running_launches()
+    if len(launches) > 1:
+        raise InputError(f"{len(launches)} gs launch are running on this machine: "
+                         f"{'; '.join(map(str, launches))}: give --connect to choose one", where="--connect")
+    return tuple(launch.endpoint for launch in launches)

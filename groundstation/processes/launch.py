@@ -36,6 +36,7 @@ from itertools import zip_longest
 from pathlib import Path
 
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn
 
 from groundstation.bus import keys
@@ -48,7 +49,7 @@ from groundstation.mission import Mission, load_mission
 from groundstation.planner import PlannerConfig
 from groundstation.processes.common import resolve_lockstep, setup_logging
 from groundstation.processes.forked import ForkedProcess, die_with_parent, fork_available, prepare_launcher, run_gs
-from groundstation.processes.hub_file import hub_file
+from groundstation.processes.hub_file import register, running_launches
 from groundstation.radio.latency import stages_line
 
 log = logging.getLogger("gs.launch")
@@ -182,7 +183,8 @@ def realtime_advice(drones: int, processes: int, samples: int, cores: int) -> st
 class Launcher:
     def __init__(self, mission: Mission, options: LaunchOptions) -> None:
         self.mission, self.options = mission, options
-        self.console = Console(stderr=True, highlight=False)
+        # soft_wrap: a line piped to a file or a log stays one line (rich wraps at 80 columns off a terminal)
+        self.console = Console(stderr=True, highlight=False, soft_wrap=True)
         self.endpoint = options.listen or f"tcp/127.0.0.1:{free_tcp_port()}"
         stamp = time.strftime("%Y%m%d-%H%M%S")
         self.log_dir = Path(options.log_dir or Path("results") / "logs" / f"{mission.name}-{stamp}-{os.getpid()}")
@@ -330,21 +332,28 @@ class Launcher:
     def _land_everyone(self, session) -> None:
         answers = call(session, keys.CMD_LAND, DronesCommand(drones=()), CommandReply, timeout=5.0)
         message = next((a.reply.message for a in answers if a.reply is not None), "the sequencer did not answer")
-        self.console.print(f"landing: {message}")
+        self.console.print(f"landing: {escape(message)}")
 
     def run(self) -> int:
         self.plan_children()
         self.spawn()
-        hub = hub_file()
+        hub: Path | None = None
         session = None
         previous = {sig: signal.signal(sig, self._request_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             session = open_session(listen=[self.endpoint])
-            hub.parent.mkdir(parents=True, exist_ok=True)
-            hub.write_text(self.endpoint + "\n", encoding="utf-8")
+            try:
+                others = running_launches()
+            except InputError as exc:  # not this launch's to mend: it still registers its own hub
+                others = []
+                self.console.print(f"[yellow]{escape(str(exc))}[/]")
+            hub = register(self.endpoint, self.mission.name)
             workers = sum(c.is_worker for c in self.children)
             self.console.print(f"{self.mission.name}: {len(self.mission.drone_names)} drones, "
                                f"{workers} worker processes; hub {self.endpoint}; logs in {self.log_dir}")
+            for other in others:
+                self.console.print(f"[yellow]another launch runs: {other}; gs status, kill, land ... need "
+                                   f"--connect while both run (this one: --connect {self.endpoint})[/]")
             if self.recording is not None:
                 self.console.print(("" if self.options.record else "no display: ") +
                                    f"the dashboard records to {self.recording}")
@@ -365,11 +374,8 @@ class Launcher:
                 self.console.print(f"the dashboard's recording: {how_to_open(self.recording)}")
             if session is not None:
                 close_quietly(session)
-            try:
-                if hub.read_text(encoding="utf-8").strip() == self.endpoint:
-                    hub.unlink()
-            except OSError:
-                pass
+            if hub is not None:
+                hub.unlink(missing_ok=True)
             for sig, handler in previous.items():
                 signal.signal(sig, handler)
 
@@ -464,7 +470,7 @@ class MissionProgress:
                                       f"{'-' if coverage is None else f'{coverage:.3f}'}")
         elif event.kind in ("kill", "worker_lost", "redispatch", "drone_lost", "crash", "emergency",
                             "mission_completed", "watchdog", "planner_slow", "tick_timeout", "geofence"):
-            self.progress.console.print(f"{event.kind}: {event.message}")
+            self.progress.console.print(f"{event.kind}: {escape(event.message)}")
 
 
 def run(options: LaunchOptions) -> int:

@@ -17,6 +17,7 @@ a crash kill asks `gs launch` (gs/launch/kill/<worker>) to SIGKILL the drone's w
 
 from __future__ import annotations
 
+import difflib
 import hashlib
 import json
 import logging
@@ -132,6 +133,7 @@ class Sequencer:
         self.t0: float | None = None  # mission time 0: when the first phase started (clock s)
         self.flying: list[str] = []
         self.killed: dict[str, str] = {}
+        self.crash_kills: dict[str, list[str]] = {}  # worker -> drones killed by SIGKILL of it, until it is gone
         self.kills: list[dict[str, Any]] = []
         self.worker_deaths: list[dict[str, Any]] = []
         self.redispatches: list[dict[str, Any]] = []
@@ -296,9 +298,12 @@ class Sequencer:
 
     def _worker_down(self, worker: str) -> None:
         orphans = self.dispatch.lose(worker)
-        self.worker_deaths.append({"worker": worker, "at_s": self._mission_time(), "drones": orphans})
-        self._event("worker_lost", f"worker {worker} is gone (planned {', '.join(orphans) or 'nothing'})",
-                    worker=worker, drones=orphans)
+        crashed = self.crash_kills.pop(worker, [])  # killed with it, already out of the swarm
+        planned = [d for d in self.mission.drone_names if d in crashed or d in orphans]
+        self.worker_deaths.append({"worker": worker, "at_s": self._mission_time(), "drones": planned})
+        killed = f"; {', '.join(crashed)} killed by crash" if crashed else ""
+        self._event("worker_lost", f"worker {worker} is gone (planned {', '.join(planned) or 'nothing'}{killed})",
+                    worker=worker, drones=planned)
         for drone in orphans:
             if drone not in self.flying:
                 continue
@@ -378,6 +383,7 @@ class Sequencer:
             ok, message = self._crash_worker(worker)
             if not ok:
                 return False, message
+            self.crash_kills.setdefault(worker, []).append(drone)  # type: ignore[arg-type]  # worker set: _crash_worker
             self.dispatch.retire(drone)
             self.flying.remove(drone)
             self._rescale()
@@ -406,19 +412,29 @@ class Sequencer:
             return True, f"worker {worker} (pid {record.pid}) killed"
         return False, f"worker {worker} runs elsewhere and no gs launch can kill it"
 
+    def _close_match(self, name: str) -> str:
+        """`name`, with the mission's drone it was likely meant to be ('CF2' for cf2)."""
+        match = difflib.get_close_matches(name.lower(), self.mission.drone_names, n=1, cutoff=0.6)
+        return f"{name} (did you mean {match[0]}?)" if match else name
+
     def _command(self, command: _Command) -> CommandReply:
         kind, request = command.kind, command.request
         if kind == "advance":
             if self.stage != "phase":
                 return CommandReply(ok=False, message=f"no phase is running (stage {self.stage})")
+            phase = self.mission.phases[self.phase_index]
+            if phase.trigger.type != "operator":
+                return CommandReply(ok=False, message=f"phase {phase.name} ends on {phase.trigger.type}, not operator: "
+                                                      "gs advance ends only phases whose trigger is operator")
             self.advance_requested = True
-            return CommandReply(ok=True, message=f"phase {self.mission.phases[self.phase_index].name} will end")
+            return CommandReply(ok=True, message=f"phase {phase.name} will end")
         names = list(dict.fromkeys(request.drones))  # each once, in the order given
         if kind == "kill" and not names:
             return CommandReply(ok=False, message="name the drones to kill")
         unknown = [d for d in names if d not in self.mission.drone_names]
         if unknown:
-            return CommandReply(ok=False, message=f"not drones of mission {self.mission.name}: {', '.join(unknown)}")
+            return CommandReply(ok=False, message=f"not {'a drone' if len(unknown) == 1 else 'drones'} of mission "
+                                                  f"{self.mission.name}: {', '.join(map(self._close_match, unknown))}")
         if kind == "kill":
             results = [(d, *self._kill(d, request.mode, "operator")) for d in names]
             return CommandReply(ok=all(ok for _, ok, _ in results), message="; ".join(m for _, _, m in results),
@@ -436,9 +452,11 @@ class Sequencer:
                 for d in names:
                     if d in self.flying:
                         self._leave_swarm(d, reason="emergency stop", land=False)
+                        self.killed[d] = "emergency"
                     elif self.stage == "waiting":
                         self.killed[d] = "emergency"  # motors cut before the takeoff: it must not be told to fly
-            return CommandReply(ok=True, message="motors cut", drones=tuple(names or self.mission.drone_names))
+            cut = tuple(names or self.mission.drone_names)
+            return CommandReply(ok=True, message=f"motors cut: {', '.join(cut)}", drones=cut)
         if everyone:
             self._end_early()
             return CommandReply(ok=True, message="every drone holds, then lands; the mission ends",
