@@ -98,6 +98,6 @@ def test_a_drone_whose_motors_were_cut_in_flight_is_killed_not_landed(sequencer,
 
 def test_a_drone_name_not_in_the_mission_is_refused_with_the_one_meant(sequencer):
     reply = sequencer._command(_Command("kill", KillCommand(drones=("CF2",))))
-    assert (reply.ok, reply.message) == (False, "not a drone of mission demo: CF2 (did you mean cf2?)")
+    assert (reply.ok, reply.message) == (False, "not a drone of mission demo: CF2 (did you mean 'cf2'?)")
     reply = sequencer._command(_Command("land", DronesCommand(drones=("cf2", "zz", "cf77"))))
     assert reply.message == "not drones of mission demo: zz, cf77"  # nothing close to either

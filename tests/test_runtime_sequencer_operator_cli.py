@@ -117,3 +117,10 @@ def test_status_says_when_lockstep_ticks_went_on_without_every_answer():
     shown, as_json = _status_of(report)
     assert shown.exit_code == 0 and "2 tick(s) went on without every answer" in " ".join(shown.output.split())
     assert json.loads(as_json.output)["tick_timeouts"] == 2
+
+
+def test_gs_version_names_the_installed_package():
+    from importlib.metadata import version
+
+    result = CliRunner().invoke(app, ["--version"])
+    assert result.exit_code == 0 and result.output == f"gs (swarm-groundstation) {version('swarm-groundstation')}\n"

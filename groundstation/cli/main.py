@@ -68,6 +68,24 @@ app.command("land")(operator_cmd.land)
 app.command("emergency")(operator_cmd.emergency)
 app.command("advance")(operator_cmd.advance)
 
+
+def _print_version(wanted: bool) -> None:
+    if wanted:
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            print(f"gs (swarm-groundstation) {version('swarm-groundstation')}")
+        except PackageNotFoundError:  # run from a source tree that was never installed
+            print("gs (swarm-groundstation, not installed)")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", is_eager=True, callback=_print_version,
+                                       help="print the version and exit")) -> None:
+    pass  # the root group's options only (its help is the app's)
+
+
 def main(args: list[str] | None = None) -> None:
     """Entry point (args: the command line after `gs`, default sys.argv[1:]): bad input is a message and exit
     code 2, never a traceback."""

@@ -16,7 +16,6 @@ spec apply to a number or to each number of a list of numbers.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 import re
 import types
@@ -24,6 +23,8 @@ import typing
 from collections.abc import Callable, Mapping
 from dataclasses import MISSING, dataclass
 from typing import Any, Literal, TypeVar, Union
+
+from groundstation.errors import did_you_mean
 
 Path = tuple[str | int, ...]
 
@@ -188,9 +189,8 @@ def _record(cls: type, data: Any, path: Path, key: str | None) -> Any:
         if not isinstance(k, str):
             raise SchemaError(path, f"keys must be texts, found {show(k)}")
         if k not in allowed:
-            close = difflib.get_close_matches(k, allowed, n=1)
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise SchemaError(path + (k,), f"unknown key {k!r}{hint}; allowed keys: {', '.join(allowed)}")
+            raise SchemaError(path + (k,), f"unknown key {k!r}{did_you_mean(k, allowed)}; allowed keys: "
+                                           f"{', '.join(allowed)}")
     hints = field_types(cls)
     values: dict[str, Any] = {}
     for f in fields:

@@ -16,7 +16,7 @@ import typing
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
-from groundstation.errors import InputError
+from groundstation.errors import InputError, did_you_mean
 
 Check = Callable[[Any], "str | None"]  # returns what is wrong with a value, or None
 T = TypeVar("T")
@@ -86,7 +86,8 @@ def load(cls: type[T], data: Any, where: str) -> T:
     for key, value in data.items():
         path = f"{where}.{key}"
         if key not in known:
-            raise InputError(f"unknown setting; expected one of {', '.join(sorted(known))}", where=path)
+            raise InputError(f"unknown setting{did_you_mean(str(key), known)}; expected one of "
+                             f"{', '.join(sorted(known))}", where=path)
         custom = known[key].metadata.get("load")
         kwargs[key] = custom(value, path) if custom else _coerce(hints[key], value, path)
     for name, value in kwargs.items():

@@ -17,7 +17,6 @@ a crash kill asks `gs launch` (gs/launch/kill/<worker>) to SIGKILL the drone's w
 
 from __future__ import annotations
 
-import difflib
 import hashlib
 import json
 import logging
@@ -43,6 +42,7 @@ from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, Cloc
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, subscribe, subscribe_latest
+from groundstation.errors import did_you_mean
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
 from groundstation.runtime.dispatch import Dispatch
@@ -412,11 +412,6 @@ class Sequencer:
             return True, f"worker {worker} (pid {record.pid}) killed"
         return False, f"worker {worker} runs elsewhere and no gs launch can kill it"
 
-    def _close_match(self, name: str) -> str:
-        """`name`, with the mission's drone it was likely meant to be ('CF2' for cf2)."""
-        match = difflib.get_close_matches(name.lower(), self.mission.drone_names, n=1, cutoff=0.6)
-        return f"{name} (did you mean {match[0]}?)" if match else name
-
     def _command(self, command: _Command) -> CommandReply:
         kind, request = command.kind, command.request
         if kind == "advance":
@@ -433,8 +428,9 @@ class Sequencer:
             return CommandReply(ok=False, message="name the drones to kill")
         unknown = [d for d in names if d not in self.mission.drone_names]
         if unknown:
+            shown = ", ".join(d + did_you_mean(d, self.mission.drone_names) for d in unknown)
             return CommandReply(ok=False, message=f"not {'a drone' if len(unknown) == 1 else 'drones'} of mission "
-                                                  f"{self.mission.name}: {', '.join(map(self._close_match, unknown))}")
+                                                  f"{self.mission.name}: {shown}")
         if kind == "kill":
             results = [(d, *self._kill(d, request.mode, "operator")) for d in names]
             return CommandReply(ok=all(ok for _, ok, _ in results), message="; ".join(m for _, _, m in results),

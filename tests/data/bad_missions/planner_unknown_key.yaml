@@ -1,6 +1,6 @@
 # a planner setting that does not exist (checked by PlannerConfig)
 # field: planner.sampels
-# message: unknown setting
+# message: unknown setting (did you mean 'samples'?)
 name: bad
 arena: {size: [4.0, 4.0], ceiling: 2.5}
 robots:
