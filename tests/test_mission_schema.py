@@ -32,7 +32,7 @@ def test_a_minimal_mission_gets_every_default():
     assert m.arena.box == (-2.0, -2.0, 2.0, 2.0) and (m.arena.floor, m.arena.ceiling) == (0.0, 2.5)
     assert m.area_per_agent == 0.6 and m.takeoff.height == 1.0 and m.workers.on_death == "land"
     assert m.phases[0].trigger.type == "converged" and m.phases[0].timeout_s is None
-    assert m.planner == {} and m.events == () and m.obstacles.static == ()
+    assert m.planner == {"dt": pytest.approx(0.1)} and m.events == () and m.obstacles.static == ()  # one cycle
 
 
 def test_disabled_robots_are_out_and_mission_order_numbers_the_udp_ports():
@@ -140,3 +140,10 @@ def test_a_pattern_is_refused_as_too_small_only_when_no_arrangement_holds_its_dr
     with pytest.raises(MissionError) as refused:
         load_mission_text(four.replace("pattern: circle", "pattern: {name: square, size: 0.3}"))
     assert refused.value.where == "phases[0].pattern" and "at most 3 fit" in str(refused.value)
+
+
+def test_the_plan_step_is_one_planning_cycle_unless_written():
+    fast = load_mission_text(MINIMAL.replace("arena: {size: [4, 4]}", "arena: {size: [4, 4]}\nclock: {planner_hz: 20}"))
+    assert fast.planner["dt"] == pytest.approx(0.05)
+    written = load_mission_text(MINIMAL.replace("phases:", "planner: {dt: 0.1}\nphases:"))
+    assert written.planner == {"dt": 0.1}

@@ -35,6 +35,7 @@ def checked(mission: Mission) -> Mission:
     check_phases(mission)
     check_events(mission)
     mission = with_vehicle_dynamics(mission)
+    mission = with_planner_step(mission)
     check_planner(mission)
     check_prediction(mission)
     return mission
@@ -363,6 +364,20 @@ def with_vehicle_dynamics(m: Mission) -> Mission:
     if written is not None or model == VEHICLE_DYNAMICS["quadrotor"]:
         return m  # written and right, or the planner's default model: the section stays as the file has it
     return dataclasses.replace(m, planner={**m.planner, "dynamics": {"model": model, **dynamics}})
+
+
+def with_planner_step(m: Mission) -> Mission:
+    """planner.dt is one planning cycle, 1 / clock.planner_hz: filled in when not written, refused when written
+    otherwise, since a worker moves its warm start and its neighbours' shared plans on one step per cycle."""
+    period = m.clock.dt_s
+    written = m.planner.get("dt")
+    if written is None:
+        return dataclasses.replace(m, planner={**m.planner, "dt": period})
+    if isinstance(written, (int, float)) and not isinstance(written, bool) and not math.isclose(written, period):
+        raise SchemaError(("planner", "dt"), f"expected {period:g} s, one planning cycle (1 / clock.planner_hz, "
+                                             f"{m.clock.planner_hz:g} Hz): a worker moves its warm start and its "
+                                             f"neighbours' plans on one step per cycle; found {written!r}")
+    return m  # right, or of a type check_planner reports
 
 
 def check_planner(m: Mission) -> None:
