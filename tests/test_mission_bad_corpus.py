@@ -84,3 +84,10 @@ def test_gs_validate_subprocess_on_one_bad_file_exits_2():
 def test_a_missing_file_is_a_message_too():
     result = CliRunner().invoke(app, ["validate", "no/such/mission.yaml"])
     assert result.exit_code == 2 and "no/such/mission.yaml: no such file" in result.output
+
+
+def test_a_folder_or_an_empty_path_is_named_for_what_it_is(tmp_path):
+    folder = CliRunner().invoke(app, ["validate", str(tmp_path)])
+    assert folder.exit_code == 2 and f"{tmp_path}: is a directory, not a mission file" in folder.output
+    empty = CliRunner().invoke(app, ["validate", ""])
+    assert empty.exit_code == 2 and "'': expected the path of a mission file, found an empty one" in empty.output

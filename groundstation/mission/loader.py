@@ -20,6 +20,8 @@ from groundstation.mission.yaml_source import YamlProblem, locate, parse
 def load_mission(path: str | Path) -> Mission:
     """The mission in the YAML file at `path`, validated; MissionError naming file, line and field otherwise."""
     file = str(path)
+    if not file.strip():  # Path("") is the current folder: "is a directory" would puzzle
+        raise MissionError("expected the path of a mission file, found an empty one", file=repr(file))
     try:
         text = Path(path).read_text(encoding="utf-8")
     except FileNotFoundError:
