@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from groundstation.bus.payloads import DronesCommand, KillCommand
+from groundstation.bus.payloads import AssignmentReply, DronesCommand, KillCommand, WorkerAnnouncement
 from groundstation.mission import load_mission
 from groundstation.processes import sequencer as seq_module
 from groundstation.processes.common import BusOptions
@@ -101,3 +101,22 @@ def test_a_drone_name_not_in_the_mission_is_refused_with_the_one_meant(sequencer
     assert (reply.ok, reply.message) == (False, "not a drone of mission demo: CF2 (did you mean 'cf2'?)")
     reply = sequencer._command(_Command("land", DronesCommand(drones=("cf2", "zz", "cf77"))))
     assert reply.message == "not drones of mission demo: zz, cf77"  # nothing close to either
+
+
+def test_a_sequencer_goes_on_from_the_epoch_a_joining_worker_already_counts(sequencer, monkeypatch):
+    """A worker that planned for an earlier sequencer of the mission refuses epochs below its own as stale."""
+    asked = []
+
+    def fake_call(_session, _key, request, reply_type, timeout):
+        if reply_type is WorkerAnnouncement:
+            reply = WorkerAnnouncement(worker="w1", host="h", pid=1, capacity=6, device="cpu", started_s=0.0, drones=())
+        else:
+            asked.append(request)
+            reply = AssignmentReply(worker="w1", ok=True, drones=(), epoch=17, message="no change")
+        return [SimpleNamespace(reply=reply, error=None)]
+
+    monkeypatch.setattr(seq_module, "call", fake_call)
+    monkeypatch.setattr(sequencer, "_put", lambda key, payload: None)
+    sequencer._worker_up("w1")
+    sequencer._place(["cf1"])
+    assert [(r.action, r.epoch) for r in asked] == [("query", 1), ("dispatch", 18)]

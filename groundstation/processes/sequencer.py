@@ -276,6 +276,11 @@ class Sequencer:
         if announcement is None:
             self.log.warning("worker %s holds its token but did not announce itself", worker)
             return
+        # a worker that served an earlier sequencer of this mission (one restarted on the same bus) counts that
+        # one's assignments: go on from its epoch, or it refuses each of ours as stale
+        counted = self._assign(worker, "query", [])
+        if counted is not None:
+            self.dispatch.epoch = max(self.dispatch.epoch, counted.epoch)
         refused = self.dispatch.join(announcement)
         if refused:
             self._assign(worker, "revoke", refused)
