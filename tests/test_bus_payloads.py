@@ -54,6 +54,7 @@ def _examples() -> dict[type[Payload], Payload]:
                          data={"mode": "land"}),
         P.KillCommand: P.KillCommand(drones=["cf7"], mode="crash"),
         P.DronesCommand: P.DronesCommand(),
+        P.AdvanceCommand: P.AdvanceCommand(wait_s=4.0),
         P.CommandReply: P.CommandReply(ok=False, message="no such drone: cf99"),
         P.StatusReport: P.StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93,
                                        uniformity=0.8, pattern_score=1.0, drones=[
@@ -291,3 +292,10 @@ def test_an_obstacle_radius_is_not_negative():
     obj["tracks"][0]["radius"] = -0.1
     with pytest.raises(PayloadError, match=r"ObstacleTracks\.tracks\[0\]\.radius: expected a radius >= 0"):
         P.ObstacleTracks.decode(json.dumps(obj))
+
+
+def test_an_operator_command_waits_a_positive_while_at_most_ten_minutes():
+    for bad in (0.0, -1.0, 601.0):
+        with pytest.raises(PayloadError, match=r"DronesCommand\.wait_s: expected 0 < s <= 600"):
+            P.DronesCommand(wait_s=bad)
+    assert P.KillCommand(drones=["cf1"]).wait_s == P.COMMAND_WAIT_S

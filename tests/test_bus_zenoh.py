@@ -113,7 +113,7 @@ def test_queryable_answers_good_requests_and_refuses_bad_ones(two_sessions):
     _wait_until_served(b, keys.CMD_KILL)
     answers = call(b, keys.CMD_KILL, KillCommand(drones=("cf7",)), CommandReply, timeout=TIMEOUT)
     assert [(x.reply.ok, x.reply.message, x.error) for x in answers] == [(True, "land: cf7", None)]
-    (bad,) = [x for x in b.get(keys.CMD_KILL, payload=b'{"v": 1, "drones": "cf7"}', timeout=TIMEOUT)]
+    (bad,) = [x for x in b.get(keys.CMD_KILL, payload=b'{"v": 2, "drones": "cf7"}', timeout=TIMEOUT)]
     assert bad.err is not None and "KillCommand.drones: expected a list" in bad.err.payload.to_string()
     (failed,) = call(b, keys.CMD_KILL, KillCommand(drones=("cf99",)), CommandReply, timeout=TIMEOUT)
     assert failed.reply is None and "internal error: LookupError" in failed.error

@@ -7,7 +7,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from groundstation.bus.payloads import AssignmentReply, DronesCommand, KillCommand, WorkerAnnouncement
+from groundstation.bus.payloads import (AdvanceCommand, AssignmentReply, DronesCommand, KillCommand,
+                                        WorkerAnnouncement)
 from groundstation.mission import load_mission
 from groundstation.processes import sequencer as seq_module
 from groundstation.processes.common import BusOptions
@@ -35,10 +36,9 @@ def test_a_kill_names_its_drones_and_each_counts_once(sequencer):
     assert reply.message == "cf1 is not flying in the swarm"  # once, not "...; cf1 is not flying in the swarm"
 
 
-def test_a_command_its_asker_gave_up_on_is_never_carried_out(sequencer, monkeypatch):
+def test_a_command_its_asker_gave_up_on_is_never_carried_out(sequencer):
     """In lockstep the main loop holds commands until a tick: one that timed out must not run when it comes."""
-    monkeypatch.setattr(seq_module, "COMMAND_TIMEOUT_S", 0.05)
-    reply = sequencer._ask("land", DronesCommand(drones=()))  # nobody runs the main loop here
+    reply = sequencer._ask("land", DronesCommand(drones=(), wait_s=0.05))  # nobody runs the main loop here
     assert not reply.ok and reply.message.endswith("it will not be carried out")
     kind, queued = sequencer.events.get_nowait()
     sequencer._handle(kind, queued)  # the main loop meets it later
@@ -46,7 +46,7 @@ def test_a_command_its_asker_gave_up_on_is_never_carried_out(sequencer, monkeypa
 
 
 def test_the_main_loop_and_the_asker_cannot_both_claim_a_command():
-    command = _Command("advance", None)
+    command = _Command("advance", AdvanceCommand())
     assert command.claim("running") and not command.claim("cancelled") and command.state == "running"
 
 
@@ -74,7 +74,7 @@ def _flying(sequencer: Sequencer, monkeypatch) -> list:
 
 def test_advance_ends_only_a_phase_whose_trigger_is_operator(sequencer, monkeypatch, tmp_path):
     _flying(sequencer, monkeypatch)  # demo.yaml's circle ends on convergence
-    reply = sequencer._command(_Command("advance", None))
+    reply = sequencer._command(_Command("advance", AdvanceCommand()))
     assert (reply.ok, reply.message) == (False, "phase circle ends on converged, not operator: gs advance ends only "
                                                 "phases whose trigger is operator")
     assert not sequencer.advance_requested
@@ -84,7 +84,7 @@ def test_advance_ends_only_a_phase_whose_trigger_is_operator(sequencer, monkeypa
     by_hand = Sequencer(sequencer.rt, load_mission(operated), SequencerOptions(mission=str(operated),
                                                                                bus=BusOptions()), "")
     _flying(by_hand, monkeypatch)
-    reply = by_hand._command(_Command("advance", None))
+    reply = by_hand._command(_Command("advance", AdvanceCommand()))
     assert (reply.ok, reply.message, by_hand.advance_requested) == (True, "phase circle will end", True)
 
 

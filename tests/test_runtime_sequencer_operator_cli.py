@@ -124,3 +124,29 @@ def test_gs_version_names_the_installed_package():
 
     result = CliRunner().invoke(app, ["--version"])
     assert result.exit_code == 0 and result.output == f"gs (swarm-groundstation) {version('swarm-groundstation')}\n"
+
+
+def test_a_command_tells_the_sequencer_how_long_its_asker_waits():
+    """The sequencer drops a command it has not taken by then: the refusal must reach `gs` before it gives up."""
+    from groundstation.bus import keys
+    from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand
+    from groundstation.bus.query import serve
+    from groundstation.bus.session import close_quietly, open_session
+
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"
+    session = open_session(listen=[endpoint])
+    asked = []
+
+    def answer(_key, request):
+        asked.append(request)
+        return CommandReply(ok=True, message="ok")
+
+    try:
+        served = [serve(session, keys.CMD_LAND, DronesCommand, answer), serve(session, keys.CMD_KILL, KillCommand, answer)]
+        assert CliRunner().invoke(app, ["land", "--connect", endpoint, "--timeout", "3"]).exit_code == 0
+        assert CliRunner().invoke(app, ["kill", "cf1", "--connect", endpoint, "--timeout", "0.5"]).exit_code == 0
+        for queryable in served:
+            queryable.undeclare()
+    finally:
+        close_quietly(session)
+    assert [r.wait_s for r in asked] == [2.0, 0.25]

@@ -29,7 +29,7 @@ __all__ = [
     "GroupPattern", "PatternUpdate", "PhaseUpdate", "MissionFile",
     "ClockTick", "TickAck", "SimTruth",
     "LinkStats", "LatencyStage", "LATENCY_STAGES", "RadioStats", "RadioCommand",
-    "Event", "EVENT_KINDS", "KillCommand", "DronesCommand", "CommandReply", "DroneStatus", "StatusReport",
+    "Event", "EVENT_KINDS", "KillCommand", "DronesCommand", "AdvanceCommand", "COMMAND_WAIT_S", "CommandReply", "DroneStatus", "StatusReport",
     "PAYLOAD_TYPES",
 ]
 
@@ -487,19 +487,50 @@ class Event(Payload):
     data: dict[str, Any] = field(default_factory=dict)
 
 
+COMMAND_WAIT_S = 10.0  # how long an operator command waits for the sequencer's main loop unless it says
+
+
 @dataclass(**_PAYLOAD)
-class KillCommand(Payload):
-    """The query payload of gs/cmd/kill: remove these drones, landing them (land) or as a crash (crash)."""
+class OperatorCommand(Payload):
+    """What every gs/cmd/* query but status carries. wait_s: how long its asker waits for the reply; a command
+    the sequencer's main loop has not taken by then (in lockstep it takes commands between ticks) is dropped
+    with a reply that says so, never carried out after its asker was told it failed."""
+
+    wait_s: float = COMMAND_WAIT_S
+
+    def _check(self) -> None:
+        if not 0 < self.wait_s <= 600:
+            raise PayloadError(f"{type(self).__name__}.wait_s: expected 0 < s <= 600, found {self.wait_s}")
+
+
+@dataclass(**_PAYLOAD)
+class KillCommand(OperatorCommand):
+    """The query payload of gs/cmd/kill: remove these drones, landing them (land) or as a crash (crash).
+
+    wait_s (every gs/cmd/* request but status): how long the asker waits for the reply; the sequencer drops a
+    command its main loop has not taken by then, with a reply that says so, and never carries it out later.
+    """
+
+    VERSION: ClassVar[int] = 2  # v2: wait_s
 
     drones: tuple[str, ...]
     mode: Literal["land", "crash"] = "land"
 
 
 @dataclass(**_PAYLOAD)
-class DronesCommand(Payload):
-    """The query payload of gs/cmd/land and gs/cmd/emergency: these drones; empty = all of them."""
+class DronesCommand(OperatorCommand):
+    """The query payload of gs/cmd/land and gs/cmd/emergency: these drones; empty = all of them. wait_s: as in
+    KillCommand."""
+
+    VERSION: ClassVar[int] = 2  # v2: wait_s
 
     drones: tuple[str, ...] = ()
+
+
+@dataclass(**_PAYLOAD)
+class AdvanceCommand(OperatorCommand):
+    """The query payload of gs/cmd/advance: end the running phase (one whose trigger is operator). wait_s: as in
+    KillCommand."""
 
 
 @dataclass(**_PAYLOAD)
@@ -557,5 +588,5 @@ class StatusReport(Payload):
 PAYLOAD_TYPES: tuple[type[Payload], ...] = (
     DroneState, DroneStates, Plan, Setpoint, ObstacleTracks, WorkerAnnouncement, WorkerRate, AssignmentRequest,
     AssignmentReply, PatternUpdate, PhaseUpdate, MissionFile, ClockTick, TickAck, SimTruth, RadioStats, RadioCommand,
-    Event, KillCommand, DronesCommand, CommandReply, StatusReport,
+    Event, KillCommand, DronesCommand, AdvanceCommand, CommandReply, StatusReport,
 )

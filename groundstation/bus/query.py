@@ -28,6 +28,12 @@ from groundstation.bus.codec import Payload, PayloadError
 
 log = logging.getLogger("groundstation.bus")
 
+
+def reply_within(timeout: float) -> float:
+    """How long a server may take over a query its caller waits `timeout` s for: the reply, a refusal included,
+    must reach the caller before it gives up (the rest is for the round trip and a session still joining)."""
+    return max(0.05, timeout - min(1.0, timeout / 2))
+
 Q = TypeVar("Q", bound=Payload)
 R = TypeVar("R", bound=Payload)
 

@@ -20,8 +20,8 @@ from rich.table import Table
 
 from groundstation.bus import keys
 from groundstation.bus.codec import Payload
-from groundstation.bus.payloads import CommandReply, DronesCommand, KillCommand, StatusReport
-from groundstation.bus.query import call
+from groundstation.bus.payloads import AdvanceCommand, CommandReply, DronesCommand, KillCommand, StatusReport
+from groundstation.bus.query import call, reply_within
 from groundstation.bus.session import close_quietly
 from groundstation.errors import InputError
 from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
@@ -154,24 +154,26 @@ def kill(
     timeout: TimeoutOpt = 5.0,
 ) -> None:
     """Remove drones from the swarm: each lands (or, with --crash, its planner dies); the rest re-cover."""
-    request = KillCommand(drones=_checked(agents, "AGENT"), mode="crash" if crash else "land")
+    request = KillCommand(drones=_checked(agents, "AGENT"), mode="crash" if crash else "land",
+                          wait_s=reply_within(timeout))
     _reply(_ask(_bus(connect, zenoh_config), keys.CMD_KILL, request, CommandReply, timeout))
 
 
 def land(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
          timeout: TimeoutOpt = 5.0) -> None:
     """Land these drones (none: every drone, which ends the mission)."""
-    request = DronesCommand(drones=_checked(drones or (), "DRONE"))
+    request = DronesCommand(drones=_checked(drones or (), "DRONE"), wait_s=reply_within(timeout))
     _reply(_ask(_bus(connect, zenoh_config), keys.CMD_LAND, request, CommandReply, timeout))
 
 
 def emergency(drones: DronesArg = None, connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None,
               timeout: TimeoutOpt = 5.0) -> None:
     """Cut the motors of these drones (none: every drone) at once."""
-    request = DronesCommand(drones=_checked(drones or (), "DRONE"))
+    request = DronesCommand(drones=_checked(drones or (), "DRONE"), wait_s=reply_within(timeout))
     _reply(_ask(_bus(connect, zenoh_config), keys.CMD_EMERGENCY, request, CommandReply, timeout))
 
 
 def advance(connect: ConnectOpt = None, zenoh_config: ZenohConfigOpt = None, timeout: TimeoutOpt = 5.0) -> None:
     """End the current phase if its trigger is `operator`."""
-    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_ADVANCE, None, CommandReply, timeout))
+    request = AdvanceCommand(wait_s=reply_within(timeout))
+    _reply(_ask(_bus(connect, zenoh_config), keys.CMD_ADVANCE, request, CommandReply, timeout))

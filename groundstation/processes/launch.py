@@ -41,7 +41,7 @@ from rich.progress import BarColumn, Progress, TextColumn
 
 from groundstation.bus import keys
 from groundstation.bus.payloads import CommandReply, DronesCommand, Event, LatencyStage, PhaseUpdate, StatusReport
-from groundstation.bus.query import call, serve
+from groundstation.bus.query import call, reply_within, serve
 from groundstation.bus.session import close_quietly, free_tcp_port, open_session, split_endpoint
 from groundstation.bus.subscriber import subscribe
 from groundstation.errors import InputError
@@ -56,6 +56,7 @@ log = logging.getLogger("gs.launch")
 
 STOP_GRACE_S = 15.0  # SIGTERM -> SIGKILL (a loaded 2-core machine takes its time)
 LAND_WAIT_S = 60.0  # wall time Ctrl-C waits for the sequencer to land everyone
+LAND_CALL_S = 5.0  # wall time Ctrl-C waits for the sequencer to take the land
 POLL_S = 0.1
 CORE_PROCESSES = ("sim", "radio", "tracker", "sequencer")
 
@@ -330,7 +331,8 @@ class Launcher:
             process.wait()
 
     def _land_everyone(self, session) -> None:
-        answers = call(session, keys.CMD_LAND, DronesCommand(drones=()), CommandReply, timeout=5.0)
+        answers = call(session, keys.CMD_LAND, DronesCommand(drones=(), wait_s=reply_within(LAND_CALL_S)),
+                       CommandReply, timeout=LAND_CALL_S)
         message = next((a.reply.message for a in answers if a.reply is not None), "the sequencer did not answer")
         self.console.print(f"landing: {escape(message)}")
 

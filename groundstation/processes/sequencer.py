@@ -35,10 +35,11 @@ import torch
 import zenoh
 
 from groundstation.bus import keys
-from groundstation.bus.payloads import (AssignmentReply, AssignmentRequest, ClockTick, CommandReply, DronesCommand,
-                                        DroneState, DroneStates, DroneStatus, Event, KillCommand, MissionFile,
-                                        PatternUpdate, PhaseUpdate, RadioCommand, RadioStats, SimTruth,
-                                        StatusReport, TickAck, WorkerAnnouncement, WorkerRate)
+from groundstation.bus.payloads import (COMMAND_WAIT_S, AdvanceCommand, AssignmentReply, AssignmentRequest, ClockTick,
+                                        CommandReply, DronesCommand, DroneState, DroneStates, DroneStatus, Event,
+                                        KillCommand, MissionFile, OperatorCommand, PatternUpdate, PhaseUpdate,
+                                        RadioCommand, RadioStats, SimTruth, StatusReport, TickAck, WorkerAnnouncement,
+                                        WorkerRate)
 from groundstation.bus.qos import qos
 from groundstation.bus.query import call, serve
 from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, subscribe, subscribe_latest
@@ -64,7 +65,6 @@ STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for the swarm's states of
 TOKEN_WAIT_S = 10.0  # lockstep: wall time a tick answer waits for swarm/alive tokens after a start or redispatch
 CALL_TIMEOUT_S = 2.0
 JOIN_QUIET_S = 2.0  # waiting stage: drones nobody claims are placed once no worker joined for this long (wall)
-COMMAND_TIMEOUT_S = 10.0  # an operator query waits this long for the main loop
 STATUS_PERIOD_S = 1.0
 
 
@@ -182,7 +182,7 @@ class Sequencer:
             serve(s, keys.CMD_KILL, KillCommand, lambda _k, r: self._ask("kill", r), logger=self.log),
             serve(s, keys.CMD_LAND, DronesCommand, lambda _k, r: self._ask("land", r), logger=self.log),
             serve(s, keys.CMD_EMERGENCY, DronesCommand, lambda _k, r: self._ask("emergency", r), logger=self.log),
-            serve(s, keys.CMD_ADVANCE, None, lambda _k, _r: self._ask("advance", None), logger=self.log),
+            serve(s, keys.CMD_ADVANCE, AdvanceCommand, lambda _k, r: self._ask("advance", r), logger=self.log),
         ]
         self.rt.announce()
         self.rt.on_exit(self._unwire)
@@ -222,19 +222,20 @@ class Sequencer:
         return MissionFile(name=self.mission.name, path=self.options.mission, text=self.text,
                            sha256=hashlib.sha256(self.text.encode()).hexdigest())
 
-    def _ask(self, kind: str, request: Any) -> CommandReply:
-        """Hand an operator query to the main loop and wait for its reply."""
+    def _ask(self, kind: str, request: OperatorCommand) -> CommandReply:
+        """Hand an operator query to the main loop and wait for its reply, as long as its asker waits."""
         command = _Command(kind, request)
         self.events.put(("command", command))
-        # a command whose asker was told it failed must not run later (a land queued before the first lockstep
-        # tick went out, for every drone, once the tick came); one the main loop has begun is waited for
-        if not command.done.wait(COMMAND_TIMEOUT_S) and command.claim("cancelled"):
-            return CommandReply(ok=False, message=f"the sequencer did not handle {kind} within "
-                                                  f"{COMMAND_TIMEOUT_S:g} s; it will not be carried out")
-        command.done.wait(COMMAND_TIMEOUT_S)
+        # a command whose asker gives up must not run later (a land queued before the first lockstep tick went
+        # out, for every drone, once the tick came; a kill taken after `gs kill` said it failed): it is cancelled
+        # when the asker stops waiting; one the main loop has begun is waited for
+        if not command.done.wait(request.wait_s) and command.claim("cancelled"):
+            return CommandReply(ok=False, message=f"the sequencer did not take {kind} within {request.wait_s:g} s; "
+                                                  "it will not be carried out")
+        command.done.wait(COMMAND_WAIT_S)
         if command.reply is None:
             return CommandReply(ok=False, message=f"the sequencer began {kind} but did not finish it within "
-                                                  f"{2 * COMMAND_TIMEOUT_S:g} s")
+                                                  f"{request.wait_s + COMMAND_WAIT_S:g} s")
         return command.reply
 
     # -- publishing -------------------------------------------------------------------------------
