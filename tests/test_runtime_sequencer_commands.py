@@ -33,7 +33,7 @@ def test_landing_one_drone_before_the_takeoff_does_not_end_the_mission(sequencer
 def test_a_kill_names_its_drones_and_each_counts_once(sequencer):
     assert sequencer._command(_Command("kill", KillCommand(drones=()))).message == "name the drones to kill"
     reply = sequencer._command(_Command("kill", KillCommand(drones=("cf1", "cf1"))))
-    assert reply.message == "cf1 is not flying in the swarm"  # once, not "...; cf1 is not flying in the swarm"
+    assert reply.message == "cf1 is not flying in the swarm (stage waiting)"  # once, not "...; cf1 is not ..."
 
 
 def test_a_command_its_asker_gave_up_on_is_never_carried_out(sequencer):
@@ -120,3 +120,62 @@ def test_a_sequencer_goes_on_from_the_epoch_a_joining_worker_already_counts(sequ
     sequencer._worker_up("w1")
     sequencer._place(["cf1"])
     assert [(r.action, r.epoch) for r in asked] == [("query", 1), ("dispatch", 18)]
+
+
+@pytest.fixture
+def quiet_bus(monkeypatch):
+    """No worker answers an assignment (this sequencer has no bus): drones that leave the swarm land by radio."""
+    monkeypatch.setattr(seq_module, "call", lambda *args, **kwargs: [])
+
+
+def test_with_no_drone_able_to_fly_there_is_no_takeoff_and_the_mission_ends(sequencer, monkeypatch):
+    sent = []
+    monkeypatch.setattr(sequencer, "_put", lambda key, payload: sent.append(payload))
+    for d in sequencer.mission.drone_names:
+        sequencer._command(_Command("emergency", DronesCommand(drones=(d,))))
+    sequencer.dispatch.owner.update({d: "w1" for d in sequencer.mission.drone_names})
+    sequencer._take_off()
+    assert not any(getattr(p, "action", None) == "takeoff" for p in sent)  # an empty one would lift every drone
+    assert (sequencer.stage, sequencer.completed) == ("done", False)
+
+
+def test_a_crash_kill_in_the_takeoff_lands_the_drone_the_watchdog_does_not_guard(sequencer, monkeypatch):
+    sent = []
+    monkeypatch.setattr(sequencer, "_put", lambda key, payload: sent.append(payload))
+    monkeypatch.setattr(sequencer, "_crash_worker", lambda worker: (True, f"worker {worker} killed"))
+    sequencer.dispatch.owner.update({d: "w1" for d in sequencer.mission.drone_names})
+    sequencer._take_off()
+    assert sequencer._command(_Command("kill", KillCommand(drones=("cf2",), mode="crash"))).ok
+    assert [(p.action, p.drones) for p in sent if getattr(p, "action", None) == "land"] == [("land", ("cf2",))]
+
+
+def test_killing_the_last_drone_ends_the_mission(sequencer, monkeypatch, quiet_bus):
+    _flying(sequencer, monkeypatch)
+    reply = sequencer._command(_Command("kill", KillCommand(drones=tuple(sequencer.mission.drone_names))))
+    assert reply.ok and sequencer.stage == "settling" and sequencer.completed is False
+    assert [(r.name, r.ended_by) for r in sequencer.records] == [("circle", "aborted")]
+
+
+def test_in_the_final_descent_land_changes_nothing_kill_is_refused_and_emergency_is_not_a_completion(
+        sequencer, monkeypatch, quiet_bus):
+    _flying(sequencer, monkeypatch)
+    sequencer._hold(completed=True)  # the last phase ended by its trigger
+    reply = sequencer._command(_Command("land", DronesCommand()))
+    assert (reply.ok, reply.message) == (True, "every drone is landing already (stage settling)")
+    assert sequencer.completed is True
+    refused = sequencer._command(_Command("kill", KillCommand(drones=("cf3",))))
+    assert (refused.ok, refused.message) == (False, "cf3 is not flying in the swarm (stage settling)")
+    sequencer._command(_Command("emergency", DronesCommand()))
+    assert sequencer.completed is False  # they fell
+
+
+def test_a_drone_told_to_land_is_landing_until_it_is_low_and_a_cut_one_is_a_kill(sequencer, monkeypatch, quiet_bus):
+    _flying(sequencer, monkeypatch)
+    sequencer.states["cf1"] = SimpleNamespace(position=(0.5, 0.0, 0.6))
+    assert sequencer._command(_Command("land", DronesCommand(drones=("cf1",)))).ok
+    assert sequencer._drone_state("cf1") == "landing"
+    sequencer.states["cf1"] = SimpleNamespace(position=(0.5, 0.0, 0.05))
+    assert sequencer._drone_state("cf1") == "landed"
+    sequencer._command(_Command("emergency", DronesCommand(drones=("cf4",))))
+    assert [(k["drone"], k["mode"], k["source"], k["worker"]) for k in sequencer.kills] == [
+        ("cf4", "emergency", "operator", "w1")]

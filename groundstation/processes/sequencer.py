@@ -134,6 +134,7 @@ class Sequencer:
         self.flying: list[str] = []
         self.killed: dict[str, str] = {}
         self.crash_kills: dict[str, list[str]] = {}  # worker -> drones killed by SIGKILL of it, until it is gone
+        self.took_off: set[str] = set()  # the drones the takeoff lifted
         self.kills: list[dict[str, Any]] = []
         self.worker_deaths: list[dict[str, Any]] = []
         self.redispatches: list[dict[str, Any]] = []
@@ -382,6 +383,8 @@ class Sequencer:
 
     # -- kills and operator commands --------------------------------------------------------------
     def _kill(self, drone: str, mode: str, source: str) -> tuple[bool, str]:
+        if self.stage not in ("takeoff", "phase"):
+            return False, f"{drone} is not flying in the swarm (stage {self.stage})"
         if drone not in self.flying:
             return False, f"{drone} is not flying in the swarm"
         worker = self.dispatch.owner.get(drone)
@@ -392,6 +395,10 @@ class Sequencer:
             self.crash_kills.setdefault(worker, []).append(drone)  # type: ignore[arg-type]  # worker set: _crash_worker
             self.dispatch.retire(drone)
             self.flying.remove(drone)
+            if self.stage == "takeoff":
+                # the firmware's watchdog guards streamed setpoints; in the high-level takeoff nothing has
+                # streamed yet, and the drone would hover where the takeoff left it
+                self._radio("land", [drone], height=self.mission.arena.floor, duration_s=self._land_duration())
             self._rescale()
         else:
             self._leave_swarm(drone, reason=f"killed by {source}")
@@ -400,6 +407,8 @@ class Sequencer:
         self.kills.append({"drone": drone, "at_s": self._mission_time(), "mode": mode, "source": source,
                            "worker": worker})
         self._event("kill", f"{drone} killed ({mode}, {source})", drone, mode=mode)
+        if not self.flying:  # the last one: nothing is left to form the pattern
+            self._end_early()
         return True, message
 
     def _crash_worker(self, worker: str | None) -> tuple[bool, str]:
@@ -449,16 +458,21 @@ class Sequencer:
             if everyone:
                 if self.stage == "phase":
                     self._record_phase("aborted", converged=False)
+                self.completed = False  # also in the final landing: the drones fell, they did not land
                 self._land_all(completed=False, radio=False)
             else:
                 for d in names:
+                    worker = self.dispatch.owner.get(d)
                     if d in self.flying:
                         self._leave_swarm(d, reason="emergency stop", land=False)
+                    if d not in self.killed:  # before the takeoff: it must not be told to fly
                         self.killed[d] = "emergency"
-                    elif self.stage == "waiting":
-                        self.killed[d] = "emergency"  # motors cut before the takeoff: it must not be told to fly
+                        self.kills.append({"drone": d, "at_s": self._mission_time(), "mode": "emergency",
+                                           "source": "operator", "worker": worker})
             cut = tuple(names or self.mission.drone_names)
             return CommandReply(ok=True, message=f"motors cut: {', '.join(cut)}", drones=cut)
+        if self.stage in ("settling", "landing", "done"):
+            return CommandReply(ok=True, message=f"every drone is landing already (stage {self.stage})")
         if everyone:
             self._end_early()
             return CommandReply(ok=True, message="every drone holds, then lands; the mission ends",
@@ -516,6 +530,7 @@ class Sequencer:
 
     def _take_off(self) -> None:
         self.flying = [d for d in self.mission.drone_names if d in self.dispatch.owner and d not in self.killed]
+        self.took_off = set(self.flying)
         left = [d for d in self.mission.drone_names if d not in self.dispatch.owner]
         if left:
             self.log.warning("no worker for %s after %.0f s: they stay on the ground", ", ".join(left),
@@ -523,6 +538,11 @@ class Sequencer:
         for d in self.mission.drone_names:
             if d not in self.flying:
                 self.dispatch.retire(d)
+        if not self.flying:  # an empty takeoff would go out as one for every drone (radio/cmd: none named = all)
+            self.log.error("no drone can fly (none has a worker, or every one was cut): the mission ends")
+            self.completed = False
+            self._finish()
+            return
         t = self.mission.takeoff
         self._radio("takeoff", self.flying, height=t.height, duration_s=t.duration_s)
         self.log.info("takeoff of %s to %.2f m", ", ".join(self.flying), t.height)
@@ -591,10 +611,10 @@ class Sequencer:
             self._hold(completed=all(r.ended_by != "cap" for r in self.records))
 
     def _end_early(self) -> None:
-        """The operator lands everyone: the running phase is recorded as aborted, the swarm holds, then lands."""
+        """The operator lands everyone, or the last drone left: the running phase is recorded as aborted, the
+        swarm holds, then lands (before the first phase: a high-level land)."""
         if self.stage == "phase":
             self._record_phase("aborted", converged=False)
-        if self.stage in ("phase", "settling"):
             self._hold(completed=False)
         else:
             self._land_all(completed=False)
@@ -635,7 +655,8 @@ class Sequencer:
                 for d in list(record.drones):
                     self.dispatch.release(d)
         if radio and action == "stop":
-            self._radio("stop", [])
+            if self.flying:  # only those that descended: one that left the swarm may still be on its way down
+                self._radio("stop", list(self.flying))
         elif radio:
             self._radio("land", [], height=self.mission.arena.floor, duration_s=self._land_duration())
         self.log.info("landing every drone (%s)", "mission completed" if completed else "mission aborted")
@@ -702,8 +723,11 @@ class Sequencer:
             return "killed"
         if drone in self.flying:
             return {"takeoff": "taking_off", "landing": "landing", "done": "landed"}.get(self.stage, "flying")
-        if drone in self.dispatch.retired:
-            return "landed" if self.t0 is not None else "grounded"
+        if drone in self.took_off:  # it left the swarm: on its way down until its state says it is low
+            with self.lock:
+                st = self.states.get(drone)
+            low = st is None or st.position[2] < self.mission.arena.floor + LANDED_BELOW_M
+            return "landed" if low else "landing"
         return "grounded"
 
     def _status_report(self) -> StatusReport:
