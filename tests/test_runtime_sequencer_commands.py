@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from types import SimpleNamespace
 
@@ -179,3 +180,15 @@ def test_a_drone_told_to_land_is_landing_until_it_is_low_and_a_cut_one_is_a_kill
     sequencer._command(_Command("emergency", DronesCommand(drones=("cf4",))))
     assert [(k["drone"], k["mode"], k["source"], k["worker"]) for k in sequencer.kills] == [
         ("cf4", "emergency", "operator", "w1")]
+
+
+def test_the_operator_is_told_once_when_no_worker_has_joined(sequencer, monkeypatch):
+    sent = []
+    monkeypatch.setattr(sequencer, "_put", lambda key, payload: sent.append(payload))
+    sequencer.options = dataclasses.replace(sequencer.options, worker_wait_s=0.0)
+    sequencer.processes = SimpleNamespace(alive=set())  # the radio and the tracker are not up either
+    for _ in range(3):
+        assert not sequencer._ready_to_fly()
+    told = [p for p in sent if getattr(p, "kind", None) == "workers_missing"]
+    assert len(told) == 1 and told[0].data["drones"] == list(sequencer.mission.drone_names)
+    assert "the swarm waits for one" in told[0].message

@@ -468,7 +468,7 @@ class RadioCommand(Payload):
 
 EventKind = Literal["phase_started", "phase_ended", "kill", "land", "crash", "emergency", "watchdog", "tracking_lost",
                     "tracking_regained", "worker_joined", "worker_lost", "redispatch", "drone_lost", "planner_slow",
-                    "tick_timeout", "geofence", "mission_completed"]
+                    "tick_timeout", "geofence", "workers_missing", "mission_completed"]
 EVENT_KINDS: tuple[str, ...] = typing.get_args(EventKind)
 
 

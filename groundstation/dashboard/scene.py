@@ -197,6 +197,7 @@ _EVENT_LEVELS = {
     "planner_slow": rr.TextLogLevel.WARN,
     "tick_timeout": rr.TextLogLevel.WARN,
     "geofence": rr.TextLogLevel.WARN,
+    "workers_missing": rr.TextLogLevel.WARN,
 }
 
 

@@ -471,7 +471,8 @@ class MissionProgress:
                                  info=f"{event.data.get('ended_by')}, coverage "
                                       f"{'-' if coverage is None else f'{coverage:.3f}'}")
         elif event.kind in ("kill", "worker_lost", "redispatch", "drone_lost", "crash", "emergency",
-                            "mission_completed", "watchdog", "planner_slow", "tick_timeout", "geofence"):
+                            "mission_completed", "watchdog", "planner_slow", "tick_timeout", "geofence",
+                            "workers_missing"):
             self.progress.console.print(f"{event.kind}: {escape(event.message)}")
 
 

@@ -135,6 +135,7 @@ class Sequencer:
         self.killed: dict[str, str] = {}
         self.crash_kills: dict[str, list[str]] = {}  # worker -> drones killed by SIGKILL of it, until it is gone
         self.took_off: set[str] = set()  # the drones the takeoff lifted
+        self.told_no_workers = False
         self.kills: list[dict[str, Any]] = []
         self.worker_deaths: list[dict[str, Any]] = []
         self.redispatches: list[dict[str, Any]] = []
@@ -493,6 +494,10 @@ class Sequencer:
         placed = [d for d in self.mission.drone_names if d in self.dispatch.owner]
         waited = time.monotonic() - self.wait_started
         processes = {keys.process_of(k) for k in self.processes.alive}
+        if not placed and waited >= self.options.worker_wait_s and not self.told_no_workers:
+            self.told_no_workers = True  # it goes on waiting: a worker may still join (gs worker --connect)
+            self._event("workers_missing", f"no worker has joined after {self.options.worker_wait_s:.0f} s: the "
+                                           "swarm waits for one (gs worker --connect)", drones=unplaced)
         if not set(REQUIRED_PROCESSES) <= processes or not placed:
             return False
         if unplaced and waited < self.options.worker_wait_s:
@@ -533,8 +538,8 @@ class Sequencer:
         self.took_off = set(self.flying)
         left = [d for d in self.mission.drone_names if d not in self.dispatch.owner]
         if left:
-            self.log.warning("no worker for %s after %.0f s: they stay on the ground", ", ".join(left),
-                             self.options.worker_wait_s)
+            self._event("workers_missing", f"no worker for {', '.join(left)} after {self.options.worker_wait_s:.0f} "
+                                           "s: they stay on the ground", drones=left)
         for d in self.mission.drone_names:
             if d not in self.flying:
                 self.dispatch.retire(d)
