@@ -147,3 +147,11 @@ def test_the_plan_step_is_one_planning_cycle_unless_written():
     assert fast.planner["dt"] == pytest.approx(0.05)
     written = load_mission_text(MINIMAL.replace("phases:", "planner: {dt: 0.1}\nphases:"))
     assert written.planner == {"dt": 0.1}
+
+
+def test_a_plan_step_written_as_a_rounded_cycle_is_the_cycle():
+    thirty = MINIMAL.replace("arena: {size: [4, 4]}", "arena: {size: [4, 4]}\nclock: {planner_hz: 30}")
+    assert load_mission_text(thirty.replace("phases:", "planner: {dt: 0.0333333}\nphases:")).planner["dt"] == 0.0333333
+    with pytest.raises(MissionError) as refused:
+        load_mission_text(thirty.replace("phases:", "planner: {dt: 0.05}\nphases:"))
+    assert "expected 0.0333333 s" in str(refused.value)

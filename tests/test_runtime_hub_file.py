@@ -37,6 +37,14 @@ def test_each_launch_registers_its_own_file_and_a_dead_launchers_file_is_passed_
     (hubs / "notes.txt").write_text("not a launch")
     assert hub_file.running_launches() == [hub_file.RunningLaunch(os.getpid(), "tcp/127.0.0.1:17001", "demo")]
     assert hub_file.default_connect() == ("tcp/127.0.0.1:17001",)
+    assert sorted(p.name for p in hubs.iterdir()) == sorted(["notes.txt", str(os.getpid())])  # the dead one's gone
+
+
+def test_a_file_older_than_the_process_that_now_has_its_pid_is_a_dead_launchers(hubs):
+    """The kernel gives a SIGKILLed launcher's pid to a new process: a file written before that process began."""
+    path = hub_file.register("tcp/127.0.0.1:17001", "demo")
+    os.utime(path, (946684800, 946684800))  # written in 2000, long before this process started
+    assert hub_file.running_launches() == [] and not path.exists()
 
 
 def test_with_two_launches_running_a_command_without_connect_names_both_and_exits_2(hubs, capsys, monkeypatch):

@@ -11,6 +11,7 @@ import pytest
 from groundstation.bus.payloads import (AdvanceCommand, AssignmentReply, DronesCommand, KillCommand,
                                         WorkerAnnouncement)
 from groundstation.mission import load_mission
+from groundstation.mission.schema import KillEvent
 from groundstation.processes import sequencer as seq_module
 from groundstation.processes.common import BusOptions
 from groundstation.processes.sequencer import Sequencer, SequencerOptions, _Command
@@ -150,10 +151,18 @@ def test_a_crash_kill_in_the_takeoff_lands_the_drone_the_watchdog_does_not_guard
     assert [(p.action, p.drones) for p in sent if getattr(p, "action", None) == "land"] == [("land", ("cf2",))]
 
 
+def _step(sequencer: Sequencer, monkeypatch) -> None:
+    """One main-loop step with no bus: no states to refresh, no figures to measure."""
+    monkeypatch.setattr(sequencer, "_refresh_states", lambda: None)
+    monkeypatch.setattr(sequencer, "_measure", lambda: None)
+    sequencer.step(sequencer.now_s + 0.1)
+
+
 def test_killing_the_last_drone_ends_the_mission(sequencer, monkeypatch, quiet_bus):
     _flying(sequencer, monkeypatch)
     reply = sequencer._command(_Command("kill", KillCommand(drones=tuple(sequencer.mission.drone_names))))
-    assert reply.ok and sequencer.stage == "settling" and sequencer.completed is False
+    _step(sequencer, monkeypatch)  # nobody left to hold a descent: straight to the landing
+    assert reply.ok and sequencer.stage == "landing" and sequencer.completed is False
     assert [(r.name, r.ended_by) for r in sequencer.records] == [("circle", "aborted")]
 
 
@@ -192,3 +201,41 @@ def test_the_operator_is_told_once_when_no_worker_has_joined(sequencer, monkeypa
     told = [p for p in sent if getattr(p, "kind", None) == "workers_missing"]
     assert len(told) == 1 and told[0].data["drones"] == list(sequencer.mission.drone_names)
     assert "the swarm waits for one" in told[0].message
+
+
+def test_an_event_that_takes_the_last_drone_ends_the_mission_once(sequencer, monkeypatch, quiet_bus, tmp_path):
+    """The phase's trigger firing in the same step must not record it again and start the next with nobody."""
+    _flying(sequencer, monkeypatch)
+    for d in sequencer.mission.drone_names[:-1]:
+        sequencer._command(_Command("kill", KillCommand(drones=(d,))))
+    last = sequencer.mission.drone_names[-1]
+    sequencer.mission = dataclasses.replace(sequencer.mission, events=(KillEvent(at_s=0.0, kill=(last,)),))
+    _step(sequencer, monkeypatch)
+    assert sequencer.stage == "landing" and [r.ended_by for r in sequencer.records] == ["aborted"]
+
+
+def test_a_worker_dying_with_the_last_drone_ends_the_mission(sequencer, monkeypatch, quiet_bus):
+    _flying(sequencer, monkeypatch)
+    sequencer.dispatch.join(WorkerAnnouncement(worker="w1", host="h", pid=1, capacity=6, device="cpu", started_s=0.0,
+                                               drones=tuple(sequencer.mission.drone_names)))
+    sequencer._worker_down("w1")  # it planned every drone; on_death: land
+    assert not sequencer.flying
+    _step(sequencer, monkeypatch)
+    assert sequencer.stage == "landing" and sequencer.completed is False
+    assert [(r.name, r.ended_by) for r in sequencer.records] == [("circle", "aborted")]
+
+
+def test_crash_kills_of_two_drones_of_one_worker_kill_it_once(sequencer, monkeypatch):
+    _flying(sequencer, monkeypatch)
+    killed = []
+    monkeypatch.setattr(sequencer, "_crash_worker", lambda worker: (killed.append(worker) or True, f"{worker} killed"))
+    reply = sequencer._command(_Command("kill", KillCommand(drones=("cf1", "cf2"), mode="crash")))
+    assert reply.ok and reply.drones == ("cf1", "cf2") and killed == ["w1"]
+    assert reply.message == "w1 killed; worker w1 killed already"
+
+
+def test_an_emergency_naming_every_flying_drone_records_each_as_a_kill(sequencer, monkeypatch, quiet_bus):
+    _flying(sequencer, monkeypatch)
+    sequencer._command(_Command("emergency", DronesCommand(drones=tuple(sequencer.mission.drone_names))))
+    assert [k["drone"] for k in sequencer.kills] == list(sequencer.mission.drone_names)
+    assert sequencer.stage == "landing" and sequencer.completed is False

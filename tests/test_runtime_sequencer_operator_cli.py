@@ -149,4 +149,15 @@ def test_a_command_tells_the_sequencer_how_long_its_asker_waits():
             queryable.undeclare()
     finally:
         close_quietly(session)
-    assert [r.wait_s for r in asked] == [2.0, 0.25]
+    # what is left of --timeout 3 and 0.5 when each was asked, less the reply's way back
+    assert 1.9 < asked[0].wait_s <= 2.0 and 0.2 < asked[1].wait_s <= 0.25
+
+
+def test_a_timeout_past_what_a_command_may_wait_is_refused_naming_it(capsys, monkeypatch):
+    from groundstation.cli.main import main
+
+    monkeypatch.setattr(sys, "argv", ["gs", "land", "--timeout", "700", "--connect", "tcp/127.0.0.1:1"])
+    with pytest.raises(SystemExit) as done:
+        main()
+    err = capsys.readouterr().err
+    assert done.value.code == 2 and "--timeout" in err and "Traceback" not in err

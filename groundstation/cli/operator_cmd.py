@@ -7,6 +7,7 @@ running) or the sequencer refused; 2 bad arguments. Never a traceback.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import socket
 import time
@@ -20,7 +21,8 @@ from rich.table import Table
 
 from groundstation.bus import keys
 from groundstation.bus.codec import Payload
-from groundstation.bus.payloads import AdvanceCommand, CommandReply, DronesCommand, KillCommand, StatusReport
+from groundstation.bus.payloads import (AdvanceCommand, CommandReply, DronesCommand, KillCommand, OperatorCommand,
+                                        StatusReport)
 from groundstation.bus.query import call, reply_within
 from groundstation.bus.session import close_quietly
 from groundstation.errors import InputError
@@ -31,7 +33,8 @@ from groundstation.radio.latency import stages_line
 _out = Console(highlight=False, soft_wrap=True)
 _err = Console(stderr=True, highlight=False, soft_wrap=True)
 
-TimeoutOpt = Annotated[float, typer.Option("--timeout", min=0.1, help="seconds to wait for the sequencer's answer")]
+TimeoutOpt = Annotated[float, typer.Option("--timeout", min=0.1, max=600,
+                                           help="seconds to wait for the sequencer's answer")]
 DronesArg = Annotated[Optional[list[str]], typer.Argument(metavar="[DRONE]...", help="drones (none: every drone)",
                                                           show_default=False)]
 
@@ -60,7 +63,11 @@ def _ask(bus: BusOptions, key: str, request: Payload | None, reply_type: type, t
     deadline = time.monotonic() + timeout
     try:
         while True:  # a freshly joined session may not know the sequencer's queryables yet: ask until the deadline
-            answers = call(session, key, request, reply_type, timeout=max(0.1, deadline - time.monotonic()))
+            remaining = max(0.1, deadline - time.monotonic())
+            # each try tells the sequencer what is left of the wait, so that its refusal still comes in time
+            asked = (dataclasses.replace(request, wait_s=reply_within(remaining))
+                     if isinstance(request, OperatorCommand) else request)
+            answers = call(session, key, asked, reply_type, timeout=remaining)
             if answers or time.monotonic() >= deadline:
                 break
             time.sleep(0.1)
@@ -70,7 +77,10 @@ def _ask(bus: BusOptions, key: str, request: Payload | None, reply_type: type, t
         if answer.reply is not None:
             return answer.reply
     where = ", ".join(bus.connect) or bus.zenoh_config
-    if answers:
+    if answers and "timeout" in (answers[0].error or "").lower():
+        _err.print(f"[bold red]error:[/] the sequencer did not answer {key} within {timeout:g} s (in lockstep it takes "
+                   "commands between ticks); what it had not taken by then it drops")
+    elif answers:
         _err.print(f"[bold red]error:[/] {key}: {escape(answers[0].error or 'malformed reply')}")
     else:
         _err.print(f"[bold red]error:[/] no mission is running: nothing answered {key} on {escape(str(where))} "

@@ -373,8 +373,10 @@ def with_planner_step(m: Mission) -> Mission:
     written = m.planner.get("dt")
     if written is None:
         return dataclasses.replace(m, planner={**m.planner, "dt": period})
-    if isinstance(written, (int, float)) and not isinstance(written, bool) and not math.isclose(written, period):
-        raise SchemaError(("planner", "dt"), f"expected {period:g} s, one planning cycle (1 / clock.planner_hz, "
+    # to 1e-6: a file writes 1 / 30 Hz as 0.0333333
+    if isinstance(written, (int, float)) and not isinstance(written, bool) and not math.isclose(written, period,
+                                                                                                rel_tol=1e-6):
+        raise SchemaError(("planner", "dt"), f"expected {period:.6g} s, one planning cycle (1 / clock.planner_hz, "
                                              f"{m.clock.planner_hz:g} Hz): a worker moves its warm start and its "
                                              f"neighbours' plans on one step per cycle; found {written!r}")
     return m  # right, or of a type check_planner reports

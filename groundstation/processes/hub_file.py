@@ -34,25 +34,42 @@ def hub_dir() -> Path:
 
 
 def register(endpoint: str, mission: str) -> Path:
-    """This process's hub file (the launcher's; it removes it when it ends)."""
+    """This process's hub file (the launcher's; it removes it when it ends), written whole or not at all: a
+    command reading it meanwhile must not find it half written."""
     path = hub_dir() / str(os.getpid())
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(f"{endpoint}\n{mission}\n", encoding="utf-8")
+    partial = path.with_name(f".{path.name}.partial")
+    partial.write_text(f"{endpoint}\n{mission}\n", encoding="utf-8")
+    os.replace(partial, path)
     return path
 
 
-def _alive(pid: int) -> bool:
+def _started_s(pid: int) -> float | None:
+    """When process `pid` started (Unix time, from Linux's /proc), or None where that cannot be read."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        boot = next(float(line.split()[1]) for line in Path("/proc/stat").read_text().splitlines()
+                    if line.startswith("btime "))
+        return boot + int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22, starttime, in clock ticks
+    except (OSError, ValueError, IndexError, StopIteration):
+        return None
+
+
+def _alive(pid: int, written_s: float) -> bool:
+    """Process `pid` runs and is the one that wrote the file at written_s (a pid the kernel gave to a new process
+    after a launcher was SIGKILLed is not)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:  # someone else's process: alive
-        return True
-    return True
+        pass
+    started = _started_s(pid)
+    return started is None or started <= written_s + 1.0  # the boot time is whole seconds
 
 
 def running_launches(folder: Path | None = None) -> list[RunningLaunch]:
-    """The launches whose process lives, by pid (a file a killed launcher left behind is passed over). InputError
+    """The launches whose process lives, by pid (a file a killed launcher left behind is removed). InputError
     naming the file when one holds something no launch writes (binary, not an endpoint), rather than a traceback
     or an error that blames a --connect nobody gave."""
     folder = hub_dir() if folder is None else folder
@@ -62,9 +79,12 @@ def running_launches(folder: Path | None = None) -> list[RunningLaunch]:
         return []
     launches = []
     for path in paths:
-        if not (path.name.isascii() and path.name.isdigit()) or not _alive(int(path.name)):
+        if not (path.name.isascii() and path.name.isdigit()):
             continue
         try:
+            if not _alive(int(path.name), path.stat().st_mtime):
+                path.unlink(missing_ok=True)  # its launcher is gone: nothing will remove it
+                continue
             lines = path.read_text(encoding="utf-8").splitlines()
         except OSError:
             continue  # removed as it ended

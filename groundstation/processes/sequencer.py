@@ -390,7 +390,10 @@ class Sequencer:
             return False, f"{drone} is not flying in the swarm"
         worker = self.dispatch.owner.get(drone)
         if mode == "crash":
-            ok, message = self._crash_worker(worker)
+            if worker in self.crash_kills:  # SIGKILLed for another of its drones, not yet seen gone
+                ok, message = True, f"worker {worker} killed already"
+            else:
+                ok, message = self._crash_worker(worker)
             if not ok:
                 return False, message
             self.crash_kills.setdefault(worker, []).append(drone)  # type: ignore[arg-type]  # worker set: _crash_worker
@@ -408,8 +411,6 @@ class Sequencer:
         self.kills.append({"drone": drone, "at_s": self._mission_time(), "mode": mode, "source": source,
                            "worker": worker})
         self._event("kill", f"{drone} killed ({mode}, {source})", drone, mode=mode)
-        if not self.flying:  # the last one: nothing is left to form the pattern
-            self._end_early()
         return True, message
 
     def _crash_worker(self, worker: str | None) -> tuple[bool, str]:
@@ -456,20 +457,19 @@ class Sequencer:
         if kind == "emergency":
             self._radio("emergency", names)
             self._event("emergency", f"emergency stop of {', '.join(names) or 'every drone'}")
+            for d in names:
+                worker = self.dispatch.owner.get(d)
+                if d in self.flying and not everyone:
+                    self._leave_swarm(d, reason="emergency stop", land=False)
+                if d not in self.killed:  # before the takeoff: it must not be told to fly
+                    self.killed[d] = "emergency"
+                    self.kills.append({"drone": d, "at_s": self._mission_time(), "mode": "emergency",
+                                       "source": "operator", "worker": worker})
             if everyone:
                 if self.stage == "phase":
                     self._record_phase("aborted", converged=False)
                 self.completed = False  # also in the final landing: the drones fell, they did not land
                 self._land_all(completed=False, radio=False)
-            else:
-                for d in names:
-                    worker = self.dispatch.owner.get(d)
-                    if d in self.flying:
-                        self._leave_swarm(d, reason="emergency stop", land=False)
-                    if d not in self.killed:  # before the takeoff: it must not be told to fly
-                        self.killed[d] = "emergency"
-                        self.kills.append({"drone": d, "at_s": self._mission_time(), "mode": "emergency",
-                                           "source": "operator", "worker": worker})
             cut = tuple(names or self.mission.drone_names)
             return CommandReply(ok=True, message=f"motors cut: {', '.join(cut)}", drones=cut)
         if self.stage in ("settling", "landing", "done"):
@@ -512,12 +512,15 @@ class Sequencer:
         if self.first_clock_s is None:
             self.first_clock_s = now_s
         self._finish_descents()
+        if self.stage == "phase":
+            self._run_events()
+        if self.stage in ("takeoff", "phase") and not self.flying:
+            self._end_early()  # the last drone left the swarm (killed, its worker died, it crashed)
         if self.stage == "waiting" and self._ready_to_fly():
             self._take_off()
         elif self.stage == "takeoff" and now_s >= self.takeoff_end:
             self._start_phase(0)
         elif self.stage == "phase":
-            self._run_events()
             self._measure()
             end = self.watch.update(now_s, None if self.figures is None else self.figures.coverage,
                                     operator=self.advance_requested)
@@ -862,7 +865,8 @@ class Sequencer:
             self.log.info("stopping: every drone lands")
             if self.stage == "phase":
                 self._record_phase("aborted", converged=False)
-            self._land_all(completed=False)
+            # in the final descent of a completed mission a stop changes nothing (as gs land does then)
+            self._land_all(completed=self.completed if self.stage in ("settling", "landing") else False)
             self._finish()
         return 0 if self.completed else 1
 
