@@ -493,7 +493,7 @@ COMMAND_WAIT_S = 10.0  # how long an operator command waits for the sequencer's 
 @dataclass(**_PAYLOAD)
 class OperatorCommand(Payload):
     """What every gs/cmd/* query but status carries. wait_s: how long its asker waits for the reply; a command
-    the sequencer's main loop has not taken by then (in lockstep it takes commands between ticks) is dropped
+    the sequencer's main loop has not taken by then (in lockstep it takes commands while a tick is open) is dropped
     with a reply that says so, never carried out after its asker was told it failed."""
 
     wait_s: float = COMMAND_WAIT_S

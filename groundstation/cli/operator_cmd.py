@@ -79,7 +79,7 @@ def _ask(bus: BusOptions, key: str, request: Payload | None, reply_type: type, t
     where = ", ".join(bus.connect) or bus.zenoh_config
     if answers and "timeout" in (answers[0].error or "").lower():
         _err.print(f"[bold red]error:[/] the sequencer did not answer {key} within {timeout:g} s (in lockstep it takes "
-                   "commands between ticks); what it had not taken by then it drops")
+                   "commands while a tick is open); what it had not taken by then it drops")
     elif answers:
         _err.print(f"[bold red]error:[/] {key}: {escape(answers[0].error or 'malformed reply')}")
     else:
