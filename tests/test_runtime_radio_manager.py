@@ -147,6 +147,18 @@ def test_go_to_flies_a_named_drone_and_refuses_a_goal_for_everyone():
     assert not _air(refused) and _of(refused, keys.RADIO_ACK, TickAck)[0].commands == 1 and loop.manager.bad == 1
 
 
+def test_high_level_goals_outside_the_arena_are_held_at_its_edge():
+    loop = Loop()  # demo.yaml: x, y -2..2 m, z 0..2 m
+    loop.open_tick()
+    takeoff = loop.deliver(loop.manager.on_command(RadioCommand(action="takeoff", drones=("cf4",), stamp_s=0,
+                                                                height=3.5, duration_s=1.0)))
+    (lift,) = (decode(a.raw) for a in _air(takeoff))
+    assert isinstance(lift, Takeoff) and lift.height_m == pytest.approx(2.0, abs=1e-3)
+    out = loop.manager.on_command(RadioCommand(action="go_to", drones=("cf4",), stamp_s=0.1, position=[-5.0, 1.0, 1.0]))
+    goto = next(p for p in (decode(a.raw) for a in _air(out)) if isinstance(p, GoTo))
+    assert (goto.x, goto.y, goto.z) == pytest.approx((-2.0, 1.0, 1.0), abs=1e-3)
+
+
 def test_a_lockstep_tick_goes_on_air_in_mission_order_once_every_expected_drone_answered():
     loop = Loop(require_takeoff=False)
     for d in ("cf1", "cf2", "cf3"):

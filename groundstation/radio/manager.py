@@ -591,7 +591,8 @@ class RadioManager:
         m = self.mission
         release = NotifySetpointsStop(0).encode()  # a high-level command must take over from streaming at once
         if cmd.action == "takeoff":
-            height = m.takeoff.height if cmd.height is None else cmd.height
+            height = self._fenced_goal("takeoff height", (0.0, 0.0, m.takeoff.height if cmd.height is None
+                                                          else cmd.height))[2]
             duration = m.takeoff.duration_s if cmd.duration_s is None else cmd.duration_s
             return [Takeoff(height, duration).encode()], duration
         if cmd.action == "land":
@@ -602,12 +603,20 @@ class RadioManager:
             if not cmd.drones or cmd.position is None:
                 raise InputError("go_to needs named drones and a position (one goal for every drone would collide)",
                                  where="radio/cmd")
-            x, y, z = (float(v) for v in cmd.position)
+            x, y, z = self._fenced_goal("go_to goal", tuple(float(v) for v in cmd.position))
             duration = cmd.duration_s if cmd.duration_s is not None else self._go_to_duration(targets, (x, y, z))
             return [release, GoTo(x, y, z, cmd.yaw or 0.0, duration).encode()], duration
         if cmd.action == "stop":
             return [release, HighLevelStop().encode()], 0.0
         return [EmergencyStop("supervisor").encode(), EmergencyStop("localization").encode()], 0.0
+
+    def _fenced_goal(self, what: str, goal: Vec3) -> Vec3:
+        """A high-level command's goal held inside the arena, as streamed setpoints are (logged when it was not)."""
+        held = self.geofence.hold(goal, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        if held.outside_m > 0:
+            log.warning("%s %s is %.2f m outside the arena: held at its edge, %s", what,
+                        [round(v, 3) for v in goal], held.outside_m, [round(v, 3) for v in held.position])
+        return held.position
 
     def _go_to_duration(self, targets: list[_Drone], goal: tuple[float, float, float]) -> float:
         far = max((math.dist(self._poses[d.name][0], goal) for d in targets if d.name in self._poses), default=None)
