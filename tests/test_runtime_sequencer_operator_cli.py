@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -117,6 +118,20 @@ def test_status_says_when_lockstep_ticks_went_on_without_every_answer():
     shown, as_json = _status_of(report)
     assert shown.exit_code == 0 and "2 tick(s) went on without every answer" in " ".join(shown.output.split())
     assert json.loads(as_json.output)["tick_timeouts"] == 2
+
+
+def test_status_says_when_setpoints_were_held_at_the_geofence():
+    import json
+
+    from groundstation.bus.payloads import StatusReport
+
+    report = StatusReport(mission="aero", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93, uniformity=0.8,
+                          pattern_score=1.0, drones=[], clock="realtime", geofence_holds=3)
+    shown, as_json = _status_of(report)
+    assert "geofence: 3 time(s) a drone's setpoints left the arena" in " ".join(shown.output.split())
+    assert json.loads(as_json.output)["geofence_holds"] == 3
+    calm, _ = _status_of(dataclasses.replace(report, geofence_holds=0))
+    assert "geofence" not in calm.output
 
 
 def test_gs_version_names_the_installed_package():

@@ -562,11 +562,12 @@ class StatusReport(Payload):
     coverage, uniformity and pattern_score are of the current phase (None before the first);
     latency_stages: the run's latency split by stage so far (RadioStats.run_stages; empty in lockstep);
     clock: the run's clock mode, which the rates and latencies are read by (the run summary's `clock`);
-    tick_timeouts: lockstep ticks that went on without every answer so far (the run summary's count).
+    tick_timeouts: lockstep ticks that went on without every answer so far (the run summary's count);
+    geofence_holds: excursions of a drone's setpoints out of the arena so far (the run summary's geofence count).
     """
 
-    VERSION: ClassVar[int] = 5  # v2: latency_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: clock;
-    # v5: tick_timeouts
+    VERSION: ClassVar[int] = 6  # v2: latency_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: clock;
+    # v5: tick_timeouts; v6: geofence_holds
 
     mission: str
     phase: str | None
@@ -579,10 +580,12 @@ class StatusReport(Payload):
     latency_stages: tuple[LatencyStage, ...] = ()
     clock: Literal["lockstep", "realtime"] = "realtime"
     tick_timeouts: int = 0
+    geofence_holds: int = 0
 
     def _check(self) -> None:
-        if self.tick_timeouts < 0:
-            raise PayloadError(f"StatusReport.tick_timeouts: expected a count >= 0, found {self.tick_timeouts}")
+        for name in ("tick_timeouts", "geofence_holds"):
+            if getattr(self, name) < 0:
+                raise PayloadError(f"StatusReport.{name}: expected a count >= 0, found {getattr(self, name)}")
 
 
 PAYLOAD_TYPES: tuple[type[Payload], ...] = (

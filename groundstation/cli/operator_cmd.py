@@ -109,6 +109,7 @@ def status_json(report: StatusReport) -> dict:
         "latency_stages": {st.stage: st.figures() for st in report.latency_stages},
         "clock": report.clock,
         "tick_timeouts": report.tick_timeouts,
+        "geofence_holds": report.geofence_holds,
     }
 
 
@@ -141,6 +142,9 @@ def status(
     if report.clock == "lockstep":
         _out.print("lockstep: the sim waits for every planner; planner Hz counts their cycles per wall-clock second "
                    "(at the mission's planner rate the mission runs in real time), latency ms are sim time")
+    if report.geofence_holds:
+        _out.print(f"[yellow]geofence: {report.geofence_holds} time(s) a drone's setpoints left the arena and were held "
+                   "at its edge (gs/events geofence names the drone)[/]")
     if report.tick_timeouts:
         _out.print(f"[yellow]lockstep: {report.tick_timeouts} tick(s) went on without every answer: from the first "
                    "one on, this run depends on the machine's speed (gs/events tick_timeout names who was missing)[/]")

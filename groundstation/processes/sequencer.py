@@ -760,7 +760,7 @@ class Sequencer:
                             uniformity=None if f is None else f.uniformity,
                             pattern_score=None if f is None else f.pattern_score, drones=tuple(drones),
                             latency_stages=self.rates.run_stages, clock=self.clock_mode,
-                            tick_timeouts=self.tick_timeouts.count)
+                            tick_timeouts=self.tick_timeouts.count, geofence_holds=self.geofence.count)
 
     # -- the main loop ----------------------------------------------------------------------------
     def _members(self) -> tuple[str, ...]:
