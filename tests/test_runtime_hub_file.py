@@ -80,3 +80,12 @@ def test_with_no_launch_and_nothing_on_the_fallback_port_a_command_says_so_at_on
     assert result.exit_code == 1
     text = " ".join(result.output.split())
     assert "no mission is running: no gs launch on this machine" in text and str(hubs) in text
+
+
+def test_a_launch_whose_sequencer_does_not_answer_is_named_rather_than_called_absent(hubs):
+    endpoint = f"tcp/127.0.0.1:{free_tcp_port()}"  # nobody listens: as when the sequencer has just exited
+    hub_file.register(endpoint, "demo")
+    result = CliRunner().invoke(app, ["land", "--timeout", "0.3"])
+    text = " ".join(result.output.split())
+    assert result.exit_code == 1 and "no mission is running" not in text
+    assert f"the sequencer of demo (gs launch pid {os.getpid()}, --connect {endpoint}) did not answer" in text

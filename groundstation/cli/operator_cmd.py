@@ -27,7 +27,7 @@ from groundstation.bus.query import call, reply_within
 from groundstation.bus.session import close_quietly
 from groundstation.errors import InputError
 from groundstation.processes.common import BusOptions, ConnectOpt, ZenohConfigOpt
-from groundstation.processes.hub_file import default_connect, hub_dir
+from groundstation.processes.hub_file import RunningLaunch, default_connect, hub_dir, running_launches
 from groundstation.radio.latency import stages_line
 
 _out = Console(highlight=False, soft_wrap=True)
@@ -82,10 +82,21 @@ def _ask(bus: BusOptions, key: str, request: Payload | None, reply_type: type, t
                    "commands while a tick is open); what it had not taken by then it drops")
     elif answers:
         _err.print(f"[bold red]error:[/] {key}: {escape(answers[0].error or 'malformed reply')}")
+    elif launch := next((r for r in _launches() if r.endpoint in bus.connect), None):
+        _err.print(f"[bold red]error:[/] the sequencer of {escape(str(launch))} did not answer {key} within "
+                   f"{timeout:g} s: its mission is starting, or has just ended")
     else:
         _err.print(f"[bold red]error:[/] no mission is running: nothing answered {key} on {escape(str(where))} "
                    f"within {timeout:g} s (start one with `gs launch MISSION`, or give --connect)")
     raise typer.Exit(1)
+
+
+def _launches() -> list[RunningLaunch]:
+    """The running launches, or none when their files cannot be read (the error above is the one to give)."""
+    try:
+        return running_launches()
+    except InputError:
+        return []
 
 
 def _reply(reply: CommandReply) -> None:
