@@ -519,3 +519,17 @@ def test_the_planning_cpu_is_left_out_once_a_setpoint_came_without_it():
     samples.add(10.0, 30.0, 5.0)
     (_, planning, _) = samples.stages()
     assert planning.p50_ms == 25.0 and planning.cpu_p50_ms is None and planning.figures() == {"p50": 25.0, "p95": 29.5}
+
+
+def test_a_setpoint_stamped_on_another_clock_is_flown_but_not_counted_as_a_latency():
+    """A frame stamp in Unix time (1.8e9 s) against the sim's clock: -1.8e12 ms broke the statistics payload."""
+    loop = Loop(require_takeoff=False, stats_period_s=0.2)
+    for _ in range(2):
+        loop.open_tick()
+        out = loop.deliver(loop.manager.on_setpoint("cf1", _setpoint("cf1", loop.tick, [1.2, 0, 0.5],
+                                                                      frame_stamp=1.798e9)))
+        assert any(isinstance(decode(a.raw), FullStateSetpoint) for a in _air(out))  # flown all the same
+        loop.step()
+    (stats,) = _of(loop.open_tick(), keys.RADIO_STATS, RadioStats)
+    cf1 = next(link for link in stats.links if link.drone == "cf1")
+    assert cf1.setpoints == 2 and cf1.frame_latency_ms_p50 is None and stats.run_frame_latency_ms_p95 is None

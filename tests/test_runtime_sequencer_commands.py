@@ -66,9 +66,11 @@ def test_a_drone_whose_motors_were_cut_before_the_takeoff_stays_on_the_ground(se
 
 
 def _flying(sequencer: Sequencer, monkeypatch) -> list:
+    """The sequencer in its first phase, every drone planned by worker w1; returns what it publishes."""
     sent: list = []
     monkeypatch.setattr(sequencer, "_put", lambda key, payload: sent.append(payload))
-    sequencer.dispatch.owner.update({d: "w1" for d in sequencer.mission.drone_names})
+    sequencer.dispatch.join(WorkerAnnouncement(worker="w1", host="h", pid=1, capacity=6, device="cpu", started_s=0.0,
+                                               drones=tuple(sequencer.mission.drone_names)))
     sequencer._take_off()
     sequencer._start_phase(0)
     return sent
@@ -90,7 +92,7 @@ def test_advance_ends_only_a_phase_whose_trigger_is_operator(sequencer, monkeypa
     assert (reply.ok, reply.message, by_hand.advance_requested) == (True, "phase circle will end", True)
 
 
-def test_a_drone_whose_motors_were_cut_in_flight_is_killed_not_landed(sequencer, monkeypatch):
+def test_a_drone_whose_motors_were_cut_in_flight_is_killed_not_landed(sequencer, monkeypatch, quiet_bus):
     sent = _flying(sequencer, monkeypatch)
     reply = sequencer._command(_Command("emergency", DronesCommand(drones=("cf5",))))
     assert (reply.ok, reply.message, reply.drones) == (True, "motors cut: cf5", ("cf5",))
@@ -181,10 +183,10 @@ def test_in_the_final_descent_land_changes_nothing_kill_is_refused_and_emergency
 
 def test_a_drone_told_to_land_is_landing_until_it_is_low_and_a_cut_one_is_a_kill(sequencer, monkeypatch, quiet_bus):
     _flying(sequencer, monkeypatch)
-    sequencer.states["cf1"] = SimpleNamespace(position=(0.5, 0.0, 0.6))
+    sequencer.states["cf1"] = SimpleNamespace(position=(0.5, 0.0, 0.6), lost=False)
     assert sequencer._command(_Command("land", DronesCommand(drones=("cf1",)))).ok
     assert sequencer._drone_state("cf1") == "landing"
-    sequencer.states["cf1"] = SimpleNamespace(position=(0.5, 0.0, 0.05))
+    sequencer.states["cf1"] = SimpleNamespace(position=(0.5, 0.0, 0.05), lost=False)
     assert sequencer._drone_state("cf1") == "landed"
     sequencer._command(_Command("emergency", DronesCommand(drones=("cf4",))))
     assert [(k["drone"], k["mode"], k["source"], k["worker"]) for k in sequencer.kills] == [
@@ -216,8 +218,6 @@ def test_an_event_that_takes_the_last_drone_ends_the_mission_once(sequencer, mon
 
 def test_a_worker_dying_with_the_last_drone_ends_the_mission(sequencer, monkeypatch, quiet_bus):
     _flying(sequencer, monkeypatch)
-    sequencer.dispatch.join(WorkerAnnouncement(worker="w1", host="h", pid=1, capacity=6, device="cpu", started_s=0.0,
-                                               drones=tuple(sequencer.mission.drone_names)))
     sequencer._worker_down("w1")  # it planned every drone; on_death: land
     assert not sequencer.flying
     _step(sequencer, monkeypatch)
@@ -239,3 +239,46 @@ def test_an_emergency_naming_every_flying_drone_records_each_as_a_kill(sequencer
     sequencer._command(_Command("emergency", DronesCommand(drones=tuple(sequencer.mission.drone_names))))
     assert [k["drone"] for k in sequencer.kills] == list(sequencer.mission.drone_names)
     assert sequencer.stage == "landing" and sequencer.completed is False
+
+
+def test_the_last_drones_to_leave_finish_their_planned_descents_before_the_swarm_lands(sequencer, monkeypatch):
+    """A high-level land for them at once took them straight down onto the drones landed below (collisions)."""
+    sent = _flying(sequencer, monkeypatch)
+    monkeypatch.setattr(seq_module, "call", lambda _s, _k, request, *_a, **_kw: [SimpleNamespace(
+        reply=AssignmentReply(worker="w1", ok=True, drones=(), epoch=request.epoch, message="ok"), error=None)])
+    for d in sequencer.mission.drone_names:
+        sequencer.states[d] = SimpleNamespace(position=(0.0, 0.0, 1.0), lost=False)
+    assert sequencer._command(_Command("kill", KillCommand(drones=tuple(sequencer.mission.drone_names)))).ok
+    assert set(sequencer.descending) == set(sequencer.mission.drone_names)  # each descends under its worker
+    _step(sequencer, monkeypatch)
+    _step(sequencer, monkeypatch)
+    assert sequencer.stage == "settling" and not [p for p in sent if getattr(p, "action", None) == "land"]
+    for d in sequencer.mission.drone_names:
+        sequencer.states[d] = SimpleNamespace(position=(0.0, 0.0, 0.05), lost=False)  # down, each under its planner
+    _step(sequencer, monkeypatch)
+    assert not sequencer.descending and sequencer.stage == "landing"
+    assert not [p for p in sent if getattr(p, "action", None) == "land" and p.drones]  # no straight-down land
+
+
+def test_the_mission_ends_only_once_every_drone_that_flew_is_down(sequencer, monkeypatch, quiet_bus):
+    _flying(sequencer, monkeypatch)
+    for d in sequencer.mission.drone_names:
+        sequencer.states[d] = SimpleNamespace(position=(0.0, 0.0, 0.05), lost=False)
+    # a crash kill's, coming down under its watchdog
+    sequencer.states["cf2"] = SimpleNamespace(position=(0.0, 0.0, 0.9), lost=False)
+    sequencer._land_all(completed=False)
+    sequencer.now_s = sequencer.land_end
+    _step(sequencer, monkeypatch)
+    assert sequencer.stage == "landing" and sequencer._drone_state("cf2") == "landing"
+    assert sequencer._drone_state("cf1") == "landed"
+    sequencer.states["cf2"] = SimpleNamespace(position=(0.0, 0.0, 0.05), lost=False)
+    _step(sequencer, monkeypatch)
+    assert sequencer.stage == "done"
+
+
+def test_a_kill_that_acted_on_some_of_its_drones_succeeds_and_says_what_it_did_with_each(
+        sequencer, monkeypatch, quiet_bus):
+    _flying(sequencer, monkeypatch)
+    sequencer._command(_Command("kill", KillCommand(drones=("cf1",))))
+    reply = sequencer._command(_Command("kill", KillCommand(drones=("cf1", "cf2"))))
+    assert (reply.ok, reply.message, reply.drones) == (True, "cf1 is not flying in the swarm; cf2 lands", ("cf2",))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import socket
+import threading
 import time
 from collections.abc import Sequence
 from typing import Annotated, Optional
@@ -72,14 +73,17 @@ def _ask(bus: BusOptions, key: str, request: Payload | None, reply_type: type, t
                 break
             time.sleep(0.1)
     finally:
-        close_quietly(session)
+        # closing waits for every peer (about 10 s for a frozen one): the answer is printed meanwhile, and the
+        # process exits once the close is done
+        threading.Thread(target=close_quietly, args=(session,), name="close-session").start()
     for answer in answers:
         if answer.reply is not None:
             return answer.reply
     where = ", ".join(bus.connect) or bus.zenoh_config
     if answers and "timeout" in (answers[0].error or "").lower():
-        _err.print(f"[bold red]error:[/] the sequencer did not answer {key} within {timeout:g} s (in lockstep it takes "
-                   "commands while a tick is open); what it had not taken by then it drops")
+        _err.print(f"[bold red]error:[/] the sequencer did not answer {key} within {timeout:g} s: a command it had "
+                   "not taken by then it drops, one it had begun (a kill waiting on a frozen worker) it finishes; "
+                   "`gs status` shows which")
     elif answers:
         _err.print(f"[bold red]error:[/] {key}: {escape(answers[0].error or 'malformed reply')}")
     elif launch := next((r for r in _launches() if r.endpoint in bus.connect), None):
@@ -154,8 +158,8 @@ def status(
         _out.print("lockstep: the sim waits for every planner; planner Hz counts their cycles per wall-clock second "
                    "(at the mission's planner rate the mission runs in real time), latency ms are sim time")
     if report.geofence_holds:
-        _out.print(f"[yellow]geofence: {report.geofence_holds} time(s) a drone's setpoints left the arena and were held "
-                   "at its edge (gs/events geofence names the drone)[/]")
+        _out.print(f"[yellow]geofence: {report.geofence_holds} time(s) a drone's setpoints left the arena and were "
+                   "held at its edge (gs/events geofence names the drone)[/]")
     if report.tick_timeouts:
         _out.print(f"[yellow]lockstep: {report.tick_timeouts} tick(s) went on without every answer: from the first "
                    "one on, this run depends on the machine's speed (gs/events tick_timeout names who was missing)[/]")

@@ -307,9 +307,13 @@ class Launcher:
                                     f"(log: {child.log_path})")
                     self.console.print(f"[bold red]{self.failure}[/]")
                 continue
-            if child.is_worker and (child.intended_kill or rc < 0):
-                why = "killed as asked" if child.intended_kill else f"killed by signal {-rc}"
-                self.console.print(f"worker {child.name} {why}: the mission's policy "
+            if child.is_worker and child.intended_kill:
+                self.console.print(f"worker {child.name} killed as asked (gs kill --crash): its killed drones leave "
+                                   f"the swarm; any others follow the mission's policy "
+                                   f"({self.mission.workers.on_death})")
+                continue
+            if child.is_worker and rc < 0:
+                self.console.print(f"worker {child.name} killed by signal {-rc}: the mission's policy "
                                    f"({self.mission.workers.on_death}) takes over its drones")
                 continue
             if child.name == "dashboard":

@@ -27,6 +27,7 @@ import socket
 import threading
 import time
 from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -232,7 +233,7 @@ class Sequencer:
         # out, for every drone, once the tick came; a kill taken after `gs kill` said it failed): it is cancelled
         # when the asker stops waiting; one the main loop has begun is waited for
         if not command.done.wait(request.wait_s) and command.claim("cancelled"):
-            return CommandReply(ok=False, message=f"the sequencer did not take {kind} within {request.wait_s:g} s; "
+            return CommandReply(ok=False, message=f"the sequencer did not take {kind} within {request.wait_s:.1f} s; "
                                                   "it will not be carried out")
         command.done.wait(COMMAND_WAIT_S)
         if command.reply is None:
@@ -450,7 +451,7 @@ class Sequencer:
                                                   f"{self.mission.name}: {shown}")
         if kind == "kill":
             results = [(d, *self._kill(d, request.mode, "operator")) for d in names]
-            return CommandReply(ok=all(ok for _, ok, _ in results), message="; ".join(m for _, _, m in results),
+            return CommandReply(ok=any(ok for _, ok, _ in results), message="; ".join(m for _, _, m in results),
                                 drones=tuple(d for d, ok, _ in results if ok))
         # before the takeoff nothing flies: naming some drones is not naming them all
         everyone = not names or (bool(self.flying) and set(names) >= set(self.flying))
@@ -496,8 +497,8 @@ class Sequencer:
         processes = {keys.process_of(k) for k in self.processes.alive}
         if not placed and waited >= self.options.worker_wait_s and not self.told_no_workers:
             self.told_no_workers = True  # it goes on waiting: a worker may still join (gs worker --connect)
-            self._event("workers_missing", f"no worker has joined after {self.options.worker_wait_s:.0f} s: the "
-                                           "swarm waits for one (gs worker --connect)", drones=unplaced)
+            self._event("workers_missing", f"no worker has joined after {waited:.0f} s: the swarm waits for one "
+                                           "(gs worker --connect)", drones=unplaced)
         if not set(REQUIRED_PROCESSES) <= processes or not placed:
             return False
         if unplaced and waited < self.options.worker_wait_s:
@@ -527,12 +528,17 @@ class Sequencer:
             self.advance_requested = False
             if end is not None:
                 self._end_phase(end)
-        elif self.stage == "settling" and (self._all_low() or now_s >= self.settle_until):
-            low = self._all_low()
+        # drones that left the swarm just before finish their planned descents first: a high-level land would
+        # take them straight down, onto whoever stands below
+        elif self.stage == "settling" and ((self._all_low(self.flying) and not self.descending)
+                                           or now_s >= self.settle_until):
+            low = self._all_low(self.flying)
             if not low:
                 self.log.warning("the planned descent took over %.1f s: high-level land", now_s - self.settle_from)
             self._land_all(completed=self.completed, action="stop" if low else "land")
-        elif self.stage == "landing" and now_s >= self.land_end:
+        elif self.stage == "landing" and now_s >= self.land_end and (
+                # also the drones that left the swarm: a crash kill's comes down under its firmware's watchdog
+                self._all_low(self.took_off) or now_s >= self.land_end + self._land_duration()):
             self._finish()
         self.status = self._status_report()
 
@@ -541,8 +547,9 @@ class Sequencer:
         self.took_off = set(self.flying)
         left = [d for d in self.mission.drone_names if d not in self.dispatch.owner]
         if left:
-            self._event("workers_missing", f"no worker for {', '.join(left)} after {self.options.worker_wait_s:.0f} "
-                                           "s: they stay on the ground", drones=left)
+            waited = time.monotonic() - self.wait_started
+            self._event("workers_missing", f"no worker for {', '.join(left)} after {waited:.0f} s: they stay on the "
+                                           "ground", drones=left)
         for d in self.mission.drone_names:
             if d not in self.flying:
                 self.dispatch.retire(d)
@@ -644,11 +651,11 @@ class Sequencer:
         self.settle_until = self.now_s + self._descent_s()
         self.log.info("descending (%s)", "mission completed" if completed else "mission ended early")
 
-    def _all_low(self) -> bool:
-        """Every flying drone is below floor + LANDED_BELOW_M (from its state)."""
+    def _all_low(self, drones: Iterable[str]) -> bool:
+        """Every one of `drones` is below floor + LANDED_BELOW_M (from its state)."""
         limit = self.mission.arena.floor + LANDED_BELOW_M
         with self.lock:
-            return all(self.states[d].position[2] < limit for d in self.flying if d in self.states)
+            return all(self.states[d].position[2] < limit for d in drones if d in self.states)
 
     def _land_all(self, *, completed: bool, radio: bool = True, action: str = "land") -> None:
         """Revoke every drone from its worker; land them all (action "stop": motors off, for drones that
@@ -729,9 +736,9 @@ class Sequencer:
             return "crashed"
         if drone in self.killed:
             return "killed"
-        if drone in self.flying:
-            return {"takeoff": "taking_off", "landing": "landing", "done": "landed"}.get(self.stage, "flying")
-        if drone in self.took_off:  # it left the swarm: on its way down until its state says it is low
+        if drone in self.flying and self.stage not in ("landing", "done"):
+            return "taking_off" if self.stage == "takeoff" else "flying"
+        if drone in self.took_off:  # it left the swarm or the swarm lands: on its way down until it is low
             with self.lock:
                 st = self.states.get(drone)
             low = st is None or st.position[2] < self.mission.arena.floor + LANDED_BELOW_M

@@ -220,6 +220,13 @@ class _Radio:
     packets: int = 0
 
 
+LATENCY_RANGE_MS = (-1000.0, 60_000.0)  # a mocap-to-drone latency outside this is two clocks, not a delay
+
+
+def _a_latency(ms: float) -> bool:
+    return LATENCY_RANGE_MS[0] <= ms <= LATENCY_RANGE_MS[1]
+
+
 def link_uri(mission: Mission, name: str) -> str:
     """The URI the radio manager opens for drone `name`: its radio URI, or the sim's udp:// endpoint (cflib + sim)."""
     robot = mission.robots[name]
@@ -534,11 +541,19 @@ class RadioManager:
         since_read_ms = None if sp.planning_ms is None else 1000.0 * (self._unix() - sp.stamp_s)
         for arrival in arrivals:
             ms = 1000.0 * (arrival - sp.frame_stamp_s)
+            if not _a_latency(ms):
+                # its frame stamp is on another clock (a publisher that is not this mission's worker): flown,
+                # but not a latency; counted, it would end in statistics no payload can carry
+                self._warn_once(f"stamp-{drone.name}", "%s: a setpoint's frame_stamp_s %.6g s is %.3g s from the "
+                                "radio's clock: its latency is not counted", drone.name, sp.frame_stamp_s, ms / 1000)
+                continue
             drone.window.frame_latency.add(ms)
             self.run_frame_latency.add(ms)
             if since_read_ms is not None:
                 tracking = 1000.0 * (t - sp.frame_stamp_s) - since_read_ms
-                self.run_stages.add(tracking, sp.planning_ms, ms - tracking - sp.planning_ms, sp.planning_cpu_ms)
+                stages = (tracking, sp.planning_ms, ms - tracking - sp.planning_ms)
+                if all(map(_a_latency, stages)):
+                    self.run_stages.add(*stages, sp.planning_cpu_ms)
 
     def _fence(self, drone: _Drone, sp: Setpoint, t: float, out: Outbox) -> Fenced:
         """The setpoint held inside the arena; a geofence event when the drone's setpoints first leave it."""
