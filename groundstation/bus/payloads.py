@@ -29,7 +29,8 @@ __all__ = [
     "GroupPattern", "PatternUpdate", "PhaseUpdate", "MissionFile",
     "ClockTick", "TickAck", "SimTruth",
     "LinkStats", "LatencyStage", "LATENCY_STAGES", "RadioStats", "RadioCommand",
-    "Event", "EVENT_KINDS", "KillCommand", "DronesCommand", "AdvanceCommand", "OperatorCommand", "COMMAND_WAIT_S", "CommandReply", "DroneStatus", "StatusReport",
+    "Event", "EVENT_KINDS", "OperatorCommand", "COMMAND_WAIT_S", "KillCommand", "DronesCommand", "AdvanceCommand",
+    "CommandReply", "DroneStatus", "StatusReport",
     "PAYLOAD_TYPES",
 ]
 

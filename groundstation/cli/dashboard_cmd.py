@@ -39,14 +39,18 @@ def split_connect(values: list[str]) -> tuple[tuple[str, ...], str | None]:
 @app.callback()
 def dashboard(
     ctx: typer.Context,
-    mission: Optional[Path] = typer.Option(None, "--mission", "-m", metavar="FILE", help="mission file (default: fetched from the "
-                                           "sequencer's mission/file queryable)"),
+    mission: Optional[Path] = typer.Option(None, "--mission", "-m", metavar="FILE",
+                                           help="mission file (default: fetched from the sequencer's mission/file "
+                                                "queryable)"),
     record: Optional[Path] = typer.Option(None, "--record", metavar="PATH", help="write the recording to this .rrd"),
     web: bool = typer.Option(False, "--web", help="serve rerun's web viewer on 127.0.0.1 (and print its URL)"),
-    connect: list[str] = typer.Option([], "--connect", metavar="ENDPOINT", help="a zenoh endpoint to join the bus (tcp/HOST:PORT), or a "
-                                      "running viewer to stream to (rerun+http://HOST:PORT/proxy); repeatable"),
-    listen: list[str] = typer.Option([], "--listen", metavar="ENDPOINT", help="zenoh endpoint to listen on (tcp/127.0.0.1:PORT)"),
-    zenoh_config: Optional[Path] = typer.Option(None, "--zenoh-config", metavar="FILE", help="zenoh config file (JSON5)"),
+    connect: list[str] = typer.Option([], "--connect", metavar="ENDPOINT",
+                                      help="a zenoh endpoint to join the bus (tcp/HOST:PORT), or a running viewer to "
+                                           "stream to (rerun+http://HOST:PORT/proxy); repeatable"),
+    listen: list[str] = typer.Option([], "--listen", metavar="ENDPOINT",
+                                     help="zenoh endpoint to listen on (tcp/127.0.0.1:PORT)"),
+    zenoh_config: Optional[Path] = typer.Option(None, "--zenoh-config", metavar="FILE",
+                                                help="zenoh config file (JSON5)"),
     grpc_port: int = typer.Option(DEFAULT_GRPC_PORT, "--grpc-port", min=1, max=65535,
                                   help="with --web: the viewer's gRPC port"),
     web_port: int = typer.Option(DEFAULT_WEB_PORT, "--web-port", min=1, max=65535,

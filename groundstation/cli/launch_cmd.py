@@ -34,7 +34,8 @@ def launch(
     listen: Annotated[Optional[str], typer.Option(
         "--listen", metavar="ENDPOINT", help="the hub's endpoint (default tcp/127.0.0.1:<a free port>)")] = None,
     log_dir: Annotated[Optional[str], typer.Option(
-        "--log-dir", metavar="DIR", help="where each process writes its log (default results/logs/<mission>-<time>-<pid>)",
+        "--log-dir", metavar="DIR",
+        help="where each process writes its log (default results/logs/<mission>-<time>-<pid>)",
         callback=writable_dir_option)] = None,
     worker_wait_s: Annotated[float, typer.Option(
         "--worker-wait-s", min=0, help="how long the sequencer waits for a worker for every drone")] = 60.0,

@@ -226,7 +226,8 @@ def _segment_distance(point: Sequence[float], centre: Sequence[float], direction
                       amplitude: float) -> float:
     """Distance from `point` to the segment centre +- amplitude * unit(direction), which an oscillating obstacle
     sweeps."""
-    ux, uy = direction[0] / math.hypot(*direction), direction[1] / math.hypot(*direction)
+    norm = math.hypot(*direction)
+    ux, uy = direction[0] / norm, direction[1] / norm
     px, py = point[0] - centre[0], point[1] - centre[1]
     s = max(-amplitude, min(amplitude, px * ux + py * uy))
     return math.hypot(px - s * ux, py - s * uy)

@@ -258,6 +258,16 @@ class Sequencer:
         self._put(keys.RADIO_CMD, RadioCommand(action=action, drones=tuple(drones), stamp_s=self.now_s, tick=tick,
                                                **fields))
 
+    def _radio_land(self, drones: list[str]) -> None:
+        """A high-level land to the floor for `drones` (none named: every drone)."""
+        self._radio("land", drones, height=self.mission.arena.floor, duration_s=self._land_duration())
+
+    def _record_kill(self, drone: str, mode: str, source: str, worker: str | None) -> None:
+        """The drone is out for good (its state: killed), and the summary's kills say how."""
+        self.killed[drone] = mode
+        self.kills.append({"drone": drone, "at_s": self._mission_time(), "mode": mode, "source": source,
+                           "worker": worker})
+
     def _mission_time(self) -> float:
         return 0.0 if self.t0 is None else self.now_s - self.t0
 
@@ -341,7 +351,7 @@ class Sequencer:
             if alive:
                 self._assign(worker, "revoke", [drone])
             if land:
-                self._radio("land", [drone], height=self.mission.arena.floor, duration_s=self._land_duration())
+                self._radio_land([drone])
         self._event("drone_lost", f"{drone} left the swarm ({reason})", drone)
         self._rescale()
 
@@ -360,7 +370,7 @@ class Sequencer:
             if low:
                 self._radio("stop", [drone])
             else:
-                self._radio("land", [drone], height=floor, duration_s=self._land_duration())
+                self._radio_land([drone])
 
     def _descent_s(self) -> float:
         """How long a planned descent from the flight height may take (then a high-level land), s."""
@@ -403,14 +413,12 @@ class Sequencer:
             if self.stage == "takeoff":
                 # the firmware's watchdog guards streamed setpoints; in the high-level takeoff nothing has
                 # streamed yet, and the drone would hover where the takeoff left it
-                self._radio("land", [drone], height=self.mission.arena.floor, duration_s=self._land_duration())
+                self._radio_land([drone])
             self._rescale()
         else:
             self._leave_swarm(drone, reason=f"killed by {source}")
             message = f"{drone} lands"
-        self.killed[drone] = mode
-        self.kills.append({"drone": drone, "at_s": self._mission_time(), "mode": mode, "source": source,
-                           "worker": worker})
+        self._record_kill(drone, mode, source, worker)
         self._event("kill", f"{drone} killed ({mode}, {source})", drone, mode=mode)
         return True, message
 
@@ -463,9 +471,7 @@ class Sequencer:
                 if d in self.flying and not everyone:
                     self._leave_swarm(d, reason="emergency stop", land=False)
                 if d not in self.killed:  # before the takeoff: it must not be told to fly
-                    self.killed[d] = "emergency"
-                    self.kills.append({"drone": d, "at_s": self._mission_time(), "mode": "emergency",
-                                       "source": "operator", "worker": worker})
+                    self._record_kill(d, "emergency", "operator", worker)
             if everyone:
                 if self.stage == "phase":
                     self._record_phase("aborted", converged=False)
@@ -673,7 +679,7 @@ class Sequencer:
             if self.flying:  # only those that descended: one that left the swarm may still be on its way down
                 self._radio("stop", list(self.flying))
         elif radio:
-            self._radio("land", [], height=self.mission.arena.floor, duration_s=self._land_duration())
+            self._radio_land([])
         self.log.info("landing every drone (%s)", "mission completed" if completed else "mission aborted")
         self.stage = "landing"
         self.land_end = self.now_s + self._land_duration() + 1.0
@@ -739,10 +745,7 @@ class Sequencer:
         if drone in self.flying and self.stage not in ("landing", "done"):
             return "taking_off" if self.stage == "takeoff" else "flying"
         if drone in self.took_off:  # it left the swarm or the swarm lands: on its way down until it is low
-            with self.lock:
-                st = self.states.get(drone)
-            low = st is None or st.position[2] < self.mission.arena.floor + LANDED_BELOW_M
-            return "landed" if low else "landing"
+            return "landed" if self._all_low([drone]) else "landing"
         return "grounded"
 
     def _status_report(self) -> StatusReport:

@@ -5,7 +5,7 @@ converged, coverage, uniformity, pattern_score, agents_alive], survival, collisi
 min_separation_m, kills, wall_time_s, sim_time_s. Added: each phase's ended_by, planner_hz and
 latency_ms figures per drone, the clock mode, worker deaths and redispatches, and the lockstep
 ticks that went on without every answer (tick_timeouts: from there on the run depended on the
-host's speed, so its figures may not repeat).
+host's speed, so its figures may not repeat), and the setpoints held at the arena's edge (geofence).
 
 Survival, collisions and the minimum separation come from sim/truth (true positions), never from
 what the planners saw: a collision is two drone centres closer than the sum of their radii
@@ -204,7 +204,8 @@ def geofence_holds() -> EventTally:
 def run_summary(*, mission: str, completed: bool, phases: Sequence[PhaseRecord], drones: int, truth: TruthMonitor,
                 kills: Sequence[Mapping[str, Any]], wall_time_s: float, sim_time_s: float, clock: str,
                 rates: RateAndLatency, tick_timeouts: EventTally, geofence: EventTally,
-                worker_deaths: Sequence[Mapping[str, Any]] = (), redispatches: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
+                worker_deaths: Sequence[Mapping[str, Any]] = (),
+                redispatches: Sequence[Mapping[str, Any]] = ()) -> dict[str, Any]:
     """The summary JSON object (docs/cli.md "Run summary")."""
     collided = sorted(truth.collided)
     return {
