@@ -533,3 +533,19 @@ def test_a_setpoint_stamped_on_another_clock_is_flown_but_not_counted_as_a_laten
     (stats,) = _of(loop.open_tick(), keys.RADIO_STATS, RadioStats)
     cf1 = next(link for link in stats.links if link.drone == "cf1")
     assert cf1.setpoints == 2 and cf1.frame_latency_ms_p50 is None and stats.run_frame_latency_ms_p95 is None
+
+
+def test_a_takeoff_in_an_arena_away_from_the_origin_is_not_taken_for_a_goal_outside_it(caplog):
+    mission = load_mission_text("""\
+name: offset
+arena: {bounds: [10.0, 10.0, 14.0, 14.0], ceiling: 2.0}
+robots:
+  cf1: {uri: radio://0/80/2M/E7E7E7E701, initial_position: [11.0, 11.0, 0.0]}
+phases:
+  - {name: one, pattern: circle, centre: [12.0, 12.0]}
+""")
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=False))
+    out = manager.on_command(RadioCommand(action="takeoff", drones=("cf1",), stamp_s=0.0, height=1.0))
+    (lift,) = (decode(a.raw) for a in _air(out))
+    assert isinstance(lift, Takeoff) and lift.height_m == pytest.approx(1.0, abs=1e-3)
+    assert "outside the arena" not in caplog.text

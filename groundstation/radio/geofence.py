@@ -43,7 +43,9 @@ class Geofence:
         xmin, ymin, xmax, ymax = mission.arena.box
         return cls((xmin, ymin, mission.arena.floor), (xmax, ymax, mission.arena.ceiling))
 
-    def hold(self, position: Vec3, velocity: Vec3, acceleration: Vec3) -> Fenced:
+    def hold(self, position: Vec3, velocity: Vec3 = (0.0, 0.0, 0.0), acceleration: Vec3 = (0.0, 0.0, 0.0)) -> Fenced:
+        """`position` clamped to the volume, with the velocity and acceleration that point further out dropped
+        (a goal or a position without feedforward: leave them out)."""
         p, v, a, gap = [], [], [], []
         for x, vx, ax, lo, hi in zip(map(float, position), map(float, velocity), map(float, acceleration),
                                      self.low, self.high):

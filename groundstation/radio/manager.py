@@ -531,7 +531,7 @@ class RadioManager:
             # position, else the drone lags its plan by kd / kp * v (0.75 m at 1 m/s)
             self._warn_once(f"encode-{drone.name}", "%s: %s; sending position setpoints instead", drone.name, exc)
             lead = self.config.fallback_lead.position(held.position, held.velocity, held.acceleration)
-            packet = PositionSetpoint(*self.geofence.hold(lead, (0.0,) * 3, (0.0,) * 3).position,
+            packet = PositionSetpoint(*self.geofence.hold(lead).position,
                                       yaw_deg=math.degrees(sp.yaw)).encode()
         relayed = self._unicast(drone, packet, t, out)
         drone.window.setpoints += 1
@@ -606,7 +606,9 @@ class RadioManager:
         m = self.mission
         release = NotifySetpointsStop(0).encode()  # a high-level command must take over from streaming at once
         if cmd.action == "takeoff":
-            height = self._fenced_goal("takeoff height", (0.0, 0.0, m.takeoff.height if cmd.height is None
+            # x, y at the fence's corner, inside it: only the height is checked ((0, 0) need not be in the arena)
+            low_x, low_y, _ = self.geofence.low
+            height = self._fenced_goal("takeoff height", (low_x, low_y, m.takeoff.height if cmd.height is None
                                                           else cmd.height))[2]
             duration = m.takeoff.duration_s if cmd.duration_s is None else cmd.duration_s
             return [Takeoff(height, duration).encode()], duration
@@ -627,7 +629,7 @@ class RadioManager:
 
     def _fenced_goal(self, what: str, goal: Vec3) -> Vec3:
         """A high-level command's goal held inside the arena, as streamed setpoints are (logged when it was not)."""
-        held = self.geofence.hold(goal, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        held = self.geofence.hold(goal)
         if held.outside_m > 0:
             log.warning("%s %s is %.2f m outside the arena: held at its edge, %s", what,
                         [round(v, 3) for v in goal], held.outside_m, [round(v, 3) for v in held.position])
