@@ -10,16 +10,17 @@ packet, which no drone sends for the broadcast address, so a link to
 radio://D/CH/RATE/FFE7E7E7E7 is emulated by sending the packet on every link
 this driver has open on that dongle, channel and data rate (one unicast each).
 
-cflib runs one thread per link; its error callback (link lost, dongle
-unplugged) marks the link failed, after which `send` returns False.
+Each link sends from a thread of its own (CflibLink says why); cflib's error
+callback (packets lost, dongle unplugged) is counted in the link's stats.
 """
 
 from __future__ import annotations
 
 import threading
+from collections import deque
 from types import ModuleType
 
-from drivers.crtp import CrtpPacket
+from drivers.crtp import CrtpPacket, packed_pose_ids
 from drivers.link import Link, LinkError, LinkStats, RadioDriver
 from drivers.uri import RadioUri, parse_link_uri
 from groundstation.errors import InputError
@@ -43,42 +44,85 @@ def import_cflib_crtp() -> ModuleType:
     return crtp
 
 
+SEND_QUEUE = 32  # packets a link holds for its thread: about 30 ms of a Crazyradio link's ~1000 packets/s
+DRAIN_EVERY_S = 0.1  # how often an idle link empties cflib's receive queue
+CLOSE_WAIT_S = 2.5  # what close waits for the queued packets (a final stop or land) to reach cflib
+
+
 class CflibLink(Link):
-    """One cflib link driver instance (one drone, radio or UDP)."""
+    """One cflib link driver instance (one drone, radio or UDP), fed by a thread of its own.
+
+    cflib's RadioDriver.send_packet waits up to 2 s for room in its one-packet queue, and a drone that stops
+    acknowledging keeps that queue full (cflib's link thread retries the packet it holds). Called from the
+    radio manager's loop, one fading drone would hold back every other drone's setpoints for that long. So
+    `send` only queues (refusing when SEND_QUEUE packets wait) and this link's thread hands the packets to
+    cflib in order. The thread also empties cflib's receive queue, which has no bound and which nothing else
+    reads here (no cflib Crazyflie object is made).
+
+    A link error (cflib's callback: too many packets lost, a refused datagram, an unplugged dongle) is counted
+    with its message, and the link goes on: cflib's radio thread keeps retrying, and a drone that comes back
+    in range acknowledges again.
+    """
 
     def __init__(self, uri: str, driver: object, packet_class: type) -> None:
         self.uri = uri
         self._driver = driver
         self._packet_class = packet_class
-        self._lock = threading.Lock()
+        self._changed = threading.Condition()
+        self._queue: deque[CrtpPacket] = deque()
+        self._busy = False  # the thread holds a packet cflib has not taken yet
         self._sent = 0
         self._refused = 0
         self._errors = 0
         self._last_error: str | None = None
         self._closed = False
+        self._thread = threading.Thread(target=self._pump, name=f"cflib {uri}", daemon=True)
+        self._thread.start()
 
     def on_link_error(self, message: str) -> None:
         """cflib's link_error_callback (called from its threads)."""
-        with self._lock:
+        with self._changed:
             self._errors += 1
             self._last_error = message
 
     def send(self, packet: CrtpPacket) -> bool:
-        with self._lock:
-            if self._closed or self._errors:
+        with self._changed:
+            if self._closed or len(self._queue) >= SEND_QUEUE:
                 self._refused += 1
                 return False
-        pk = self._packet_class(packet.header, packet.payload)
-        accepted = self._driver.send_packet(pk)  # the radio driver returns False when its queue stayed full
-        with self._lock:
-            if accepted is False or self._errors:
-                self._refused += 1
-                return False
-            self._sent += 1
+            self._queue.append(packet)
+            self._changed.notify_all()
         return True
 
+    def _pump(self) -> None:
+        while True:
+            with self._changed:
+                self._changed.wait_for(lambda: self._queue or self._closed, DRAIN_EVERY_S)
+                if self._closed and not self._queue:
+                    return
+                packet = self._queue.popleft() if self._queue else None
+                self._busy = packet is not None
+            accepted = None if packet is None else self._driver.send_packet(
+                self._packet_class(packet.header, packet.payload))
+            while self._driver.receive_packet(0) is not None:  # an idle radio link still brings acks back
+                pass
+            if packet is None:
+                continue
+            with self._changed:
+                self._busy = False
+                if accepted is False:  # the radio driver's 2 s passed with its queue full
+                    self._refused += 1
+                else:
+                    self._sent += 1
+                self._changed.notify_all()
+
+    def flush(self, timeout_s: float) -> bool:
+        """Wait until cflib has taken every queued packet; False when timeout_s passed first."""
+        with self._changed:
+            return self._changed.wait_for(lambda: not self._queue and not self._busy, timeout_s)
+
     def stats(self) -> LinkStats:
-        with self._lock:
+        with self._changed:
             return LinkStats(
                 uri=self.uri,
                 sent=self._sent,
@@ -92,15 +136,22 @@ class CflibLink(Link):
             )
 
     def close(self) -> None:
-        with self._lock:
+        with self._changed:
             if self._closed:
                 return
             self._closed = True
+            self._changed.notify_all()
+        self._thread.join(CLOSE_WAIT_S)
         self._driver.close()
 
 
 class _FanOutLink(Link):
-    """Broadcast emulated as one unicast per open link on the same dongle, channel and data rate."""
+    """Broadcast emulated as one unicast per open link on the same dongle, channel and data rate.
+
+    A packed-pose packet goes only to the drones whose poses it holds: a Crazyflie applies the item with its
+    own id and gives the others to peer localization, so sending it to all of them (one unicast each) would
+    cost a pose cycle N x N/2 packets instead of N.
+    """
 
     def __init__(self, uri: str, radio: RadioUri, owner: CflibRadioDriver) -> None:
         self.uri = uri
@@ -111,7 +162,7 @@ class _FanOutLink(Link):
         self._closed = False
 
     def send(self, packet: CrtpPacket) -> bool:
-        targets = [] if self._closed else self._owner.unicast_links_on(self._radio)
+        targets = [] if self._closed else self._owner.unicast_links_on(self._radio, packed_pose_ids(packet))
         results = [link.send(packet) for link in targets]
         if results and any(results):
             self._sent += 1
@@ -163,12 +214,14 @@ class CflibRadioDriver(RadioDriver):
         self._links[uri] = link
         return link
 
-    def unicast_links_on(self, radio: RadioUri) -> list[Link]:
-        """Open unicast radio links on the same dongle, channel and data rate as `radio`."""
+    def unicast_links_on(self, radio: RadioUri, ids: frozenset[int] | None = None) -> list[Link]:
+        """Open unicast radio links on the same dongle, channel and data rate as `radio` (ids given: only
+        those to the drones with these ids, the last byte of their address)."""
         return [
             self._links[uri]
             for uri, r in self._radio_of.items()
             if (r.dongle, r.channel, r.datarate) == (radio.dongle, radio.channel, radio.datarate)
+            and (ids is None or r.drone_id in ids)
         ]
 
     def close(self) -> None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+import threading
 
 import pytest
 
@@ -13,8 +14,16 @@ pytest.importorskip("cflib")
 
 import cflib.crtp  # noqa: E402
 
-from drivers.cflib_radio import CflibRadioDriver  # noqa: E402
-from drivers.crtp import CrtpPacket, EmergencyStop, PositionSetpoint, StopSetpoint, Takeoff  # noqa: E402
+from drivers.cflib_radio import SEND_QUEUE, CflibRadioDriver  # noqa: E402
+from drivers.crtp import (  # noqa: E402
+    CrtpPacket,
+    EmergencyStop,
+    PackedPose,
+    PositionSetpoint,
+    StopSetpoint,
+    Takeoff,
+    pack_poses,
+)
 from drivers.link import LinkError  # noqa: E402
 from groundstation.errors import InputError  # noqa: E402
 from sim_backend.crazyflie import VirtualCrazyflie  # noqa: E402
@@ -46,48 +55,96 @@ def test_bad_and_unreachable_uris():
 
 
 class _FakeCflibLinkDriver:
-    """Stands in for cflib's RadioDriver (no dongle here): records what the link would transmit."""
+    """Stands in for cflib's RadioDriver (no dongle here): records what the link would transmit. While `hold`
+    is clear, send_packet waits as cflib's does when the drone stops acknowledging (its queue stays full)."""
 
     def __init__(self, uri, link_error_callback) -> None:
         self.uri = uri
         self.error = link_error_callback
         self.sent: list[bytes] = []
+        self.hold = threading.Event()
+        self.hold.set()
+        self.inbox = [CrtpPacket(0, 0, b"console"), CrtpPacket(15, 3, b"")]  # what the drone sent back
+        self.closed = False
 
     def send_packet(self, pk) -> bool:
+        self.hold.wait()
         self.sent.append(bytes([pk.header]) + bytes(pk.data))
         return True
 
+    def receive_packet(self, wait=0):
+        return self.inbox.pop() if self.inbox else None
+
     def close(self) -> None:
-        pass
+        self.closed = True
 
 
-def test_broadcast_is_one_unicast_per_open_link_on_the_channel(monkeypatch):
-    fakes: dict[str, _FakeCflibLinkDriver] = {}
+@pytest.fixture
+def fakes(monkeypatch) -> dict[str, _FakeCflibLinkDriver]:
+    made: dict[str, _FakeCflibLinkDriver] = {}
 
     def fake_get_link_driver(uri, radio_link_statistics_callback=None, link_error_callback=None):
-        fakes[uri] = _FakeCflibLinkDriver(uri, link_error_callback)
-        return fakes[uri]
+        made[uri] = _FakeCflibLinkDriver(uri, link_error_callback)
+        return made[uri]
 
     monkeypatch.setattr(cflib.crtp, "get_link_driver", fake_get_link_driver)
+    return made
+
+
+def test_broadcast_is_one_unicast_per_open_link_on_the_channel(fakes):
     driver = CflibRadioDriver()
     a = driver.connect("radio://0/80/2M/E7E7E7E701")
-    driver.connect("radio://0/80/2M/E7E7E7E702")
-    driver.connect("radio://0/90/2M/E7E7E7E703")
+    b = driver.connect("radio://0/80/2M/E7E7E7E702")
+    c = driver.connect("radio://0/90/2M/E7E7E7E703")
     broadcast = driver.connect("radio://0/80/2M/FFE7E7E7E7")
     assert broadcast.send(Takeoff(1.0, 2.0).encode())
+    assert all(link.flush(5.0) for link in (a, b, c))
     wire = Takeoff(1.0, 2.0).encode().to_bytes()
     assert {uri: f.sent for uri, f in fakes.items()} == {
         "radio://0/80/2M/E7E7E7E701": [wire],
         "radio://0/80/2M/E7E7E7E702": [wire],
         "radio://0/90/2M/E7E7E7E703": [],
     }
-    fakes["radio://0/80/2M/E7E7E7E701"].error("Too many packets lost")
-    assert a.send(StopSetpoint().encode()) is False
-    stats = a.stats()
-    assert (stats.sent, stats.dropped, stats.errors, stats.last_error) == (1, 1, 1, "Too many packets lost")
+    assert [f.inbox for f in fakes.values()][:2] == [[], []]  # what the drones sent back is read, not kept
     with pytest.raises(LinkError, match="already open"):
         driver.connect("radio://0/80/2M/E7E7E7E702")
     driver.close()
+    assert all(f.closed for f in fakes.values())
+    assert a.send(StopSetpoint().encode()) is False
+
+
+def test_a_packed_pose_goes_only_to_the_drones_it_holds_poses_for(fakes):
+    driver = CflibRadioDriver()
+    links = [driver.connect(f"radio://0/80/2M/E7E7E7E7{i:02X}") for i in (1, 2, 3)]
+    broadcast = driver.connect("radio://0/80/2M/FFE7E7E7E7")
+    poses = pack_poses([PackedPose(1, (0.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0)),
+                        PackedPose(3, (1.0, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))])
+    assert len(poses) == 1 and broadcast.send(poses[0].encode())
+    assert all(link.flush(5.0) for link in links)
+    assert [len(f.sent) for f in fakes.values()] == [1, 0, 1]
+    driver.close()
+
+
+def test_a_drone_that_stops_acknowledging_holds_up_only_its_own_link(fakes):
+    driver = CflibRadioDriver()
+    fading = driver.connect("radio://0/80/2M/E7E7E7E701")
+    other = driver.connect("radio://0/80/2M/E7E7E7E702")
+    fakes["radio://0/80/2M/E7E7E7E701"].hold.clear()
+    assert fading.send(StopSetpoint().encode())  # the link's thread now waits in cflib's send_packet
+    assert not fading.flush(0.05)
+    queued = [fading.send(PositionSetpoint(0.0, 0.0, 1.0).encode()) for _ in range(SEND_QUEUE + 1)]
+    assert queued == [True] * SEND_QUEUE + [False]  # a full queue refuses, it does not block the caller
+    assert other.send(EmergencyStop().encode()) and other.flush(5.0)
+    assert fakes["radio://0/80/2M/E7E7E7E702"].sent == [EmergencyStop().encode().to_bytes()]
+    fakes["radio://0/80/2M/E7E7E7E701"].error("Too many packets lost")
+    fakes["radio://0/80/2M/E7E7E7E701"].hold.set()  # back in range: the queue drains, in order
+    assert fading.flush(5.0)
+    stats = fading.stats()
+    assert (stats.sent, stats.dropped, stats.errors, stats.last_error) == (
+        SEND_QUEUE + 1, 1, 1, "Too many packets lost")
+    assert fading.send(StopSetpoint().encode())  # an error is reported, and the link goes on
+    driver.close()
+    assert fakes["radio://0/80/2M/E7E7E7E701"].sent[-1] == StopSetpoint().encode().to_bytes()
 
 
 def test_cflib_udp_link_flies_a_virtual_crazyflie_and_stops_it():

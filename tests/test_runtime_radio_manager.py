@@ -549,3 +549,85 @@ phases:
     (lift,) = (decode(a.raw) for a in _air(out))
     assert isinstance(lift, Takeoff) and lift.height_m == pytest.approx(1.0, abs=1e-3)
     assert "outside the arena" not in caplog.text
+
+
+def test_a_drone_silent_for_land_after_silence_s_is_landed_by_the_radio_manager_once(tmp_path):
+    """A real Crazyflie stops its motors 2 s after its last setpoint: the manager lands it first."""
+    path = tmp_path / "silence.yaml"
+    path.write_text(Path(DEMO).read_text().replace("radio: {driver: mock}",
+                                                   "radio: {driver: mock, land_after_silence_s: 1.0}"))
+    loop = Loop(path, require_takeoff=False)
+    loop.open_tick()
+    loop.manager.on_setpoint("cf6", _setpoint("cf6", 0, [0.6, -1.0, 1.0]))
+    events, lands = [], []
+    for _ in range(15):
+        loop.step()
+        out = loop.open_tick()
+        events += _of(out, keys.EVENTS, Event)
+        lands += [(a.address, decode(a.raw)) for a in _air(out) if isinstance(decode(a.raw), Land)]
+    assert [(e.kind, e.drone, e.stamp_s) for e in events] == [("watchdog", "cf6", pytest.approx(0.5)),
+                                                              ("land", "cf6", pytest.approx(1.0))]
+    assert events[1].data["silent_s"] == pytest.approx(1.0)
+    assert [address for address, _ in lands] == [loop.manager.drones["cf6"].radio.address]
+    assert lands[0][1].height_m == loop.mission.arena.floor and lands[0][1].duration_s == 2.0
+    assert loop.world.crazyflies["cf6"].status == "idle"  # down at 1.5 s: the sim's own watchdog holds it to 2 s
+
+
+class _FailingLink:
+    """A cflib-like link whose drone stopped acknowledging: refuses what its queue cannot take, counts errors."""
+
+    def __init__(self, uri: str) -> None:
+        self.uri = uri
+        self.take = True
+        self.errors = 0
+        self.last_error: str | None = None
+
+    def send(self, packet) -> bool:
+        return self.take
+
+    def stats(self):
+        from drivers.link import LinkStats as DriverLinkStats
+        return DriverLinkStats(self.uri, 0, None, None, 0, None, None, errors=self.errors, last_error=self.last_error)
+
+    def close(self) -> None:
+        pass
+
+
+class _FailingDriver:
+    def __init__(self) -> None:
+        self.links: dict[str, _FailingLink] = {}
+
+    def connect(self, uri: str) -> _FailingLink:
+        self.links[uri] = _FailingLink(uri)
+        return self.links[uri]
+
+    def close(self) -> None:
+        pass
+
+
+def test_link_refusals_and_errors_reach_radio_stats_with_one_link_error_event_a_window():
+    mission = load_mission(DEMO)
+    driver = _FailingDriver()
+    wall = [0.0]
+    manager = RadioManager(mission, RadioManagerConfig(lockstep=False, require_takeoff=False, stats_period_s=1.0),
+                           driver=driver, wall=lambda: wall[0])
+    link = driver.links[manager.drones["cf2"].uri]
+
+    def window(frame: int, setpoint_ok: bool) -> tuple[list[RadioStats], list[Event]]:
+        manager.on_frame(MocapFrame(frame, float(frame), ()))
+        link.take = setpoint_ok
+        manager.on_setpoint("cf2", _setpoint("cf2", frame, [0.0, 0.0, 1.0], frame_stamp=frame - 0.01))
+        out = manager.poll()
+        return _of(out, keys.RADIO_STATS, RadioStats), _of(out, keys.EVENTS, Event)
+
+    assert window(0, True) == ([], [])  # the first poll opens the first window
+    link.errors, link.last_error = 2, "Too many packets lost\nand more"
+    (stats,), events = window(1, False)
+    cf2 = next(s for s in stats.links if s.drone == "cf2")
+    assert (cf2.sent, cf2.refused, cf2.setpoints, cf2.errors, cf2.last_error) == (2, 1, 1, 2, "Too many packets lost")
+    assert [(e.kind, e.drone, e.data) for e in events] == [("link_error", "cf2", {"errors": 2, "new": 2})]
+    assert "Too many packets lost" in events[0].message
+    assert window(2, True)[1] == []  # no new error: no event
+    link.errors += 1
+    assert [e.data for e in window(3, True)[1]] == [{"errors": 3, "new": 1}]
+    manager.close()

@@ -8,7 +8,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from groundstation.bus.payloads import (AdvanceCommand, AssignmentReply, DronesCommand, KillCommand,
+from groundstation.bus.payloads import (AdvanceCommand, AssignmentReply, DronesCommand, Event, KillCommand,
                                         WorkerAnnouncement)
 from groundstation.mission import load_mission
 from groundstation.mission.schema import KillEvent
@@ -282,3 +282,16 @@ def test_a_kill_that_acted_on_some_of_its_drones_succeeds_and_says_what_it_did_w
     sequencer._command(_Command("kill", KillCommand(drones=("cf1",))))
     reply = sequencer._command(_Command("kill", KillCommand(drones=("cf1", "cf2"))))
     assert (reply.ok, reply.message, reply.drones) == (True, "cf1 is not flying in the swarm; cf2 lands", ("cf2",))
+
+
+def test_a_drone_the_radio_manager_landed_for_silence_leaves_the_swarm_without_another_land(sequencer, monkeypatch,
+                                                                                             quiet_bus):
+    sent = _flying(sequencer, monkeypatch)
+    sequencer._on_event("gs/events", Event(kind="land", stamp_s=1.0, source="radio", drone="cf3",
+                                           message="cf3: no setpoint for 1.00 s: the radio manager lands it"))
+    sequencer._on_event("gs/events", Event(kind="land", stamp_s=1.0, source="radio", drone="nobody", message=""))
+    while not sequencer.events.empty():
+        sequencer._handle(*sequencer.events.get())
+    assert "cf3" not in sequencer.flying and len(sequencer.flying) == len(sequencer.mission.drone_names) - 1
+    assert not [p for p in sent if getattr(p, "action", None) == "land"]  # it is landing already
+    assert sequencer.pattern.groups["default"].agents == len(sequencer.flying)  # the pattern rescaled

@@ -134,6 +134,28 @@ def test_status_says_when_setpoints_were_held_at_the_geofence():
     assert "geofence" not in calm.output
 
 
+def test_status_shows_each_links_ack_rate_and_names_the_drones_whose_links_reported_errors():
+    import json
+
+    from groundstation.bus.payloads import DroneStatus, StatusReport
+
+    def drone(name: str, ack_rate: float | None, errors: int) -> DroneStatus:
+        return DroneStatus(name=name, state="flying", position=[0, 0, 1], alive=True, planner_hz=10.0, latency_ms=20.0,
+                           worker="w1", ack_rate=ack_rate, link_errors=errors)
+
+    report = StatusReport(mission="hw", phase="A", phase_index=0, stamp_s=9.0, coverage=0.93, uniformity=0.8,
+                          pattern_score=1.0, drones=[drone("cf1", 0.97, 0), drone("cf2", None, 4)], clock="realtime")
+    shown, as_json = _status_of(report)
+    text = " ".join(shown.output.split())
+    assert "radio: cf2 (4) reported link errors" in text
+    cells = {row[0]: row for row in ([c.strip() for c in line.split("│")[1:-1]] for line in shown.output.splitlines()
+                                     if line.startswith("│ cf"))}
+    assert cells["cf1"][6] == "0.97" and cells["cf2"][6] == "- 4 err"
+    assert [(d["ack_rate"], d["link_errors"]) for d in json.loads(as_json.output)["drones"]] == [(0.97, 0), (None, 4)]
+    calm, _ = _status_of(dataclasses.replace(report, drones=[drone("cf1", 1.0, 0)]))
+    assert "link errors" not in calm.output and "1.00" in calm.output
+
+
 def test_gs_version_names_the_installed_package():
     from importlib.metadata import version
 

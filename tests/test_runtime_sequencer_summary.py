@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import pytest
@@ -80,6 +81,12 @@ def test_the_summary_has_the_fixed_fields_and_is_json():
                                                "planning": {"p50": 11.0, "p95": 19.0, "cpu_p50": 7.0, "cpu_p95": 8.0},
                                                "delivery": {"p50": 6.0, "p95": 9.0}}
     assert summary["tick_timeouts"] == {"count": 0, "first": []} and summary["geofence"] == {"count": 0, "first": []}
+    assert summary["link_errors"] == {"count": 0, "per_drone": {}} and rates.ack_rate == {"cf1": 1.0}
+    failing = dataclasses.replace(link, drone="cf2", ack_rate=None, errors=3, last_error="Too many packets lost")
+    rates.add_radio(RadioStats(radio="radio://0/80/2M", stamp_s=1.5, window_s=0.5, packets_per_s=100.0,
+                               budget_used=0.1, links=(link, failing)))
+    assert rates.figures()["link_errors"] == {"count": 3, "per_drone": {"cf2": {"errors": 3,
+                                                                                 "last_error": "Too many packets lost"}}}
     assert json.loads(json.dumps(summary)) == summary
 
 

@@ -235,3 +235,37 @@ def test_a_tick_nobody_answers_goes_on_after_its_timeout_and_the_sim_says_so(hub
     assert event.data == {"tick": 1, "waited_s": 2.0, "drones": [], "sequencer": True, "commands": 0, "radio": False}
     assert event.message == "tick 1 (t=0.10 s): no answer after 2.0 s from the sequencer's ack; going on"
     assert event.message in logs["sim"]
+
+
+def test_a_realtime_tracker_whose_mocap_stream_stops_marks_every_drone_lost(hub, tmp_path):
+    """A bridge that dies sends nothing more: the tracker marks every drone lost after SILENCE_S of wall time
+    (frames alone would never tell it), and a frame brings them back."""
+    from drivers.mocap_frame import MocapFrame, RigidBody
+    from groundstation.processes.tracker import SILENCE_S
+
+    mission = load_mission(DEMO)
+    names = list(mission.drone_names)
+
+    def frame(k: int) -> MocapFrame:
+        return MocapFrame(k, k / 120.0, tuple(RigidBody(d, mission.robots[d].initial_position, (0.0, 0.0, 0.0, 1.0))
+                                              for d in names))
+
+    err = open(tmp_path / "tracker.err", "w")
+    procs = {"tracker": subprocess.Popen([str(GS), "tracker", DEMO, "--connect", f"tcp/127.0.0.1:{hub.port}",
+                                          "--realtime"], stdout=subprocess.DEVNULL, stderr=err)}
+    try:
+        k = 0
+        deadline = time.monotonic() + START_S
+        while not hub.wait(lambda: len(hub.states) == len(names), 0.2):  # until the tracker has subscribed
+            assert time.monotonic() < deadline, "the tracker published no state"
+            hub.put(keys.MOCAP_FRAME, frame(k))
+            k += 1
+        silent_from = time.monotonic()
+        assert hub.wait(lambda: {e.drone for e in hub.events if e.kind == "tracking_lost"} == set(names))
+        assert time.monotonic() - silent_from >= SILENCE_S - 0.2  # not before the stream had been silent that long
+        assert hub.wait(lambda: all(hub.states[d].lost for d in names))
+        hub.put(keys.MOCAP_FRAME, frame(k + 240))
+        assert hub.wait(lambda: {e.drone for e in hub.events if e.kind == "tracking_regained"} == set(names))
+    finally:
+        logs = _stop(procs, tmp_path)
+    assert "no motion-capture frame fused for" in logs["tracker"]

@@ -186,6 +186,24 @@ def test_frames_not_newer_than_the_last_one_are_left_out_and_counted():
     assert (tracker.frames, tracker.stale_frames) == (1, 2)
 
 
+def test_when_frames_stop_coming_at_all_a_silence_marks_the_drones_lost_and_a_frame_brings_them_back():
+    """A bridge that stops (or whose clock went back) sends no frame the tracker can fuse: loss counted on frames
+    alone would never come. The process calls on_silence with the newest frame's time plus the wall time since."""
+    mission, tracker = _demo_tracker()
+    drones = {d.name: d.initial_position for d in mission.drones}
+    tracker.on_frame(_frame(0, drones))
+    assert not tracker.on_silence(0.2)  # under the loss timeout: nothing to say
+    assert not tracker.on_silence(-5.0)  # not after the newest frame: nothing
+    silent = tracker.on_silence(1.0)
+    assert sorted(e.drone for e in silent.events if e.kind == "tracking_lost") == sorted(drones)
+    assert len(silent.states) == len(drones) and all(s.lost and s.stamp_s == 0.0 for s in silent.states)
+    assert silent.snapshot is not None and all(s.lost for s in silent.snapshot.states)
+    assert not tracker.on_silence(1.5)  # said once
+    back = tracker.on_frame(_frame(int(1.6 * RATE), drones))
+    assert sorted(e.drone for e in back.events if e.kind == "tracking_regained") == sorted(drones)
+    assert not any(s.lost for s in back.states)
+
+
 def test_a_source_whose_frame_ids_repeat_still_gets_every_frame_published():
     mission = load_mission(f"{MISSIONS}/demo.yaml")
     tracker = Tracker(RoomCatalog.from_mission(mission))

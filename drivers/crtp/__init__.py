@@ -14,7 +14,14 @@ from drivers.crtp.commander import (
 )
 from drivers.crtp.emergency import EmergencyStop
 from drivers.crtp.high_level import ALL_GROUPS, GoTo, HighLevelStop, Land, SetGroupMask, Takeoff
-from drivers.crtp.localization import ExternalPose, ExternalPosePacked, ExternalPosition, PackedPose, pack_poses
+from drivers.crtp.localization import (
+    ExternalPose,
+    ExternalPosePacked,
+    ExternalPosition,
+    PackedPose,
+    pack_poses,
+    packed_pose_ids,
+)
 from drivers.crtp.packet import MAX_PAYLOAD, CrtpPacket, CrtpPort, DecodeError, header_byte
 from drivers.crtp.quaternion import compress_quaternion, decompress_quaternion
 
@@ -46,4 +53,5 @@ __all__ = [
     "decompress_quaternion",
     "header_byte",
     "pack_poses",
+    "packed_pose_ids",
 ]

@@ -106,6 +106,15 @@ def pack_poses(poses: Iterable[PackedPose]) -> list[ExternalPosePacked]:
     return [ExternalPosePacked(tuple(items[i : i + MAX_PACKED_ITEMS])) for i in range(0, len(items), MAX_PACKED_ITEMS)]
 
 
+def packed_pose_ids(packet: CrtpPacket) -> frozenset[int] | None:
+    """The drone ids a well-formed packed-pose packet holds poses for; None for any other packet."""
+    body = packet.payload[1:]
+    if (packet.port != CrtpPort.LOCALIZATION or packet.channel != GENERIC_CHANNEL or not body
+            or packet.payload[0] != TYPE_EXT_POSE_PACKED or len(body) % PACKED_ITEM_SIZE):
+        return None
+    return frozenset(body[::PACKED_ITEM_SIZE])
+
+
 LocalizationMessage = ExternalPosition | ExternalPose | ExternalPosePacked | EmergencyStop
 
 

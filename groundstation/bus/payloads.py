@@ -357,6 +357,9 @@ class LinkStats(Record):
     back (during a high-level takeoff / go_to, after a land); fenced: setpoints outside the arena,
     sent held at its edge (groundstation.radio.geofence). frame_latency_ms_*: mocap frame the
     setpoint was planned from -> its arrival at the drone (cflib: its send), mission-clock ms.
+    refused: packets the link refused in the window (the radio's packet budget spent, cflib's send
+    queue full); errors: link errors the driver reported since the start (cflib: packets lost, a
+    refused datagram, an unplugged dongle; the mocked radio has none), last_error the newest one's.
     """
 
     drone: str
@@ -371,6 +374,9 @@ class LinkStats(Record):
     fenced: int = 0
     frame_latency_ms_p50: float | None = None
     frame_latency_ms_p95: float | None = None
+    refused: int = 0
+    errors: int = 0
+    last_error: str | None = None
 
 
 LatencyStageName = Literal["tracking", "planning", "delivery"]
@@ -423,7 +429,8 @@ class RadioStats(Payload):
     dropped since it started (every key).
     """
 
-    VERSION: ClassVar[int] = 4  # v2: run_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: LinkStats.fenced
+    VERSION: ClassVar[int] = 5  # v2: run_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: LinkStats.fenced;
+    # v5: LinkStats.refused, errors, last_error
 
     radio: str
     stamp_s: float
@@ -469,7 +476,7 @@ class RadioCommand(Payload):
 
 EventKind = Literal["phase_started", "phase_ended", "kill", "land", "crash", "emergency", "watchdog", "tracking_lost",
                     "tracking_regained", "worker_joined", "worker_lost", "redispatch", "drone_lost", "planner_slow",
-                    "tick_timeout", "geofence", "workers_missing", "mission_completed"]
+                    "tick_timeout", "geofence", "workers_missing", "link_error", "mission_completed"]
 EVENT_KINDS: tuple[str, ...] = typing.get_args(EventKind)
 
 
@@ -545,7 +552,11 @@ class CommandReply(Payload):
 
 @dataclass(**_PAYLOAD)
 class DroneStatus(Record):
-    """One drone in a StatusReport; the field names are those of `gs status --json` (shared/DESIGN.md)."""
+    """One drone in a StatusReport; the field names are those of `gs status --json` (shared/DESIGN.md).
+
+    ack_rate: its link's over the radio manager's last window (None: not observed, as with cflib, or nothing
+    sent); link_errors: the errors its link's driver has reported since the radio manager started.
+    """
 
     name: str
     state: str
@@ -554,6 +565,8 @@ class DroneStatus(Record):
     planner_hz: float | None
     latency_ms: float | None
     worker: str | None = None
+    ack_rate: float | None = None
+    link_errors: int = 0
 
 
 @dataclass(**_PAYLOAD)
@@ -567,8 +580,8 @@ class StatusReport(Payload):
     geofence_holds: excursions of a drone's setpoints out of the arena so far (the run summary's geofence count).
     """
 
-    VERSION: ClassVar[int] = 6  # v2: latency_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: clock;
-    # v5: tick_timeouts; v6: geofence_holds
+    VERSION: ClassVar[int] = 7  # v2: latency_stages; v3: their planning CPU (LatencyStage.cpu_*); v4: clock;
+    # v5: tick_timeouts; v6: geofence_holds; v7: DroneStatus.ack_rate, link_errors
 
     mission: str
     phase: str | None

@@ -22,8 +22,8 @@ from rich.table import Table
 
 from groundstation.bus import keys
 from groundstation.bus.codec import Payload
-from groundstation.bus.payloads import (AdvanceCommand, CommandReply, DronesCommand, KillCommand, OperatorCommand,
-                                        StatusReport)
+from groundstation.bus.payloads import (AdvanceCommand, CommandReply, DronesCommand, DroneStatus, KillCommand,
+                                        OperatorCommand, StatusReport)
 from groundstation.bus.query import call, reply_within
 from groundstation.bus.session import close_quietly
 from groundstation.errors import InputError
@@ -116,7 +116,8 @@ def status_json(report: StatusReport) -> dict:
         "phase": report.phase,
         "coverage": report.coverage,
         "drones": [{"name": d.name, "state": d.state, "position": [float(v) for v in d.position], "alive": d.alive,
-                    "planner_hz": d.planner_hz, "latency_ms": d.latency_ms, "worker": d.worker} for d in report.drones],
+                    "planner_hz": d.planner_hz, "latency_ms": d.latency_ms, "worker": d.worker, "ack_rate": d.ack_rate,
+                    "link_errors": d.link_errors} for d in report.drones],
         "phase_index": report.phase_index,
         "uniformity": report.uniformity,
         "pattern_score": report.pattern_score,
@@ -138,6 +139,12 @@ def _checked(drones: Sequence[str], where: str) -> tuple[str, ...]:
 
 def _fraction(value: float | None) -> str:
     return "-" if value is None else f"{value:.3f}"
+
+
+def _link(drone: DroneStatus) -> str:
+    """The link column: its ack rate over the radio's last window (mocked radio), and errors (cflib)."""
+    ack = "-" if drone.ack_rate is None else f"{drone.ack_rate:.2f}"
+    return ack if not drone.link_errors else f"{ack} [red]{drone.link_errors} err[/]"
 
 
 def status(
@@ -163,12 +170,16 @@ def status(
     if report.tick_timeouts:
         _out.print(f"[yellow]lockstep: {report.tick_timeouts} tick(s) went on without every answer: from the first "
                    "one on, this run depends on the machine's speed (gs/events tick_timeout names who was missing)[/]")
-    table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "worker")
-    table.columns[2].no_wrap = True
+    failing = [d for d in report.drones if d.link_errors]
+    if failing:
+        _out.print(f"[red]radio: {', '.join(f'{d.name} ({d.link_errors})' for d in failing)} reported link errors "
+                   "(gs/events link_error has the messages)[/]")
+    table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "link ack", "worker")
+    table.columns[2].no_wrap = table.columns[6].no_wrap = True
     for d in report.drones:
         table.add_row(d.name, d.state, " ".join(f"{v:+.2f}" for v in d.position), "yes" if d.alive else "no",
                       "-" if d.planner_hz is None else f"{d.planner_hz:.1f}",
-                      "-" if d.latency_ms is None else f"{d.latency_ms:.1f}", d.worker or "-")
+                      "-" if d.latency_ms is None else f"{d.latency_ms:.1f}", _link(d), d.worker or "-")
     _out.print(table)
     if report.latency_stages:
         _out.print(stages_line(report.latency_stages))

@@ -198,6 +198,8 @@ _EVENT_LEVELS = {
     "tick_timeout": rr.TextLogLevel.WARN,
     "geofence": rr.TextLogLevel.WARN,
     "workers_missing": rr.TextLogLevel.WARN,
+    "land": rr.TextLogLevel.WARN,
+    "link_error": rr.TextLogLevel.WARN,
 }
 
 

@@ -28,6 +28,7 @@ def checked(mission: Mission) -> Mission:
     check_clock(mission)
     check_names(mission)
     mission = with_radios(mission)
+    mission = with_silence_land(mission)
     check_robots(mission)
     check_groups(mission)
     check_takeoff(mission)
@@ -91,6 +92,18 @@ def with_radios(m: Mission) -> Mission:
         uri = _uri(robot)
         links.setdefault(uri.dongle, RadioLink(id=uri.dongle, channel=uri.channel, datarate=uri.datarate))
     radio = dataclasses.replace(m.drivers.radio, radios=tuple(links[k] for k in sorted(links)))
+    return dataclasses.replace(m, drivers=dataclasses.replace(m.drivers, radio=radio))
+
+
+SILENCE_LAND_S = 1.0  # cflib's default land_after_silence_s: the firmware levels out at 0.5 s, stops at 2 s
+
+
+def with_silence_land(m: Mission) -> Mission:
+    """drivers.radio.land_after_silence_s filled in (the file gives none): 1 s with real radios, never with the mock."""
+    radio = m.drivers.radio
+    if radio.land_after_silence_s is not None:
+        return m
+    radio = dataclasses.replace(radio, land_after_silence_s=SILENCE_LAND_S if radio.driver == "cflib" else 0.0)
     return dataclasses.replace(m, drivers=dataclasses.replace(m.drivers, radio=radio))
 
 

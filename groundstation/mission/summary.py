@@ -28,10 +28,12 @@ def describe(m: Mission) -> str:
     events = (f"{_plural(len(m.events), 'event')} removing {_plural(kills, 'drone')}" if m.events else "no events")
     obstacles = (f"{len(m.obstacles.static)} static and {len(m.obstacles.dynamic)} dynamic obstacles"
                  if m.obstacles.static or m.obstacles.dynamic else "no obstacles")
+    silent_s = m.drivers.radio.land_after_silence_s
+    silence = f"; the radio lands a drone after {silent_s:g} s without setpoints" if silent_s else ""
     return (f"{m.name} ({m.source}) is valid: {_plural(len(m.drones), 'drone')} in {group_text} on "
             f"{_plural(len(radios), 'radio')} ({m.drivers.radio.driver}), {backend} with {m.drivers.mocap.source} "
             f"mocap at {m.drivers.mocap.rate_hz:g} Hz; arena x {xmin:g}..{xmax:g}, y {ymin:g}..{ymax:g}, "
             f"z {m.arena.floor:g}..{m.arena.ceiling:g} m; {m.clock.mode} clock, planner {m.clock.planner_hz:g} Hz, "
             f"physics {m.clock.physics_hz:g} Hz; takeoff to {m.takeoff.height:g} m; "
             f"{_plural(len(m.phases), 'phase')}: {phases}; {events}; {obstacles}; "
-            f"{m.area_per_agent:g} m^2 per drone; on worker death: {m.workers.on_death}.")
+            f"{m.area_per_agent:g} m^2 per drone; on worker death: {m.workers.on_death}{silence}.")

@@ -476,7 +476,7 @@ class MissionProgress:
                                       f"{'-' if coverage is None else f'{coverage:.3f}'}")
         elif event.kind in ("kill", "worker_lost", "redispatch", "drone_lost", "crash", "emergency",
                             "mission_completed", "watchdog", "planner_slow", "tick_timeout", "geofence",
-                            "workers_missing"):
+                            "workers_missing", "land", "link_error"):
             self.progress.console.print(f"{event.kind}: {escape(event.message)}")
 
 

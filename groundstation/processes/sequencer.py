@@ -47,6 +47,7 @@ from groundstation.bus.subscriber import LatestSubscriber, LivelinessWatcher, su
 from groundstation.errors import did_you_mean
 from groundstation.mission import Mission, load_mission
 from groundstation.processes.common import BusOptions, ProcessRuntime, resolve_lockstep
+from groundstation.radio.flight_gate import land_duration_s
 from groundstation.runtime.dispatch import Dispatch
 from groundstation.runtime.formation import (LOW_HOVER_M, FormationFigures, group_figures, hold_update, path_end_s,
                                              pattern_update, warm_metrics)
@@ -60,8 +61,6 @@ REQUIRED_PROCESSES = ("radio", "tracker")  # gs/alive/<name> tokens the sequence
 TAKEOFF_SETTLE_S = 0.5  # mission time after the takeoff trajectory before the first phase
 LANDED_BELOW_M = 0.12  # a planned descent (to formation.LOW_HOVER_M) ends with the motors off once this low
 DESCENT_SLACK_S = 3.0  # the descent may take this much longer than height / climb speed, then a high-level land
-LAND_SPEED_M_S = 0.5  # landing duration = height / this (at least LAND_MIN_S)
-LAND_MIN_S = 2.0
 STATE_WAIT_S = 2.0  # lockstep: wall time a tick waits for the swarm's states of that tick
 TOKEN_WAIT_S = 10.0  # lockstep: wall time a tick answer waits for swarm/alive tokens after a start or redispatch
 CALL_TIMEOUT_S = 2.0
@@ -220,6 +219,8 @@ class Sequencer:
         elif event.kind == "geofence" and event.source == "radio":
             with self.lock:
                 self.geofence.add(event)
+        elif event.kind == "land" and event.source == "radio" and event.drone in self.mission.robots:
+            self.events.put(("radio_landed", event.drone))  # its setpoints stopped (land_after_silence_s)
 
     def _mission_file(self) -> MissionFile:
         return MissionFile(name=self.mission.name, path=self.options.mission, text=self.text,
@@ -391,7 +392,7 @@ class Sequencer:
         return {g: sum(1 for d in self.flying if self.mission.robots[d].group == g) for g in self.mission.group_names}
 
     def _land_duration(self) -> float:
-        return max(LAND_MIN_S, self.mission.takeoff.height / LAND_SPEED_M_S)
+        return land_duration_s(self.mission.takeoff.height - self.mission.arena.floor)
 
     # -- kills and operator commands --------------------------------------------------------------
     def _kill(self, drone: str, mode: str, source: str) -> tuple[bool, str]:
@@ -760,7 +761,8 @@ class Sequencer:
             drones.append(DroneStatus(
                 name=d, state=self._drone_state(d) if st is None or not st.lost else "tracking_lost",
                 position=position, alive=d in alive, planner_hz=self.rates.planner_hz.get(d) if d in alive else None,
-                latency_ms=self.rates.latency_ms(d) if d in alive else None, worker=self.dispatch.owner.get(d)))
+                latency_ms=self.rates.latency_ms(d) if d in alive else None, worker=self.dispatch.owner.get(d),
+                ack_rate=self.rates.ack_rate.get(d), link_errors=self.rates.link_errors.get(d, (0, None))[0]))
         phase = self.mission.phases[self.phase_index].name if self.phase_index is not None else None
         f = self.figures
         # outside a phase, "phase" names the stage (waiting, takeoff, settling, landing, done)
@@ -838,6 +840,8 @@ class Sequencer:
             self._worker_down(item)
         elif kind == "crashed" and item in self.flying:
             self._leave_swarm(item, reason="it crashed", land=False)
+        elif kind == "radio_landed" and item in self.flying:
+            self._leave_swarm(item, reason="its setpoints stopped and the radio manager landed it", land=False)
         elif kind == "command":
             if not item.claim("running"):
                 return  # its asker has been told it failed

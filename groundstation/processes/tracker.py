@@ -12,6 +12,7 @@ the details.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 from drivers.mocap_frame import MocapFrame
@@ -32,6 +33,10 @@ from groundstation.tracking.tracker import Tracker, TrackerOutput, TrackingConfi
 # Each snapshot wakes every worker and the sequencer (a few hundred us of CPU each on a 2-core machine): at 120 Hz
 # the states cost more than they brought.
 STATES_PER_CYCLE = 4
+# Realtime: no frame fused for this much wall time means the mocap stream stopped (or its clock went back), and every
+# drone is marked lost (Tracker.on_silence). Four times the frames' loss timeout: a sim stalled for a moment on a
+# loaded machine must not look like it, for the workers leave lost drones out of their neighbours.
+SILENCE_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -79,11 +84,15 @@ def run(options: TrackerOptions) -> int:
         rt.announce()
         rt.log.info("tracking %d drones and %d mission obstacles (%s)", len(tracker.drones),
                     len(tracker.catalog.obstacles), "lockstep" if lockstep else "realtime")
+        fused_wall = time.monotonic()  # when the newest fused frame came (realtime: a silence is measured from it)
+        silence_told = False
         while not rt.stopping:
             for kind, item in work.take(timeout=0.1):
                 if kind == "frame":
-                    stale = tracker.stale_frames
+                    stale, fused = tracker.stale_frames, tracker.frames
                     _publish(out, tracker.on_frame(item), quiet)  # type: ignore[arg-type]
+                    if tracker.frames > fused:
+                        fused_wall, silence_told = time.monotonic(), False
                     if stale == 0 and tracker.stale_frames == 1:
                         rt.log.warning("mocap frame %d (t=%.3f s) is not newer than the last one fused (t=%.3f s): "
                                        "left out, as every frame until the source's clock passes it (further ones "
@@ -91,6 +100,13 @@ def run(options: TrackerOptions) -> int:
                                        tracker.frame.timestamp)  # type: ignore[union-attr]
                 else:
                     _publish(out, tracker.on_tick(item.t_s), quiet)  # type: ignore[attr-defined]
+            silent_s = time.monotonic() - fused_wall
+            if not lockstep and tracker.frame is not None and silent_s >= SILENCE_S:
+                if not silence_told:
+                    rt.log.warning("no motion-capture frame fused for %.2f s (the last at t=%.3f s): drones are lost "
+                                   "until frames come again", silent_s, tracker.frame.timestamp)
+                    silence_told = True
+                _publish(out, tracker.on_silence(tracker.frame.timestamp + silent_s), quiet)
         rt.log.info("%d frames fused, %d left out behind newer ones, %d not newer than the last fused; %d malformed "
                     "payloads dropped %s", tracker.frames, work.left_out, tracker.stale_frames,
                     dropped_total(frames, ticks), {**frames.dropped, **(ticks.dropped if ticks else {})})

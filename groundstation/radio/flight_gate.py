@@ -10,7 +10,8 @@ streaming after a land would lift the drone again. The gate, per drone:
 - high-level until t_end (takeoff, go_to): held back until the manoeuvre's
   duration has passed, then the drone streams;
 - streaming: forwarded. No setpoint for `watchdog_s` (the firmware's 0.5 s
-  commander watchdog) raises one warning until setpoints resume.
+  commander watchdog) raises one warning until setpoints resume; none for
+  `land_after_s` (when set) makes the manager land it, once.
 
 Held-back setpoints are still acknowledged in lockstep (the tick was answered).
 Times are the radio manager's clock (sim seconds in lockstep).
@@ -21,6 +22,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 _EPS_S = 1e-9
+LAND_SPEED_M_S = 0.5  # a high-level land's duration: the drop / this, at least LAND_MIN_S
+LAND_MIN_S = 2.0
+
+
+def land_duration_s(drop_m: float) -> float:
+    """How long a high-level land of drop_m is given."""
+    return max(LAND_MIN_S, drop_m / LAND_SPEED_M_S)
 
 
 @dataclass
@@ -29,6 +37,7 @@ class FlightGate:
 
     require_takeoff: bool = True
     watchdog_s: float = 0.5
+    land_after_s: float = 0.0  # 0: never
     grounded: bool = True
     high_level_until: float | None = None
     last_setpoint_t: float | None = None
@@ -73,3 +82,9 @@ class FlightGate:
             self.watchdog_warned = True
             return True
         return False
+
+    def land_due(self, t: float) -> bool:
+        """True when the drone was streaming and no setpoint came for land_after_s (set); the land then grounds
+        the gate, so once."""
+        return (self.land_after_s > 0 and self.last_setpoint_t is not None
+                and t - self.last_setpoint_t >= self.land_after_s - _EPS_S)

@@ -77,7 +77,7 @@ from groundstation.bus import keys
 from groundstation.bus.payloads import ClockTick, Event, LinkStats, Payload, RadioCommand, RadioStats, Setpoint, TickAck
 from groundstation.errors import InputError
 from groundstation.mission import Mission, RadioLink
-from groundstation.radio.flight_gate import FlightGate
+from groundstation.radio.flight_gate import FlightGate, land_duration_s
 from groundstation.radio.geofence import Fenced, Geofence, Vec3
 from groundstation.radio.latency import LatencySamples, StageSamples
 from groundstation.runtime.clock_estimate import ClockEstimate
@@ -180,6 +180,7 @@ class _Window:
 
     sent: int = 0
     delivered: int = 0
+    refused: int = 0
     setpoints: int = 0
     suppressed: int = 0
     fenced: int = 0
@@ -197,6 +198,7 @@ class _Drone:
     gate: FlightGate
     window: _Window = field(default_factory=_Window)
     outside: bool = False  # its last setpoint was held at the geofence (one event per excursion)
+    errors_told: int = 0  # the link's errors a link_error event has reported
 
 
 @dataclass
@@ -225,6 +227,13 @@ LATENCY_RANGE_MS = (-1000.0, 60_000.0)  # a mocap-to-drone latency outside this 
 
 def _a_latency(ms: float) -> bool:
     return LATENCY_RANGE_MS[0] <= ms <= LATENCY_RANGE_MS[1]
+
+
+ERROR_CHARS = 200  # of a link error's message in radio/stats (cflib's may end in a traceback)
+
+
+def _first_line(message: str | None) -> str | None:
+    return None if message is None else (message.strip().splitlines() or [""])[0][:ERROR_CHARS]
 
 
 def link_uri(mission: Mission, name: str) -> str:
@@ -345,7 +354,8 @@ class RadioManager:
                 budget = None if udp else dongles[radio.dongle].packets_per_s
                 self.radios[key] = _Radio(key, broadcast, [], budget)
             self.radios[key].drones.append(robot.name)
-            gate = FlightGate(require_takeoff=self.config.require_takeoff, watchdog_s=self.config.watchdog_s)
+            gate = FlightGate(require_takeoff=self.config.require_takeoff, watchdog_s=self.config.watchdog_s,
+                              land_after_s=mission.drivers.radio.land_after_silence_s or 0.0)
             self.drones[robot.name] = _Drone(robot.name, uri, radio, self.driver.connect(uri), key, gate)
 
     def close(self) -> None:
@@ -359,18 +369,23 @@ class RadioManager:
         self.driver.close()
 
     # -- sending ------------------------------------------------------------------------------------
-    def _send(self, link: Link, packet: CrtpPacket, t: float, radio: _Radio, out: Outbox) -> list[AirPacket]:
+    def _send(self, link: Link, packet: CrtpPacket, t: float, radio: _Radio, out: Outbox) -> list[AirPacket] | None:
+        """The packet's deliveries (the mocked radio's; none observed with cflib), None when the link refused it."""
         self._send_time = t
-        if link.send(packet):
+        sent = link.send(packet)
+        if sent:
             radio.packets += 1
         relayed = self.medium.take_relayed() if self.medium is not None else []
         for air in relayed:
             out.air(air)
-        return relayed
+        return relayed if sent else None
 
-    def _unicast(self, drone: _Drone, packet: CrtpPacket, t: float, out: Outbox) -> list[AirPacket]:
+    def _unicast(self, drone: _Drone, packet: CrtpPacket, t: float, out: Outbox) -> list[AirPacket] | None:
         drone.window.sent += 1
         relayed = self._send(drone.link, packet, t, self.radios[drone.radio_key], out)
+        if relayed is None:
+            drone.window.refused += 1
+            return None
         drone.window.delivered += len(relayed)
         for air in relayed:
             drone.window.latency.add(1000.0 * (air.arrival - t))
@@ -534,6 +549,8 @@ class RadioManager:
             packet = PositionSetpoint(*self.geofence.hold(lead).position,
                                       yaw_deg=math.degrees(sp.yaw)).encode()
         relayed = self._unicast(drone, packet, t, out)
+        if relayed is None:
+            return  # the link refused it (the radio's budget, cflib's queue full): not at the drone, not timed
         drone.window.setpoints += 1
         drone.gate.forwarded(t)
         arrivals = [air.arrival for air in relayed] if self.medium is not None else [t]
@@ -689,8 +706,23 @@ class RadioManager:
                 out.put(keys.EVENTS, Event(
                     kind="watchdog", stamp_s=t, source="radio", drone=drone.name,
                     message=f"{drone.name}: no setpoint for {self.config.watchdog_s:.2f} s: its commander watchdog "
-                            "holds it, then lands it", data={"last_setpoint_s": drone.gate.last_setpoint_t}))
+                            "takes over (a Crazyflie levels out, then stops its motors at 2 s; the sim holds it, "
+                            "then lands it)", data={"last_setpoint_s": drone.gate.last_setpoint_t}))
+            if drone.gate.land_due(t):
+                silent_s = t - drone.gate.last_setpoint_t  # type: ignore[operator]  # land_due: it streamed
+                land = RadioCommand(action="land", drones=(drone.name,), stamp_s=t, height=self.mission.arena.floor,
+                                    duration_s=self._land_duration(drone))
+                self._execute(land, t, out)
+                out.put(keys.EVENTS, Event(
+                    kind="land", stamp_s=t, source="radio", drone=drone.name,
+                    message=f"{drone.name}: no setpoint for {silent_s:.2f} s: the radio manager lands it "
+                            "(drivers.radio.land_after_silence_s)", data={"silent_s": silent_s}))
         return out
+
+    def _land_duration(self, drone: _Drone) -> float:
+        """A land from the drone's last mocap height (the takeoff's height before any pose)."""
+        height = self._poses[drone.name][0][2] if drone.name in self._poses else self.mission.takeoff.height
+        return land_duration_s(height - self.mission.arena.floor)
 
     # -- statistics ---------------------------------------------------------------------------------
     def poll(self, dropped_payloads: int = 0) -> Outbox:
@@ -712,8 +744,20 @@ class RadioManager:
             return out
         for stats in self.stats(t, window, self._dropped_payloads + self.bad):
             out.put(keys.RADIO_STATS, stats)
+            for link in stats.links:
+                self._link_errors(link, t, out)
         self._last_stats_t = t
         return out
+
+    def _link_errors(self, link: LinkStats, t: float, out: Outbox) -> None:
+        """One link_error event for a window in which the drone's link reported errors (its driver counts them)."""
+        drone = self.drones[link.drone]
+        if link.errors > drone.errors_told:
+            new = link.errors - drone.errors_told
+            drone.errors_told = link.errors
+            out.put(keys.EVENTS, Event(kind="link_error", stamp_s=t, source="radio", drone=link.drone,
+                                       message=f"{link.drone}: {new} link error(s) ({link.errors} in all), the last: "
+                                               f"{link.last_error}", data={"errors": link.errors, "new": new}))
 
     def stats(self, t: float, window_s: float, dropped_payloads: int) -> list[RadioStats]:
         """One RadioStats per radio over the last window; resets the window counters."""
@@ -729,11 +773,13 @@ class RadioManager:
                 acked = w.delivered if observed else None
                 mean, worst = w.latency.mean_max()
                 p50, p95 = w.frame_latency.percentiles()
+                health = drone.link.stats()
                 links.append(LinkStats(drone=name, uri=drone.uri, sent=w.sent, acked=acked,
                                        ack_rate=(acked / w.sent) if observed and w.sent else None,
                                        latency_ms_mean=mean, latency_ms_max=worst, setpoints=w.setpoints,
                                        suppressed=w.suppressed, fenced=w.fenced, frame_latency_ms_p50=p50,
-                                       frame_latency_ms_p95=p95))
+                                       frame_latency_ms_p95=p95, refused=w.refused, errors=health.errors,
+                                       last_error=_first_line(health.last_error)))
                 frame_latency.extend(w.frame_latency)
                 drone.window = _Window()
             pps = radio.packets / window_s if window_s > 0 else 0.0

@@ -119,6 +119,8 @@ class RateAndLatency:
         self.link_p95_ms: dict[str, float] = {}
         self.run_ms: dict[str, tuple[float | None, float | None]] = {}
         self.run_stages: tuple[LatencyStage, ...] = ()  # the radio manager's, over all its drones
+        self.ack_rate: dict[str, float | None] = {}  # each drone's link over the last window
+        self.link_errors: dict[str, tuple[int, str | None]] = {}  # drones whose links reported errors: count, last
 
     def add_rate(self, drone: str, hz: float) -> None:
         self.planner_hz[drone] = hz
@@ -128,6 +130,9 @@ class RateAndLatency:
         for link in stats.links:
             if link.frame_latency_ms_p95 is not None:
                 self.link_p95_ms[link.drone] = link.frame_latency_ms_p95
+            self.ack_rate[link.drone] = link.ack_rate
+            if link.errors:
+                self.link_errors[link.drone] = (link.errors, link.last_error)
         if stats.run_frame_latency_ms_p95 is not None:
             self.run_ms[stats.radio] = (stats.run_frame_latency_ms_p50, stats.run_frame_latency_ms_p95)
         if stats.run_stages:
@@ -138,9 +143,10 @@ class RateAndLatency:
         return self.link_p95_ms.get(drone)
 
     def figures(self) -> dict[str, Any]:
-        """{"planner_hz": {...}, "latency_ms": {...}}: planner rate per drone (median over the run), min and
-        mean over drones; latency p50 / p95 over the run (the worst radio), per radio and per drone, and by
-        stage (realtime; empty in lockstep)."""
+        """{"planner_hz": {...}, "latency_ms": {...}, "link_errors": {...}}: planner rate per drone (median over
+        the run), min and mean over drones; latency p50 / p95 over the run (the worst radio), per radio and per
+        drone, and by stage (realtime; empty in lockstep); the link errors the radio's driver reported, in all and
+        per drone with the last one's message (none with the mocked radio)."""
         hz = {d: float(np.median(s)) for d, s in self._hz_samples.items() if s}
         p50 = [v[0] for v in self.run_ms.values() if v[0] is not None]
         p95 = [v[1] for v in self.run_ms.values() if v[1] is not None]
@@ -156,6 +162,11 @@ class RateAndLatency:
                 "per_radio_p95": {r: v[1] for r, v in sorted(self.run_ms.items())},
                 "per_drone_last_p95": dict(sorted(self.link_p95_ms.items())),
                 "stages": {st.stage: st.figures() for st in self.run_stages},
+            },
+            "link_errors": {
+                "count": sum(n for n, _ in self.link_errors.values()),
+                "per_drone": {d: {"errors": n, "last_error": last}
+                              for d, (n, last) in sorted(self.link_errors.items())},
             },
         }
 

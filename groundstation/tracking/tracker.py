@@ -133,6 +133,19 @@ class Tracker:
             self._publish_all(out)
         return self._with_snapshot(out)
 
+    def on_silence(self, t: float) -> TrackerOutput:
+        """Realtime, and no frame fused for a while (the bridge stopped, or its clock went back): at mocap time t,
+        the newest fused frame's plus the wall time since it came, drones with no pose for the loss timeout are
+        lost; their states go out flagged, with the events. Frame loss alone would never say so."""
+        out = TrackerOutput()
+        if self.frame is None or t <= self.frame.timestamp + _EPS_S:
+            return out
+        changed = self._loss_changes(t, out)
+        out.states.extend(self._state(name) for name in changed)
+        for name in changed:
+            self._published[name] = self.frames
+        return self._with_snapshot(out)
+
     def on_tick(self, t_s: float) -> TrackerOutput:
         """Lockstep tick at t_s: everything at the frame of t_s, now if it has arrived, else with that frame."""
         out = TrackerOutput()
@@ -180,7 +193,7 @@ class Tracker:
         assert self.frame is not None
         e = self.drones[name]
         return DroneState(drone=name, stamp_s=self.frame.timestamp, frame_id=self.frame.frame, position=e.position,
-                          velocity=e.velocity, covariance=e.covariance, lost=e.lost)
+                          velocity=e.velocity, covariance=e.covariance, lost=self._lost[name])
 
     def tracks(self) -> dict[str, ObstacleTracks]:
         """obstacles/tracks and obstacles/<group>/tracks at the current frame."""
