@@ -88,8 +88,8 @@ class MocapFrame:
         if doc.get("v") != PAYLOAD_VERSION or isinstance(doc.get("v"), bool):
             raise _error("v", f"unsupported payload version {doc.get('v')!r} (this reader knows {PAYLOAD_VERSION})")
         frame = doc.get("frame")
-        if not isinstance(frame, int) or isinstance(frame, bool) or frame < 0:
-            raise _error("frame", f"expected a non-negative integer, found {frame!r}")
+        if not isinstance(frame, int) or isinstance(frame, bool) or not 0 <= frame <= MAX_MAGNITUDE:
+            raise _error("frame", f"expected a non-negative integer up to {MAX_MAGNITUDE:g}, found {frame!r}")
         t = doc.get("t")
         if not isinstance(t, (int, float)) or isinstance(t, bool) or not (math.isfinite(t) and 0 <= t <= MAX_MAGNITUDE):
             raise _error("t", f"expected a finite number of seconds 0-{MAX_MAGNITUDE:g}, found {t!r}")

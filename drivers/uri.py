@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from urllib.parse import parse_qs, urlparse
+from urllib.parse import ParseResult, parse_qs, urlparse
 
 from groundstation.errors import InputError
 
@@ -66,11 +66,18 @@ def _digits(text: str) -> bool:
     return text.isascii() and text.isdigit()
 
 
+def _parsed(uri: str, where: str) -> ParseResult:
+    try:
+        return urlparse(uri)
+    except ValueError as exc:  # an unclosed "[" of an IPv6 host: "Invalid IPv6 URL"
+        raise InputError(f"{exc} in {uri!r}", where=where) from None
+
+
 def parse_radio_uri(uri: str, *, where: str = "uri") -> RadioUri:
     """Parse `radio://0/80/2M/E7E7E7E701`; raise InputError naming `where` when it is not one."""
     if not isinstance(uri, str) or not uri.startswith("radio://"):
         raise InputError(f"expected a radio URI like radio://0/80/2M/E7E7E7E701, found {uri!r}", where=where)
-    parsed = urlparse(uri)
+    parsed = _parsed(uri, where)
     if not _digits(parsed.netloc) or int(parsed.netloc) > MAX_DONGLE:
         raise InputError(f"dongle must be a number 0-{MAX_DONGLE} (radio://0/...), found {parsed.netloc!r} in {uri!r}",
                          where=where)
@@ -103,7 +110,7 @@ def parse_udp_uri(uri: str, *, where: str = "uri") -> UdpUri:
     """Parse `udp://127.0.0.1:19850`; raise InputError naming `where` when it is not one."""
     if not isinstance(uri, str) or not uri.startswith("udp://"):
         raise InputError(f"expected a UDP URI like udp://127.0.0.1:19850, found {uri!r}", where=where)
-    parsed = urlparse(uri)
+    parsed = _parsed(uri, where)
     try:
         port = parsed.port
     except ValueError:

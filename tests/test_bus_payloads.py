@@ -232,6 +232,8 @@ def test_any_value_nests_at_most_max_depth_levels():
     (P.Setpoint, "position", [1e39, 0, 1]),  # overflowed the radio manager's float32 packet
     (P.Setpoint, "yaw", -1e300), (P.Plan, "stamp_s", 1e308),  # overflowed a plan's age in ticks
     (P.RadioCommand, "height", 1e39), (P.Event, "data", {"x": [1, 2e13]}),
+    # integers too: a setpoint for tick 2**63 crashed gs radio (its events' stamps), and 2**64 overflows encoders
+    (P.Setpoint, "tick", 2**63), (P.WorkerAnnouncement, "capacity", 10**13), (P.Event, "data", {"x": -(2**70)}),
 ])
 def test_numbers_beyond_the_magnitude_bound_are_refused_naming_the_field(payload, field, value):
     obj = json.loads(EXAMPLES[payload].encode())

@@ -121,6 +121,16 @@ def test_queryable_answers_good_requests_and_refuses_bad_ones(two_sessions):
     qbl.undeclare()
 
 
+def test_an_error_reply_that_is_not_utf8_is_an_answer_not_a_traceback(two_sessions):
+    a, b = two_sessions
+    key = "gs/test/err"
+    qbl = a.declare_queryable(key, lambda query: query.reply_err(b"\xff\xfe bad " + b"x" * 2000))
+    _wait_until_served(b, key)
+    (answer,) = call(b, key, None, CommandReply, timeout=TIMEOUT)
+    assert answer.reply is None and answer.error.startswith("\ufffd\ufffd bad x") and len(answer.error) == 500
+    qbl.undeclare()
+
+
 def test_qos_probe_measures_both_congestion_controls_between_two_processes():
     """The command behind docs/bus.md's QoS numbers runs, and BLOCK delivers everything."""
     result = subprocess.run([sys.executable, "-m", "groundstation.bus.qos_probe", "--messages", "300", "--rate", "300"],

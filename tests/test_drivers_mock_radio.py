@@ -179,6 +179,8 @@ def test_radio_uris_parse_like_cflib():
         ("usb://0", "expected a radio URI"),
         ("udp://127.0.0.1", "expected udp://HOST:PORT"),
         ("udp://127.0.0.1:99999", "expected udp://HOST:PORT"),
+        ("radio://[0/80/2M/E7", "Invalid IPv6 URL"),  # urllib's ValueError came out of connect
+        ("udp://[::1:19850", "Invalid IPv6 URL"),
     ],
 )
 def test_bad_uris_give_clear_errors(uri, words):

@@ -91,3 +91,17 @@ def test_a_folder_or_an_empty_path_is_named_for_what_it_is(tmp_path):
     assert folder.exit_code == 2 and f"{tmp_path}: is a directory, not a mission file" in folder.output
     empty = CliRunner().invoke(app, ["validate", ""])
     assert empty.exit_code == 2 and "'': expected the path of a mission file, found an empty one" in empty.output
+
+
+def test_a_device_a_pipe_or_a_huge_file_is_refused_without_reading_it_all(tmp_path):
+    """/dev/zero was read until the machine ran out of memory; opening a pipe blocks until a writer comes."""
+    import os
+
+    fifo = tmp_path / "pipe.yaml"
+    os.mkfifo(fifo)
+    huge = tmp_path / "huge.yaml"
+    huge.write_bytes(b"#" * (10_000_000 + 1))
+    for path, says in (("/dev/zero", "not a regular file"), (str(fifo), "not a regular file"),
+                       (str(huge), "larger than 10 MB")):
+        result = CliRunner().invoke(app, ["validate", path])
+        assert result.exit_code == 2 and f"{path}: {says}" in result.output

@@ -29,7 +29,7 @@ def test_round_trip_through_plain_data():
         ({"sample": 10}, "planner.sample", "unknown setting"),
         ({"samples": "many"}, "planner.samples", "expected an integer"),
         ({"samples": True}, "planner.samples", "expected an integer"),
-        ({"samples": 0}, "planner.samples", "positive"),
+        ({"samples": 0}, "planner.samples", "from 1 to 65536"),
         ({"temperature": -1.0}, "planner.temperature", "positive"),
         ({"attraction": {"bandwidth": 0}}, "planner.attraction.bandwidth", "positive"),
         ({"attraction": {"radius": 1}}, "planner.attraction.radius", "unknown setting"),

@@ -35,9 +35,12 @@ def test_each_launch_registers_its_own_file_and_a_dead_launchers_file_is_passed_
     assert mine.name == str(os.getpid())
     (hubs / str(_dead_pid())).write_text("tcp/127.0.0.1:17002\naero\n")  # its launcher was SIGKILLed
     (hubs / "notes.txt").write_text("not a launch")
+    for odd in ("0", "99999999999999999999"):  # os.kill(0, 0) is this process group; 10**20 overflowed os.kill
+        (hubs / odd).write_text("tcp/127.0.0.1:17003\nsysu\n")
     assert hub_file.running_launches() == [hub_file.RunningLaunch(os.getpid(), "tcp/127.0.0.1:17001", "demo")]
     assert hub_file.default_connect() == ("tcp/127.0.0.1:17001",)
-    assert sorted(p.name for p in hubs.iterdir()) == sorted(["notes.txt", str(os.getpid())])  # the dead one's gone
+    assert sorted(p.name for p in hubs.iterdir()) == sorted(["notes.txt", "0", "99999999999999999999",
+                                                             str(os.getpid())])  # the dead one's gone
 
 
 def test_a_file_older_than_the_process_that_now_has_its_pid_is_a_dead_launchers(hubs):

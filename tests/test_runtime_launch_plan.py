@@ -76,6 +76,20 @@ def test_an_unknown_way_to_spawn_is_refused_by_name_before_anything_starts(capsy
     assert exit_.value.code == 2 and "--spawn" in err and "'thread'" in err and "Traceback" not in err
 
 
+@pytest.mark.parametrize("argv", [
+    ["launch", "mission_files/demo.yaml", "--samples", "2000000000"],  # every worker asked torch for 1.4 TB
+    ["launch", "mission_files/demo.yaml", "--horizon", "100000"],
+    ["launch", "mission_files/demo.yaml", "--spare-workers", "99999999999999999999"],  # OverflowError
+    ["launch", "mission_files/demo.yaml", "--workers", "1000000"],
+    ["worker", "--workers-per-process", "99999999999999999999999"],  # its announcement could not be encoded
+])
+def test_sizes_beyond_any_machine_are_refused_naming_the_option_before_anything_starts(argv, capsys):
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exit_.value.code == 2 and argv[-2] in err and "Traceback" not in err
+
+
 def test_a_hub_endpoint_that_cannot_be_listened_on_is_refused_before_anything_starts(tmp_path, capsys):
     for endpoint, why in (("tcp/192.0.2.1:7447", "cannot listen on"), ("tcp/127.0.0.1:0", "expected tcp/HOST:PORT"),
                           ("udp/127.0.0.1:7447", "expected tcp/HOST:PORT"),
@@ -103,9 +117,16 @@ def test_the_launch_prints_the_events_an_operator_must_see_and_not_the_others():
         for kind, message in (("tick_timeout", "tick 37 (t=3.70 s): no answer after 10.0 s from radio acks for cf3; "
                                                "going on"), ("kill", "cf2 killed (land, operator)"),
                               ("geofence", "cf4: setpoint 0.30 m outside the arena, held at its edge"),
-                              ("worker_joined", "w1 joined")):
+                              ("worker_joined", "w1 joined"), ("link_error", "cf5: 2 link error(s) [/]"),
+                              ("land", "cf6: no setpoint for 1.00 s: the radio manager lands it")):
             progress.on_event(keys.EVENTS, Event(kind=kind, stamp_s=3.7, source="sim", message=message))
+        # free JSON from the bus, rendered in the progress bar: markup in it killed the progress thread
+        progress.on_event(keys.EVENTS, Event(kind="phase_ended", stamp_s=4.0, source="sequencer", message="",
+                                             data={"index": 0, "ended_by": "[/]", "coverage": "high"}))
+        progress.progress.refresh()
     text = console.export_text()
+    assert "link_error: cf5: 2 link error(s) [/]" in text and "land: cf6: no setpoint" in text
+    assert "[/], coverage -" in text
     assert "tick_timeout: tick 37 (t=3.70 s): no answer after 10.0 s from radio acks for cf3; going on" in text
     assert "kill: cf2 killed" in text and "w1 joined" not in text
     assert "geofence: cf4: setpoint 0.30 m outside the arena, held at its edge" in text

@@ -6,6 +6,7 @@ from the same mission, as `gs sim` does with what it receives on sim/air/<channe
 
 from __future__ import annotations
 
+import logging
 import socket
 from pathlib import Path
 
@@ -630,4 +631,34 @@ def test_link_refusals_and_errors_reach_radio_stats_with_one_link_error_event_a_
     assert window(2, True)[1] == []  # no new error: no event
     link.errors += 1
     assert [e.data for e in window(3, True)[1]] == [{"errors": 3, "new": 1}]
+    manager.close()
+
+
+def test_lockstep_traffic_tagged_far_past_the_open_tick_is_dropped_and_counted():
+    """A setpoint for tick 1e10 left the flushing order there, and every later tick went out as late traffic."""
+    loop = Loop(require_takeoff=False)
+    loop.open_tick()
+    assert not loop.manager.on_setpoint("cf1", _setpoint("cf1", 10**10, [1.2, 0, 0.5]))
+    assert not loop.manager.on_command(RadioCommand(action="land", drones=("cf1",), stamp_s=0.0, tick=10**9))
+    assert not loop.manager.on_sequencer_ack(TickAck(tick=500, source="sequencer", drones=()))
+    assert loop.manager.bad == 3 and loop.manager._flushed_through == 0  # tick 0, nothing of the far ones
+    out = loop.manager.on_setpoint("cf1", _setpoint("cf1", 1, [1.2, 0, 0.5]))  # a tick ahead of the open one: waits
+    assert not _air(out) and 1 in loop.manager._pending
+
+
+def test_an_input_whose_consequences_no_payload_can_carry_is_dropped_and_the_radio_goes_on(caplog):
+    """A realtime clock tick at the codec's bound: every radio/stats stamp after it would be out of range."""
+    from groundstation.processes.radio import InputGuard
+
+    wall = [0.0]
+    manager = RadioManager(load_mission(DEMO), RadioManagerConfig(lockstep=False, stats_period_s=0.5),
+                           wall=lambda: wall[0])
+    guard = InputGuard(manager, logging.getLogger("test.radio"))
+    guard.run("tick", lambda: manager.on_tick(ClockTick(tick=1, t_s=1e12, dt_s=DT)))
+    manager.on_frame(MocapFrame(1, 1e12, ()))
+    assert not guard.run("poll", manager.poll)  # opens the stats window at 1e12
+    wall[0] += 1.0  # the window is due: its stamp, 1e12 + 1 s, is out of range (and stays so: every poll is refused)
+    assert not guard.run("poll", manager.poll) and not guard.run("poll", manager.poll)
+    assert manager.bad == 2 and guard.refused == {"poll"}
+    assert sum("led to a payload out of range" in r.message for r in caplog.records) == 1
     manager.close()

@@ -152,6 +152,8 @@ def test_status_shows_each_links_ack_rate_and_names_the_drones_whose_links_repor
                                      if line.startswith("│ cf"))}
     assert cells["cf1"][6] == "0.97" and cells["cf2"][6] == "- 4 err"
     assert [(d["ack_rate"], d["link_errors"]) for d in json.loads(as_json.output)["drones"]] == [(0.97, 0), (None, 4)]
+    odd, _ = _status_of(dataclasses.replace(report, mission="demo[/]", phase="[b]", drones=[drone("[/]", 1.0, 2)]))
+    assert odd.exit_code == 0 and "mission demo[/]" in odd.output and "radio: [/] (2)" in odd.output  # not markup
     calm, _ = _status_of(dataclasses.replace(report, drones=[drone("cf1", 1.0, 0)]))
     assert "link errors" not in calm.output and "1.00" in calm.output
 

@@ -247,11 +247,12 @@ def test_each_group_sees_the_airborne_drones_of_the_other_group_as_obstacles():
     assert cf7.covariance.shape == (4, 4) and cf7.covariance[0, 0] < 1e-5
 
 
-def test_two_bodies_with_one_name_are_refused():
+def test_two_bodies_with_one_name_are_refused_by_the_mission_checks():
+    """gs validate passed them, and the sim and the tracker refused them at their start."""
     text = open(f"{MISSIONS}/gate.yaml").read().replace("name: entry", "name: cf1")
     from groundstation.mission import load_mission_text
     with pytest.raises(InputError, match=r"obstacles.dynamic\[0\].name: 'cf1' is already the name of robots.cf1"):
-        RoomCatalog.from_mission(load_mission_text(text, "gate.yaml"))
+        load_mission_text(text, "gate.yaml")
 
 
 def test_gs_tracker_refuses_ticks_only_in_realtime():

@@ -120,7 +120,7 @@ def _finite_json(value: Any, where: str, depth: int = 0) -> Any:
     """Any JSON value, every number in it finite and within MAX_MAGNITUDE, nested at most MAX_DEPTH deep."""
     if depth > MAX_DEPTH:
         raise PayloadError(f"{where}: nested deeper than {MAX_DEPTH} levels")
-    if isinstance(value, float):
+    if isinstance(value, (float, int)) and not isinstance(value, bool):
         _bounded(value, where)
     elif isinstance(value, (list, tuple)):
         for i, item in enumerate(value):
@@ -131,7 +131,7 @@ def _finite_json(value: Any, where: str, depth: int = 0) -> Any:
     return value
 
 
-def _bounded(value: float, where: str) -> float:
+def _bounded(value: float | int, where: str) -> float | int:
     if not math.isfinite(value):
         raise PayloadError(f"{where}: expected a finite number, found {value}")
     if abs(value) > MAX_MAGNITUDE:
@@ -148,7 +148,7 @@ def _to_bool(value: Any, where: str) -> bool:
 def _to_int(value: Any, where: str) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
         raise PayloadError(f"{where}: expected an integer, found {_show(value)}")
-    return int(value)
+    return _bounded(int(value), where)  # type: ignore[return-value]  # an int stays an int
 
 
 def _to_float(value: Any, where: str) -> float:

@@ -36,6 +36,7 @@ def reply_within(timeout: float) -> float:
 
 Q = TypeVar("Q", bound=Payload)
 R = TypeVar("R", bound=Payload)
+MAX_ERROR_CHARS = 500  # of an error reply kept for the caller (it ends in a message on a terminal)
 
 
 class _Server(Generic[Q]):
@@ -114,5 +115,7 @@ def call(session: zenoh.Session, selector: str, request: Payload | None, reply_t
             except PayloadError as exc:
                 answers.append(Answer(str(sample.key_expr), None, f"malformed reply: {exc.reason}"))
         else:
-            answers.append(Answer(selector, None, reply.err.payload.to_string()))
+            # bytes.decode, not to_string: an error reply that is not UTF-8 raised out of zenoh's to_string
+            message = reply.err.payload.to_bytes().decode("utf-8", errors="replace")
+            answers.append(Answer(selector, None, message[:MAX_ERROR_CHARS]))
     return answers

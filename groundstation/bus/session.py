@@ -86,7 +86,8 @@ def session_config(
     if config_file is not None:
         path = Path(config_file)
         if not path.is_file():
-            raise InputError(f"zenoh config file not found: {path}", where="--zenoh-config")
+            what = "is a directory, not a zenoh config file" if path.is_dir() else "zenoh config file not found"
+            raise InputError(f"{what}: {path}", where="--zenoh-config")
         try:
             cfg = zenoh.Config.from_file(str(path))
         except Exception as exc:  # zenoh raises its own ZError with the parse position

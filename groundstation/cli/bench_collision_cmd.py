@@ -14,7 +14,7 @@ import torch
 import typer
 
 from groundstation.cli.bench_options import (DeviceOpt, OutOpt, PlotsOpt, SamplesOpt, ThreadsOpt, console, names,
-                                             positive, progress_bar, use_threads)
+                                             positive, progress_bar, seed_option, use_threads)
 from groundstation.errors import InputError
 from groundstation.experiments import collision as collision_exp
 from groundstation.experiments import cvar_sweep, pooling
@@ -25,7 +25,7 @@ from groundstation.experiments.results import invoked_command, markdown_table, n
 # both fly the collision field (groundstation.experiments.collision): the same flags mean the same
 StepsOpt = Annotated[int, typer.Option(help="Steps of 0.1 s per trial (35 s: the swarm crosses the field).")]
 CvarSamplesOpt = Annotated[int, typer.Option(help="N_s, samples of each entity's position for CVaR.")]
-SeedOpt = Annotated[int, typer.Option(help="First trial seed; also seeds the sampler and the noise.")]
+SeedOpt = Annotated[int, seed_option("First trial seed; also seeds the sampler and the noise.")]
 
 
 def _floats(value: str, flag: str, *, low: float, high: float) -> list[float]:

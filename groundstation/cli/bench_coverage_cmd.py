@@ -7,7 +7,8 @@ from typing import Annotated
 
 import typer
 
-from groundstation.cli.bench_options import OutOpt, ThreadsOpt, console, positive, progress_bar, use_threads
+from groundstation.cli.bench_options import (OutOpt, ThreadsOpt, console, positive, progress_bar, seed_option,
+                                             use_threads)
 from groundstation.errors import InputError
 from groundstation.experiments import coverage_reference
 from groundstation.experiments.results import invoked_command
@@ -30,7 +31,7 @@ def coverage(
     area_per_agent: Annotated[float, typer.Option(help="m^2 per agent (EVALUATION.md).")] = 0.6,
     starts: Annotated[int, typer.Option(help="Seeded starts per pattern.")] = 8,
     steps: Annotated[int, typer.Option(help="Optimisation steps from each Lloyd arrangement.")] = 1500,
-    seed: Annotated[int, typer.Option(help="Seed of the first start (the others follow it).")] = 0,
+    seed: Annotated[int, seed_option("Seed of the first start (the others follow it).")] = 0,
     out: OutOpt = Path("results"),
     threads: ThreadsOpt = None,
 ) -> None:

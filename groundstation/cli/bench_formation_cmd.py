@@ -11,7 +11,7 @@ import torch
 import typer
 
 from groundstation.cli.bench_options import (DeviceOpt, OutOpt, PlotsOpt, SamplesOpt, ThreadsOpt, console, names,
-                                             positive, progress_bar, use_threads)
+                                             positive, progress_bar, seed_option, use_threads)
 from groundstation.errors import InputError
 from groundstation.experiments import formation as formation_exp
 from groundstation.experiments import healing as healing_exp
@@ -54,7 +54,7 @@ def formation(
     samples: SamplesOpt = 1024,
     steps: Annotated[int, typer.Option(help="Steps of 0.1 s per trial.")] = 100,
     device: DeviceOpt = "cpu",
-    seed: Annotated[int, typer.Option(help="First trial seed; also seeds the sampler and the process noise.")] = 0,
+    seed: Annotated[int, seed_option("First trial seed; also seeds the sampler and the process noise.")] = 0,
     out: OutOpt = Path("results"),
     plots: PlotsOpt = True,
     threads: ThreadsOpt = None,
@@ -118,8 +118,7 @@ def healing(
     loss_step: Annotated[int, typer.Option(
         help="Agents are removed before this step (needs >= 5 steps before it).")] = 60,
     device: DeviceOpt = "cpu",
-    seed: Annotated[int, typer.Option(
-        help="First trial seed; also seeds the sampler, process noise and removals.")] = 0,
+    seed: Annotated[int, seed_option("First trial seed; also seeds the sampler, process noise and removals.")] = 0,
     out: OutOpt = Path("results"),
     plots: PlotsOpt = True,
     threads: ThreadsOpt = None,

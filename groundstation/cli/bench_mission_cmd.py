@@ -12,7 +12,7 @@ from typing import Annotated, Optional
 import typer
 
 from groundstation.cli.bench_options import (DeviceOpt, OutOpt, PlotsOpt, ThreadsOpt, console, positive, progress_bar,
-                                             use_threads)
+                                             seed_option, use_threads)
 from groundstation.experiments import fixed_wing as fixed_wing_exp
 from groundstation.experiments import sysu as sysu_exp
 from groundstation.experiments.mission_sim import MissionSchedule, planner_config
@@ -23,7 +23,7 @@ from groundstation.mission import load_mission
 # both benches fly a mission file in one batch: the same flags mean the same
 TrialsOpt = Annotated[int, typer.Option(help="Trials in the batch (they differ by process and measurement noise).")]
 MissionSamplesOpt = Annotated[Optional[int], typer.Option(help="K per agent and cycle (default: the mission's planner.samples).")]
-SeedOpt = Annotated[int, typer.Option(help="Seeds the sampler, the process noise and the obstacle measurements.")]
+SeedOpt = Annotated[int, seed_option("Seeds the sampler, the process noise and the obstacle measurements.")]
 
 
 def _steps(mission_path: Path) -> int:

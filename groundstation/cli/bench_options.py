@@ -4,7 +4,7 @@ progress bar. Each bench module imports from here; groundstation.cli.bench_cmd p
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import Annotated, Any, Optional
 
 import torch
 import typer
@@ -14,6 +14,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from groundstation.cli.device_option import check_device
 from groundstation.errors import InputError
 from groundstation.experiments.allocator import keep_freed_memory
+from groundstation.limits import SEED_MAX
 from groundstation.output_paths import writable_dir_option
 
 console = Console()
@@ -44,6 +45,12 @@ def use_threads(value: int | None) -> None:
 def progress_bar() -> Progress:
     return Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                     TimeRemainingColumn(), console=console, transient=False)
+
+
+def seed_option(help_text: str) -> Any:
+    """A bench's --seed (typer.Option): a whole number in 0..SEED_MAX, checked by typer when the command line is
+    read (exit code 2, naming --seed) and so before any work starts."""
+    return typer.Option(help=help_text, min=0, max=SEED_MAX)
 
 
 # the defaults stay with each command (`device: DeviceOpt = "cpu"`): they differ from bench to bench

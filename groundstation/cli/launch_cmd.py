@@ -6,6 +6,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from groundstation.limits import MAX_HORIZON, MAX_SAMPLES, MAX_WORKERS
 from groundstation.output_paths import writable_dir_option, writable_file_option
 from groundstation.processes.common import LockstepOpt, LogLevelOpt, check_log_level
 
@@ -22,15 +23,20 @@ def launch(
     lockstep: LockstepOpt = None,
     device: Annotated[str, typer.Option("--device", help="torch device of the planners: cpu, cuda, cuda:1")] = "cpu",
     workers_per_process: Annotated[int, typer.Option(
-        "--workers-per-process", min=1, help="drones each worker process plans, batched in one planner call")] = 1,
+        "--workers-per-process", min=1, max=MAX_WORKERS,
+        help="drones each worker process plans, batched in one planner call")] = 1,
     workers: Annotated[Optional[int], typer.Option(
-        "--workers", min=0, help="worker processes to start (default: enough for every drone); drones beyond them "
-                                 "wait for workers started elsewhere with `gs worker --connect`")] = None,
+        "--workers", min=0, max=MAX_WORKERS,
+        help="worker processes to start (default: enough for every drone); drones beyond them "
+             "wait for workers started elsewhere with `gs worker --connect`")] = None,
     spare_workers: Annotated[int, typer.Option(
-        "--spare-workers", min=0, help="extra worker processes that plan nothing until the redispatch policy (or a "
-                                       "gs kill) hands them a drone")] = 0,
-    samples: Annotated[Optional[int], typer.Option("--samples", min=1, help="override the planner's K")] = None,
-    horizon: Annotated[Optional[int], typer.Option("--horizon", min=1, help="override the planner's H")] = None,
+        "--spare-workers", min=0, max=MAX_WORKERS,
+        help="extra worker processes that plan nothing until the redispatch policy (or a "
+             "gs kill) hands them a drone")] = 0,
+    samples: Annotated[Optional[int], typer.Option(
+        "--samples", min=1, max=MAX_SAMPLES, help="override the planner's K")] = None,
+    horizon: Annotated[Optional[int], typer.Option(
+        "--horizon", min=1, max=MAX_HORIZON, help="override the planner's H")] = None,
     listen: Annotated[Optional[str], typer.Option(
         "--listen", metavar="ENDPOINT", help="the hub's endpoint (default tcp/127.0.0.1:<a free port>)")] = None,
     log_dir: Annotated[Optional[str], typer.Option(

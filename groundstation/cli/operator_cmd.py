@@ -158,7 +158,8 @@ def status(
     if as_json:
         print(json.dumps(status_json(report), indent=2))
         return
-    _out.print(f"mission {report.mission} ({report.clock} clock), phase {report.phase}: "
+    # every string below came over the bus: escaped, or "[/]" in a name is a rich MarkupError
+    _out.print(f"mission {escape(report.mission)} ({report.clock} clock), phase {escape(str(report.phase))}: "
                f"coverage {_fraction(report.coverage)}, uniformity {_fraction(report.uniformity)}, "
                f"pattern score {_fraction(report.pattern_score)}")
     if report.clock == "lockstep":
@@ -172,14 +173,15 @@ def status(
                    "one on, this run depends on the machine's speed (gs/events tick_timeout names who was missing)[/]")
     failing = [d for d in report.drones if d.link_errors]
     if failing:
-        _out.print(f"[red]radio: {', '.join(f'{d.name} ({d.link_errors})' for d in failing)} reported link errors "
+        _out.print(f"[red]radio: {escape(', '.join(f'{d.name} ({d.link_errors})' for d in failing))} reported link "
+                   "errors "
                    "(gs/events link_error has the messages)[/]")
     table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "link ack", "worker")
     table.columns[2].no_wrap = table.columns[6].no_wrap = True
     for d in report.drones:
-        table.add_row(d.name, d.state, " ".join(f"{v:+.2f}" for v in d.position), "yes" if d.alive else "no",
-                      "-" if d.planner_hz is None else f"{d.planner_hz:.1f}",
-                      "-" if d.latency_ms is None else f"{d.latency_ms:.1f}", _link(d), d.worker or "-")
+        table.add_row(escape(d.name), escape(d.state), " ".join(f"{v:+.2f}" for v in d.position),
+                      "yes" if d.alive else "no", "-" if d.planner_hz is None else f"{d.planner_hz:.1f}",
+                      "-" if d.latency_ms is None else f"{d.latency_ms:.1f}", _link(d), escape(d.worker or "-"))
     _out.print(table)
     if report.latency_stages:
         _out.print(stages_line(report.latency_stages))

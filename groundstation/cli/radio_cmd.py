@@ -6,6 +6,7 @@ from typing import Annotated
 
 import typer
 
+from groundstation.limits import SEED_MAX
 from groundstation.processes.common import (BusOptions, ConnectOpt, ListenOpt, LockstepOpt, LogLevelOpt,
                                             ZenohConfigOpt)
 
@@ -13,7 +14,7 @@ from groundstation.processes.common import (BusOptions, ConnectOpt, ListenOpt, L
 def radio(
     mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file")],
     lockstep: LockstepOpt = None,
-    seed: Annotated[int, typer.Option(help="seed of the mock radio's loss and latency draws")] = 0,
+    seed: Annotated[int, typer.Option(min=0, max=SEED_MAX, help="seed of the mock radio's loss and latency draws")] = 0,
     pose_hz: Annotated[float, typer.Option("--pose-hz", help="external-pose broadcast rate, Hz of mocap time "
                                            "(0: none)")] = 25.0,
     stats_period: Annotated[float, typer.Option("--stats-period", help="radio/stats period, s")] = 0.5,

@@ -6,6 +6,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from groundstation.limits import SEED_MAX
 from groundstation.processes.common import (BusOptions, ConnectOpt, ListenOpt, LockstepOpt, LogLevelOpt,
                                             ZenohConfigOpt)
 
@@ -13,7 +14,7 @@ from groundstation.processes.common import (BusOptions, ConnectOpt, ListenOpt, L
 def sim(
     mission: Annotated[str, typer.Argument(metavar="MISSION", help="mission YAML file")],
     lockstep: LockstepOpt = None,
-    seed: Annotated[int, typer.Option(help="seed of the motion-capture noise and dropouts")] = 0,
+    seed: Annotated[int, typer.Option(min=0, max=SEED_MAX, help="seed of the motion-capture noise and dropouts")] = 0,
     wait_for: Annotated[str, typer.Option(
         "--wait-for", metavar="NAMES", help="comma-separated processes (gs/alive/<name>) to wait for before the "
         "first tick")] = "radio,tracker,sequencer",

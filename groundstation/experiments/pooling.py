@@ -25,18 +25,53 @@ CELL_KEYS: dict[str, tuple[str, ...]] = {"collision": ("scenario", "method"), "c
 TRIAL_MEANS = ("survival_mean", "margin_m", "utilisation", "energy_j", "path_m", "collisions_per_trial")
 # protocol fields allowed to differ between the runs: which trials they flew, and how fast
 RUN_FIELDS = ("seed", "trials", "threads")
+# protocol fields the tables' text reads (collision_markdown, cvar_sweep.sweep_markdown), beyond seed and trials
+PROTOCOL_COUNTS = ("agents", "samples", "horizon", "steps", "cvar_samples")
+PROTOCOL_NUMBERS: dict[str, tuple[str, ...]] = {"collision": ("dt", "goal_x_m", "alpha"), "cvar": ("dt",)}
+# what a cell's key must be: collision's are the names its table prints, cvar's the numbers it sorts and places on
+# the heat maps' axes
+CELL_KINDS = {"scenario": "name", "method": "name", "alpha": "number", "dynamic_obstacles": "whole number >= 0"}
+# whole numbers are multiplied into float sums (trials x mean): past 2**53 a float no longer holds them exactly
+MAX_WHOLE = 2**53
+
+
+def _is_number(value: Any) -> bool:
+    """A figure as a bench writes it: a number (a bool is an int to Python), finite (results files write NaN and
+    inf as null)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return False
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an integer past float's range
+        return False
+
+
+def _is_whole(value: Any, low: int) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool) and low <= value <= MAX_WHOLE
+
+
+def _is_kind(value: Any, kind: str) -> bool:
+    if kind == "name":
+        return isinstance(value, str)
+    return _is_number(value) if kind == "number" else _is_whole(value, 0)
 
 
 def read_results(path: Path) -> dict[str, Any]:
-    """One results file (DIR/NAME.json) of a bench that can be pooled."""
+    """One results file (DIR/NAME.json) of a bench that can be pooled: every field that pooling and the tables
+    read is checked here, so that a file edited by hand or cut short is refused naming the file and the field."""
     try:
-        payload = json.loads(path.read_text())
+        payload = json.loads(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror or exc}", where="RESULTS") from None
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{path} is not JSON: not UTF-8 text (byte {exc.object[exc.start]:#04x} at offset "
+                         f"{exc.start})", where="RESULTS") from None
     except json.JSONDecodeError as exc:
         raise InputError(f"{path} is not JSON: {exc.msg} at line {exc.lineno}", where="RESULTS") from None
+    except RecursionError:
+        raise InputError(f"{path} is not a results file: nested too deeply", where="RESULTS") from None
     experiment = payload.get("experiment") if isinstance(payload, dict) else None
-    if experiment not in CELL_KEYS:
+    if not isinstance(experiment, str) or experiment not in CELL_KEYS:
         raise InputError(f"{path}: expected the results of {' or '.join(CELL_KEYS)}, found experiment "
                          f"{experiment!r}", where="RESULTS")
     for field in ("protocol", "rows", "planner", "command"):
@@ -44,11 +79,15 @@ def read_results(path: Path) -> dict[str, Any]:
             raise InputError(f"{path}: no {field!r} field: not a results file of gs bench {experiment}",
                              where="RESULTS")
     protocol, rows = payload["protocol"], payload["rows"]
-    for field in ("seed", "trials"):
-        if not isinstance(protocol, dict) or not isinstance(protocol.get(field), int):
-            raise InputError(f"{path}: protocol.{field}: expected a whole number", where="RESULTS")
-    if not isinstance(payload["planner"], dict):
-        raise InputError(f"{path}: planner: expected a mapping", where="RESULTS")
+    _check_protocol(protocol, f"{path}: protocol", experiment)
+    _check_planner(payload["planner"], f"{path}: planner", experiment)
+    if not isinstance(payload["command"], str):
+        raise InputError(f"{path}: command: expected the command line as text, found {payload['command']!r}",
+                         where="RESULTS")
+    wall = payload.get("wall_time_s")
+    if wall is not None and not (_is_number(wall) and wall >= 0):
+        raise InputError(f"{path}: wall_time_s: expected seconds (a number >= 0) or null, found {wall!r}",
+                         where="RESULTS")
     if not isinstance(rows, list) or not rows:
         raise InputError(f"{path}: rows: expected a list of cells", where="RESULTS")
     seen: set[tuple[Any, ...]] = set()
@@ -61,6 +100,36 @@ def read_results(path: Path) -> dict[str, Any]:
     return payload
 
 
+def _check_protocol(protocol: Any, where: str, experiment: str) -> None:
+    """The run's protocol: its trial span (seed, trials) and what the tables' text says of it."""
+    if not isinstance(protocol, dict):
+        raise InputError(f"{where}: expected a mapping, found {type(protocol).__name__}", where="RESULTS")
+    if not _is_whole(protocol.get("seed"), 0):
+        raise InputError(f"{where}.seed: expected a whole number >= 0, {_found(protocol, 'seed')}", where="RESULTS")
+    # a run of no trials (or fewer) has no means to weigh, and a negative count would shift the pooled ones
+    for field in ("trials", *PROTOCOL_COUNTS):
+        if not _is_whole(protocol.get(field), 1):
+            raise InputError(f"{where}.{field}: expected a positive whole number, {_found(protocol, field)}",
+                             where="RESULTS")
+    for field in PROTOCOL_NUMBERS[experiment]:
+        if not _is_number(protocol.get(field)):
+            raise InputError(f"{where}.{field}: expected a number, {_found(protocol, field)}", where="RESULTS")
+
+
+def _found(mapping: dict[str, Any], field: str) -> str:
+    return f"found {mapping[field]!r}" if field in mapping else "missing"
+
+
+def _check_planner(planner: Any, where: str, experiment: str) -> None:
+    """The planner record compared between the runs: collision keeps one mapping per method, cvar one."""
+    if not isinstance(planner, dict):
+        raise InputError(f"{where}: expected a mapping", where="RESULTS")
+    if experiment == "collision":
+        for method, cfg in planner.items():
+            if not isinstance(cfg, dict):
+                raise InputError(f"{where}.{method}: expected a mapping, found {cfg!r}", where="RESULTS")
+
+
 def _check_row(row: Any, where: str, experiment: str, trials: int) -> None:
     """A cell as the bench writes it: its keys, its trials (the protocol's) and a number for every figure pooled."""
     if not isinstance(row, dict):
@@ -68,16 +137,16 @@ def _check_row(row: Any, where: str, experiment: str, trials: int) -> None:
     for key in CELL_KEYS[experiment]:
         if key not in row:
             raise InputError(f"{where}.{key}: missing", where="RESULTS")
-        if not isinstance(row[key], (str, int, float)):  # a cell's name: compared and looked up
-            raise InputError(f"{where}.{key}: expected a name or a number, found {row[key]!r}", where="RESULTS")
-    if row.get("trials") != trials:
+        if not _is_kind(row[key], CELL_KINDS[key]):
+            raise InputError(f"{where}.{key}: expected a {CELL_KINDS[key]}, found {row[key]!r}", where="RESULTS")
+    if isinstance(row.get("trials"), bool) or row.get("trials") != trials:
         raise InputError(f"{where}.trials: expected the protocol's {trials}, found {row.get('trials')!r}",
                          where="RESULTS")
     for key in (*TRIAL_MEANS, "survival_std", "min_separation_m"):
         value = row.get(key)
         if key == "min_separation_m" and value is None:  # no two agents ever met
             continue
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if not _is_number(value):
             raise InputError(f"{where}.{key}: expected a number, found {value!r}", where="RESULTS")
 
 

@@ -18,8 +18,9 @@ from drivers.uri import BROADCAST_ADDRESS, RadioUri
 from groundstation.bus.keys import RESERVED_NAMES
 from groundstation.errors import InputError
 from groundstation.mission.declarative import SchemaError, format_path
-from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, VEHICLE_DYNAMICS, Mission, Phase, Radio, RadioLink,
-                                          Robot, TimeoutTrigger, Vec4, WaypointTrigger)
+from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, VEHICLE_DYNAMICS, DynamicObstacle, Mission, Phase,
+                                          Radio, RadioLink, Robot, StaticObstacle, TimeoutTrigger, Vec4,
+                                          WaypointTrigger)
 
 
 def checked(mission: Mission) -> Mission:
@@ -124,6 +125,7 @@ def check_robots(m: Mission) -> None:
                               f"{battery.voltage_critical:g} V: the drone would land before the operator is warned")
     radios = {r.id: r for r in _radios(m.drivers.radio)}
     seen_uri: dict[tuple, str] = {}
+    seen_id: dict[tuple, str] = {}
     box = m.arena.box
     for robot in m.drones:
         where = ("robots", robot.name)
@@ -145,6 +147,14 @@ def check_robots(m: Mission) -> None:
             raise SchemaError(where + ("uri",), f"same channel, datarate and address as {seen_uri[same_air]} "
                                                 f"({robot.uri}): both drones would take the same packets")
         seen_uri[same_air] = robot.name
+        # packed poses go out on the channel's broadcast address, matched on the address's last byte
+        same_id = (uri.channel, uri.datarate, uri.drone_id)
+        if same_id in seen_id:
+            raise SchemaError(where + ("uri",), f"the address's last byte {uri.drone_id:02X} is {seen_id[same_id]}'s "
+                                                f"too, on the same channel and datarate: a Crazyflie takes the "
+                                                f"external pose whose id is its address's last byte, so each would "
+                                                f"fly on the other's pose; give each drone its own last byte")
+        seen_id[same_id] = robot.name
         x, y, z = robot.initial_position
         if not _inside(box, x, y) or not m.arena.floor <= z <= m.arena.ceiling:
             raise SchemaError(where + ("initial_position",),
@@ -205,7 +215,29 @@ def check_takeoff(m: Mission) -> None:
                           f"({m.arena.ceiling:g}), found {h:g}")
 
 
+def obstacle_bodies(m: Mission) -> list[tuple[str, str, StaticObstacle | DynamicObstacle]]:
+    """(motion-capture body name, "static" or "dynamic", record) of every obstacle, static first: its `name`, or
+    static<i> / dynamic<i> by its index in its list (the sim's bodies and the tracker's catalog use these)."""
+    return [(ob.name or f"{kind}{i}", kind, ob)
+            for kind, records in (("static", m.obstacles.static), ("dynamic", m.obstacles.dynamic))
+            for i, ob in enumerate(records)]
+
+
+def check_body_names(m: Mission) -> None:
+    """One rigid body per name: a drone and an obstacle (or two obstacles) of one name are one body to motion
+    capture. gs validate passed them, and the sim and the tracker refused them at their start."""
+    taken = {d.name: f"robots.{d.name}" for d in m.drones}
+    index = {"static": 0, "dynamic": 0}
+    for name, kind, _ in obstacle_bodies(m):
+        i, index[kind] = index[kind], index[kind] + 1
+        if name in taken:
+            raise SchemaError(("obstacles", kind, i, "name"), f"{name!r} is already the name of {taken[name]}: "
+                                                              "motion capture needs one name per rigid body")
+        taken[name] = f"obstacles.{kind}[{i}]"
+
+
 def check_obstacles(m: Mission) -> None:
+    check_body_names(m)
     box = m.arena.box
     types = {**BUILTIN_ROBOT_TYPES, **m.robot_types}
     for i, ob in enumerate(m.obstacles.static):

@@ -8,6 +8,8 @@
 from __future__ import annotations
 
 import dataclasses
+import os
+import stat
 from pathlib import Path
 
 from groundstation.mission.checks import checked
@@ -16,6 +18,8 @@ from groundstation.mission.errors import MissionError
 from groundstation.mission.schema import Mission
 from groundstation.mission.yaml_source import YamlProblem, locate, parse
 
+MAX_FILE_BYTES = 10_000_000  # the shipped missions are 1-6 kB
+
 
 def load_mission(path: str | Path) -> Mission:
     """The mission in the YAML file at `path`, validated; MissionError naming file, line and field otherwise."""
@@ -23,7 +27,16 @@ def load_mission(path: str | Path) -> Mission:
     if not file.strip():  # Path("") is the current folder: "is a directory" would puzzle
         raise MissionError("expected the path of a mission file, found an empty one", file=repr(file))
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        mode = os.stat(path).st_mode
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError
+        if not stat.S_ISREG(mode):  # /dev/zero was read until memory ran out, and a pipe blocks the open
+            raise MissionError("not a regular file (a device, a pipe?): give a mission file", file=file)
+        with open(path, "rb") as f:
+            data = f.read(MAX_FILE_BYTES + 1)
+        if len(data) > MAX_FILE_BYTES:
+            raise MissionError(f"larger than {MAX_FILE_BYTES // 1_000_000} MB: not a mission file", file=file)
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise MissionError("no such file", file=file) from None
     except IsADirectoryError:

@@ -53,8 +53,9 @@ class Clock:
     mode: Literal["lockstep", "realtime"] = spec(
         "lockstep", doc="lockstep: the sim advances a tick only when every living worker answered (tests, benchmarks); "
                         "realtime: wall clock (demos, hardware)")
-    planner_hz: float = spec(10.0, gt=0, le=1000, doc="planning rate; one lockstep tick is 1 / planner_hz s")
-    physics_hz: float = spec(480.0, gt=0, doc="sim physics rate (at least planner_hz)")
+    planner_hz: float = spec(10.0, ge=0.1, le=1000, doc="planning rate; one lockstep tick is 1 / planner_hz s")
+    physics_hz: float = spec(480.0, gt=0, le=10000, doc="sim physics rate (at least planner_hz; at 1e9 Hz a tick "
+                                                         "took the sim a third of an hour)")
     tick_timeout_s: float = spec(10.0, gt=0, doc="lockstep: wall-clock time the sim waits for a tick's answers "
                                                   "before it reports who is missing (log, tick_timeout event, the "
                                                   "summary's tick_timeouts) and goes on")
@@ -98,7 +99,7 @@ class Radio:
 @dataclass(frozen=True, kw_only=True)
 class Mocap:
     source: Literal["sim", "external"] = spec("sim", doc="sim: the sim's emitter; external: a motion-capture bridge")
-    rate_hz: float = spec(120.0, gt=0, doc="frame rate (Crazyswarm2 warns outside 80..120 Hz)")
+    rate_hz: float = spec(120.0, gt=0, le=2000, doc="frame rate (Crazyswarm2 warns outside 80..120 Hz)")
     noise_std_m: float = spec(0.001, ge=0, doc="sim: standard deviation of the position noise, m")
     dropout: float = spec(0.0, ge=0, lt=1, doc="sim: probability that a body is missing from a frame")
 

@@ -46,8 +46,6 @@ def parse(text: str) -> tuple[Any, Marks]:
         data = loader.construct_document(node) if node is not None else None
     except RecursionError:
         raise YamlProblem(f"YAML nested too deeply (a mission is at most {MAX_DEPTH} levels deep)") from None
-    except ValueError as exc:  # PyYAML's int() of an integer of more than 4300 digits
-        raise YamlProblem(f"YAML value not readable: {exc}") from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         problem = exc.problem or exc.context or "unreadable"
@@ -56,11 +54,42 @@ def parse(text: str) -> tuple[Any, Marks]:
                           None if mark is None else mark.line + 1, None if mark is None else mark.column + 1) from None
     except yaml.YAMLError as exc:
         raise YamlProblem(f"YAML syntax error: {exc}") from None
+    except (ValueError, KeyError, AttributeError, IndexError, TypeError, OverflowError):
+        # PyYAML's constructors raise these on a scalar they cannot read: int() of more than 4300 digits, an
+        # explicit tag on text that is not of its kind (!!bool abc, !!timestamp '', !!int '-')
+        raise _unreadable(node) from None  # type: ignore[arg-type]  # set before construction began
     finally:
         if loader is not None:
             loader.dispose()
     _check_values(data, marks)
     return data, marks
+
+
+def _unreadable(root: yaml.Node) -> YamlProblem:
+    """The first scalar (in document order) PyYAML's constructors cannot read, with its line and column (each tried
+    on a loader of its own: the one that failed holds the node it was building)."""
+    stack, seen = [root], set()
+    while stack:
+        node = stack.pop()
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.ScalarNode):
+            fresh = yaml.SafeLoader("")
+            try:
+                fresh.construct_object(node)
+            except (ValueError, KeyError, AttributeError, IndexError, TypeError, OverflowError) as exc:
+                tag = "!!" + node.tag.rsplit(":", 1)[-1]
+                why = f" ({exc})" if isinstance(exc, ValueError) else ""
+                return YamlProblem(f"YAML value not readable as {tag}: {node.value[:40]!r}{why}",
+                                   node.start_mark.line + 1, node.start_mark.column + 1)
+            finally:
+                fresh.dispose()
+        elif isinstance(node, yaml.MappingNode):
+            stack.extend(n for pair in reversed(node.value) for n in reversed(pair))
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend(reversed(node.value))
+    return YamlProblem("YAML value not readable")
 
 
 def _check_values(data: Any, marks: Marks) -> None:

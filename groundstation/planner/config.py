@@ -21,12 +21,14 @@ from groundstation.planner import typed_mapping
 from groundstation.planner.dynamics import DYNAMICS_MODELS, DoubleIntegrator, Dynamics, build_dynamics
 from groundstation.planner.energies import COLLISION_POTENTIALS, UNARY_TERMS, CollisionSettings, build_collision
 from groundstation.planner.energies.collision_distance import DistanceCollision
+from groundstation.limits import MAX_HORIZON, MAX_SAMPLES
 from groundstation.planner.typed_mapping import (
     all_positive,
     check_settings,
     each_one_of,
     non_negative,
     positive,
+    positive_at_most,
     setting,
 )
 
@@ -132,8 +134,8 @@ class PlannerConfig:
     over steps 1..H (eq:trajectory_energy, the fixed initial state adds a constant).
     """
 
-    samples: int = setting(1024, "K: control sequences sampled per agent and cycle", positive)
-    horizon: int = setting(15, "H (the paper's T): steps per rollout", positive)
+    samples: int = setting(1024, "K: control sequences sampled per agent and cycle", positive_at_most(MAX_SAMPLES))
+    horizon: int = setting(15, "H (the paper's T): steps per rollout", positive_at_most(MAX_HORIZON))
     dt: float = setting(0.1, "rollout time step (s)", positive)
     temperature: float = setting(0.05, "lambda: MPPI temperature, weights softmax(-(S - min S) / lambda) (eq:monte_carlo)", positive)
     noise_std: tuple[float, ...] = setting(

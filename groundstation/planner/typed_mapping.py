@@ -31,6 +31,14 @@ def positive(value: Any) -> str | None:
     return None if value > 0 else f"expected a positive number, found {value!r}"
 
 
+def positive_at_most(limit: int) -> Check:
+    """A whole count from 1 to limit (a larger one allocates more than any machine has before it fails)."""
+    def check(value: Any) -> str | None:
+        return None if 0 < value <= limit else f"expected a whole number from 1 to {limit}, found {value!r}"
+
+    return check
+
+
 def non_negative(value: Any) -> str | None:
     return None if value >= 0 else f"expected a number >= 0, found {value!r}"
 

@@ -15,6 +15,8 @@ from pathlib import Path
 from groundstation.bus.session import check_endpoint
 from groundstation.errors import InputError
 
+MAX_PID = 2**22  # Linux's pid_max ceiling (4194304): a file named past it no launcher wrote
+
 
 @dataclass(frozen=True)
 class RunningLaunch:
@@ -79,8 +81,8 @@ def running_launches(folder: Path | None = None) -> list[RunningLaunch]:
         return []
     launches = []
     for path in paths:
-        if not (path.name.isascii() and path.name.isdigit()):
-            continue
+        if not (path.name.isascii() and path.name.isdigit() and 0 < int(path.name) <= MAX_PID):
+            continue  # not a launcher's: pid 0 is "this process group" to os.kill, and 10**20 overflowed it
         try:
             if not _alive(int(path.name), path.stat().st_mtime):
                 path.unlink(missing_ok=True)  # its launcher is gone: nothing will remove it

@@ -358,7 +358,7 @@ class Launcher:
             self.console.print(f"{self.mission.name}: {len(self.mission.drone_names)} drones, "
                                f"{workers} worker processes; hub {self.endpoint}; logs in {self.log_dir}")
             for other in others:
-                self.console.print(f"[yellow]another launch runs: {other}; gs status, kill, land ... need "
+                self.console.print(f"[yellow]another launch runs: {escape(str(other))}; gs status, kill, land ... need "
                                    f"--connect while both run (this one: --connect {self.endpoint})[/]")
             if self.recording is not None:
                 self.console.print(("" if self.options.record else "no display: ") +
@@ -471,9 +471,10 @@ class MissionProgress:
             index = event.data["index"]
             self.current = None
             coverage = event.data.get("coverage")
+            # event.data is free JSON from the bus: rendered as rich markup, "[/]" killed the progress thread
+            shown = f"{coverage:.3f}" if isinstance(coverage, (int, float)) and not isinstance(coverage, bool) else "-"
             self.progress.update(self.tasks[index], completed=1.0,
-                                 info=f"{event.data.get('ended_by')}, coverage "
-                                      f"{'-' if coverage is None else f'{coverage:.3f}'}")
+                                 info=f"{escape(str(event.data.get('ended_by')))}, coverage {shown}")
         elif event.kind in ("kill", "worker_lost", "redispatch", "drone_lost", "crash", "emergency",
                             "mission_completed", "watchdog", "planner_slow", "tick_timeout", "geofence",
                             "workers_missing", "land", "link_error"):

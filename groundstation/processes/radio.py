@@ -12,10 +12,13 @@ groundstation.radio.RadioManager; docs/runtime.md has the rules.
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from drivers.mocap_frame import MocapFrame
 from groundstation.bus import keys
+from groundstation.bus.codec import PayloadError
 from groundstation.bus.payloads import ClockTick, RadioCommand, Setpoint, TickAck
 from groundstation.bus.subscriber import LivelinessWatcher, subscribe
 from groundstation.mission import load_mission
@@ -76,14 +79,38 @@ def run(options: RadioOptions) -> int:
             "sequencer": lambda key, up: manager.on_sequencer(up),
             "sequencer_ack": lambda key, ack: manager.on_sequencer_ack(ack),
         }
+        guard = InputGuard(manager, rt.log)
+
         while not rt.stopping:
             for kind, key, payload in work.take(timeout=0.05):
-                _publish(out, handlers[kind](key, payload))
-            _publish(out, manager.poll(dropped_total(*subs)))
+                _publish(out, guard.run(kind, lambda: handlers[kind](key, payload)))
+            _publish(out, guard.run("poll", lambda: manager.poll(dropped_total(*subs))))
         dropped = {k: n for sub in subs for k, n in sub.dropped.items()}
         rt.log.info("%d malformed payloads dropped %s, %d refused by the radio manager; %d frames and setpoints "
                     "left out behind newer ones", dropped_total(*subs), dropped, manager.bad, work.left_out)
     return 0
+
+
+class InputGuard:
+    """A payload that decoded can still carry values whose consequences no payload can (a clock tick at 1e12 s:
+    every radio/stats stamp after it). The step that handles it is dropped and counted (manager.bad), logged once
+    a kind, and the radio flies on."""
+
+    def __init__(self, manager: RadioManager, log: logging.Logger) -> None:
+        self.manager = manager
+        self.log = log
+        self.refused: set[str] = set()
+
+    def run(self, kind: str, step: Callable[[], Outbox]) -> Outbox:
+        try:
+            return step()
+        except PayloadError as exc:
+            self.manager.bad += 1
+            if kind not in self.refused:
+                self.refused.add(kind)
+                self.log.error("a %s led to a payload out of range, dropped (further ones are only counted): %s",
+                               kind, exc)
+            return Outbox()
 
 
 def _superseding(item: tuple[str, str, object]) -> tuple[str, str] | None:

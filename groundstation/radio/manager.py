@@ -222,6 +222,7 @@ class _Radio:
     packets: int = 0
 
 
+TICK_LEAD = 100  # ticks past the newest opened one that lockstep traffic may be tagged with (see _far_tick)
 LATENCY_RANGE_MS = (-1000.0, 60_000.0)  # a mocap-to-drone latency outside this is two clocks, not a delay
 
 
@@ -441,8 +442,20 @@ class RadioManager:
             self._wait_for_sequencer = False
         return self._flush_ready()
 
+    def _far_tick(self, tick: int, what: str) -> bool:
+        """Lockstep traffic tagged with a tick more than TICK_LEAD past the newest one the sim opened cannot be this
+        run's (a worker answers the tick it was given, at most a tick or two before the radio hears it open):
+        counted and dropped, or it would hold the flushing order at that tick for the rest of the run."""
+        if tick <= (self._open_tick or 0) + TICK_LEAD:
+            return False
+        self.bad += 1
+        self._warn_once(f"far-{what}", "dropping a %s for tick %d: the sim opened tick %s", what, tick, self._open_tick)
+        return True
+
     def on_sequencer_ack(self, ack: TickAck) -> Outbox:
         """The sequencer is done with tick k and tagged `ack.commands` radio commands with it."""
+        if self._far_tick(ack.tick, "sequencer ack"):
+            return Outbox()
         if ack.tick > self._flushed_through:
             self._pending_tick(ack.tick).sequencer_commands = ack.commands
         return self._flush_ready()
@@ -456,6 +469,8 @@ class RadioManager:
                             "not a drone of this mission or not the key's drone", key_drone, sp.drone)
             return Outbox()
         if self.config.lockstep and sp.tick is not None:
+            if self._far_tick(sp.tick, "setpoint"):
+                return Outbox()
             self._pending_tick(sp.tick).setpoints[drone.name] = sp
             return self._flush_ready()
         out = Outbox()
@@ -465,6 +480,8 @@ class RadioManager:
     def on_command(self, cmd: RadioCommand) -> Outbox:
         """radio/cmd: on air now (broadcast for every drone), or (lockstep, tagged) first in its tick's traffic."""
         if self.config.lockstep and cmd.tick is not None:
+            if self._far_tick(cmd.tick, "radio command"):
+                return Outbox()
             self._pending_tick(cmd.tick).commands.append(cmd)
             return self._flush_ready()
         out = Outbox()

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from groundstation.errors import InputError
 from groundstation.mission import DynamicObstacle, Mission, StaticObstacle
+from groundstation.mission.checks import obstacle_bodies
 
 
 @dataclass(frozen=True)
@@ -51,21 +51,12 @@ class RoomCatalog:
 
     @classmethod
     def from_mission(cls, mission: Mission) -> RoomCatalog:
-        """The catalog of a loaded mission; InputError naming the field when two bodies share a name."""
+        """The catalog of a loaded mission (its checks gave every body its own name)."""
         drones = tuple(DroneInfo(r.name, r.group, mission.robot_type(r).radius, tuple(r.initial_position), r.uri)
                        for r in mission.drones)
-        taken = {d.name: f"robots.{d.name}" for d in drones}
-        obstacles = []
-        for kind, records in (("static", mission.obstacles.static), ("dynamic", mission.obstacles.dynamic)):
-            for i, ob in enumerate(records):
-                name = ob.name or f"{kind}{i}"
-                where = f"obstacles.{kind}[{i}].name"
-                if name in taken:
-                    raise InputError(f"{name!r} is already the name of {taken[name]}: motion capture needs one "
-                                     "name per rigid body", where=where)
-                taken[name] = f"obstacles.{kind}[{i}]"
-                obstacles.append(ObstacleInfo(name, ob.radius, kind == "static" or ob.amplitude == 0, ob))
-        return cls(drones, tuple(obstacles), tuple(mission.group_names), mission.arena.floor)
+        obstacles = tuple(ObstacleInfo(name, ob.radius, kind == "static" or ob.amplitude == 0,  # type: ignore[union-attr]
+                                       ob) for name, kind, ob in obstacle_bodies(mission))
+        return cls(drones, obstacles, tuple(mission.group_names), mission.arena.floor)
 
     @property
     def drone_names(self) -> tuple[str, ...]:
