@@ -121,6 +121,12 @@ def show(value: Any) -> str:
     return type(value).__name__
 
 
+def _dotted(text: str) -> str:
+    """1e9 -> 1.0e+9: the form PyYAML (YAML 1.1) reads as a number."""
+    mantissa, exponent = re.split("[eE]", text)
+    return f"{mantissa}.0e{'' if exponent[0] in '+-' else '+'}{exponent}"
+
+
 def _is_record(tp: Any) -> bool:
     return isinstance(tp, type) and dataclasses.is_dataclass(tp)
 
@@ -224,7 +230,10 @@ def _value(value: Any, tp: Any, rules: Spec, path: Path) -> Any:
         return value
     if tp in (int, float):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or (tp is int and not isinstance(value, int)):
-            raise SchemaError(path, f"expected {expected(tp)}, found {show(value)}")
+            hint = ""
+            if tp is float and isinstance(value, str) and re.fullmatch(r"[-+]?\d+[eE][-+]?\d+", value.strip()):
+                hint = f" (YAML reads an exponent without a dot as text: write {_dotted(value.strip())})"
+            raise SchemaError(path, f"expected {expected(tp)}, found {show(value)}{hint}")
         if not math.isfinite(value):
             raise SchemaError(path, f"expected a finite number, found {value}")
         _bounds(value, rules, path)
