@@ -97,6 +97,7 @@ class MocapFrame:
         if not isinstance(raw_bodies, list):
             raise _error("bodies", f"expected a list, found {type(raw_bodies).__name__}")
         bodies = []
+        names: dict[str, int] = {}
         for i, b in enumerate(raw_bodies):
             where = f"bodies[{i}]"
             if not isinstance(b, dict):
@@ -104,6 +105,9 @@ class MocapFrame:
             name = b.get("name")
             if not isinstance(name, str) or not name:
                 raise _error(f"{where}.name", f"expected a non-empty string, found {name!r}")
+            if name in names:  # one body per name: the tracker and the radio would each keep a different one
+                raise _error(f"{where}.name", f"{name!r} is also bodies[{names[name]}]")
+            names[name] = i
             occluded = b.get("occluded")
             if not isinstance(occluded, bool):
                 raise _error(f"{where}.occluded", f"expected true or false, found {occluded!r}")

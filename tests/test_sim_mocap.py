@@ -138,6 +138,9 @@ def test_a_frame_with_a_non_finite_number_is_refused_when_encoded(position, time
         (b'{"v": 1, "frame": 0, "t": 2e12, "bodies": []}', "t", "finite number of seconds 0-1e+12"),
         (b'{"v": 1, "frame": 0, "t": -1, "bodies": []}', "t", "finite number of seconds 0-1e+12"),
         (b'{"v": true, "frame": 0, "t": 0, "bodies": []}', "v", "unsupported payload version True"),
+        (b'{"v": 1, "frame": 1099511627776, "t": 0, "bodies": []}', "frame", "up to 1e+12"),  # the states' frame_id
+        (b'{"v": 1, "frame": 0, "t": 0, "bodies": [{"name": "a", "occluded": true}, {"name": "a", "occluded": true}]}',
+         "bodies[1].name", "'a' is also bodies[0]"),
     ],
 )
 def test_malformed_payloads_are_rejected_with_the_field(payload, field, words):
