@@ -17,10 +17,13 @@ callback (packets lost, dongle unplugged) is counted in the link's stats.
 from __future__ import annotations
 
 import threading
+import time
 from collections import deque
 from types import ModuleType
 
-from drivers.crtp import CrtpPacket, packed_pose_ids
+from drivers.crtp import CrtpPacket, CrtpPort, packed_pose_ids
+from drivers.crtp.commander import SETPOINT_CHANNEL, TYPE_STOP
+from drivers.crtp.localization import POSITION_CHANNEL, TYPE_EXT_POSE, TYPE_EXT_POSE_PACKED
 from drivers.link import Link, LinkError, LinkStats, RadioDriver
 from drivers.uri import RadioUri, parse_link_uri
 from groundstation.errors import InputError
@@ -44,9 +47,24 @@ def import_cflib_crtp() -> ModuleType:
     return crtp
 
 
-SEND_QUEUE = 32  # packets a link holds for its thread: about 30 ms of a Crazyradio link's ~1000 packets/s
+SEND_QUEUE = 32  # commands a link holds for its thread (streamed setpoints and poses keep only their newest)
 DRAIN_EVERY_S = 0.1  # how often an idle link empties cflib's receive queue
 CLOSE_WAIT_S = 2.5  # what close waits for the queued packets (a final stop or land) to reach cflib
+HANDOVER_WAIT_S = 0.2  # and then for cflib's link thread to take the last one
+
+
+def stream_of(packet: CrtpPacket) -> tuple[int, ...] | None:
+    """The stream a packet belongs to when only its newest matters (a setpoint, an external pose: one behind a
+    newer one is stale); None for a command (high-level, stop, emergency, notify-stop), which is always sent."""
+    kind = packet.payload[0] if packet.payload else None
+    if packet.port == CrtpPort.COMMANDER or (packet.port == CrtpPort.COMMANDER_GENERIC
+                                             and packet.channel == SETPOINT_CHANNEL and kind != TYPE_STOP):
+        return (CrtpPort.COMMANDER_GENERIC,)
+    if packet.port == CrtpPort.LOCALIZATION and (packet.channel == POSITION_CHANNEL or kind == TYPE_EXT_POSE):
+        return (CrtpPort.LOCALIZATION,)
+    if packet.port == CrtpPort.LOCALIZATION and kind == TYPE_EXT_POSE_PACKED:
+        return (CrtpPort.LOCALIZATION, *sorted(packed_pose_ids(packet) or ()))
+    return None
 
 
 class CflibLink(Link):
@@ -55,9 +73,11 @@ class CflibLink(Link):
     cflib's RadioDriver.send_packet waits up to 2 s for room in its one-packet queue, and a drone that stops
     acknowledging keeps that queue full (cflib's link thread retries the packet it holds). Called from the
     radio manager's loop, one fading drone would hold back every other drone's setpoints for that long. So
-    `send` only queues (refusing when SEND_QUEUE packets wait) and this link's thread hands the packets to
-    cflib in order. The thread also empties cflib's receive queue, which has no bound and which nothing else
-    reads here (no cflib Crazyflie object is made).
+    `send` only queues and this link's thread hands the packets to cflib in order. A streamed setpoint or pose
+    replaces the queued one of its stream (`stream_of`), and a command (a land, an emergency stop) drops the
+    queued setpoints and poses: behind a link that stalls, neither waits behind stale traffic, and no stale
+    setpoint follows a land. Commands are refused when SEND_QUEUE of them wait. The thread also empties
+    cflib's receive queue, which has no bound and which nothing else reads here (no cflib Crazyflie object).
 
     A link error (cflib's callback: too many packets lost, a refused datagram, an unplugged dongle) is counted
     with its message, and the link goes on: cflib's radio thread keeps retrying, and a drone that comes back
@@ -86,11 +106,17 @@ class CflibLink(Link):
             self._last_error = message
 
     def send(self, packet: CrtpPacket) -> bool:
+        stream = stream_of(packet)
         with self._changed:
-            if self._closed or len(self._queue) >= SEND_QUEUE:
+            if stream is None:
+                kept = deque(p for p in self._queue if stream_of(p) is None)
+            else:
+                kept = deque(p for p in self._queue if stream_of(p) != stream)
+            if self._closed or (stream is None and len(kept) >= SEND_QUEUE):
                 self._refused += 1
                 return False
-            self._queue.append(packet)
+            kept.append(packet)
+            self._queue = kept
             self._changed.notify_all()
         return True
 
@@ -102,15 +128,19 @@ class CflibLink(Link):
                     return
                 packet = self._queue.popleft() if self._queue else None
                 self._busy = packet is not None
-            accepted = None if packet is None else self._driver.send_packet(
-                self._packet_class(packet.header, packet.payload))
-            while self._driver.receive_packet(0) is not None:  # an idle radio link still brings acks back
-                pass
+            try:
+                accepted = None if packet is None else self._driver.send_packet(
+                    self._packet_class(packet.header, packet.payload))
+                while self._driver.receive_packet(0) is not None:  # an idle radio link still brings acks back
+                    pass
+            except Exception as exc:  # noqa: BLE001  # cflib's drivers raise bare exceptions; the thread must live
+                self.on_link_error(f"{type(exc).__name__}: {exc}")
+                accepted = False
             if packet is None:
                 continue
             with self._changed:
                 self._busy = False
-                if accepted is False:  # the radio driver's 2 s passed with its queue full
+                if accepted is False:  # the radio driver's 2 s passed with its queue full, or it raised
                     self._refused += 1
                 else:
                     self._sent += 1
@@ -142,6 +172,14 @@ class CflibLink(Link):
             self._closed = True
             self._changed.notify_all()
         self._thread.join(CLOSE_WAIT_S)
+        with self._changed:
+            self._queue.clear()  # not sent in time (a link that stalls): the thread ends after the packet it holds
+        # the thread's last packet is in cflib's one-packet queue, which RadioDriver.close empties: give cflib's
+        # link thread a moment to put it on air (a final stop or land)
+        waiting = getattr(self._driver, "out_queue", None)
+        deadline = time.monotonic() + HANDOVER_WAIT_S
+        while waiting is not None and not waiting.empty() and time.monotonic() < deadline:
+            time.sleep(0.005)
         self._driver.close()
 
 

@@ -18,6 +18,8 @@ from drivers.cflib_radio import SEND_QUEUE, CflibRadioDriver  # noqa: E402
 from drivers.crtp import (  # noqa: E402
     CrtpPacket,
     EmergencyStop,
+    Land,
+    NotifySetpointsStop,
     PackedPose,
     PositionSetpoint,
     StopSetpoint,
@@ -64,11 +66,17 @@ class _FakeCflibLinkDriver:
         self.sent: list[bytes] = []
         self.hold = threading.Event()
         self.hold.set()
+        self.entered = threading.Event()  # send_packet was called
+        self.raise_once: Exception | None = None
         self.inbox = [CrtpPacket(0, 0, b"console"), CrtpPacket(15, 3, b"")]  # what the drone sent back
         self.closed = False
 
     def send_packet(self, pk) -> bool:
+        self.entered.set()
         self.hold.wait()
+        if self.raise_once is not None:
+            exc, self.raise_once = self.raise_once, None
+            raise exc
         self.sent.append(bytes([pk.header]) + bytes(pk.data))
         return True
 
@@ -129,22 +137,62 @@ def test_a_drone_that_stops_acknowledging_holds_up_only_its_own_link(fakes):
     driver = CflibRadioDriver()
     fading = driver.connect("radio://0/80/2M/E7E7E7E701")
     other = driver.connect("radio://0/80/2M/E7E7E7E702")
-    fakes["radio://0/80/2M/E7E7E7E701"].hold.clear()
-    assert fading.send(StopSetpoint().encode())  # the link's thread now waits in cflib's send_packet
-    assert not fading.flush(0.05)
-    queued = [fading.send(PositionSetpoint(0.0, 0.0, 1.0).encode()) for _ in range(SEND_QUEUE + 1)]
-    assert queued == [True] * SEND_QUEUE + [False]  # a full queue refuses, it does not block the caller
+    fake = fakes["radio://0/80/2M/E7E7E7E701"]
+    fake.hold.clear()
+    assert fading.send(Takeoff(1.0, 2.0).encode())
+    assert fake.entered.wait(5.0)  # the link's thread now waits in cflib's send_packet
+    commands = [fading.send(Land(0.0, 2.0).encode()) for _ in range(SEND_QUEUE + 1)]
+    assert commands == [True] * SEND_QUEUE + [False]  # a full queue refuses, it does not block the caller
     assert other.send(EmergencyStop().encode()) and other.flush(5.0)
     assert fakes["radio://0/80/2M/E7E7E7E702"].sent == [EmergencyStop().encode().to_bytes()]
-    fakes["radio://0/80/2M/E7E7E7E701"].error("Too many packets lost")
-    fakes["radio://0/80/2M/E7E7E7E701"].hold.set()  # back in range: the queue drains, in order
+    fake.error("Too many packets lost")
+    fake.hold.set()  # back in range: the queue drains, in order
     assert fading.flush(5.0)
     stats = fading.stats()
     assert (stats.sent, stats.dropped, stats.errors, stats.last_error) == (
         SEND_QUEUE + 1, 1, 1, "Too many packets lost")
     assert fading.send(StopSetpoint().encode())  # an error is reported, and the link goes on
     driver.close()
-    assert fakes["radio://0/80/2M/E7E7E7E701"].sent[-1] == StopSetpoint().encode().to_bytes()
+    assert fake.sent[-1] == StopSetpoint().encode().to_bytes()
+
+
+def test_behind_a_stalled_link_only_the_newest_setpoint_and_pose_wait_and_a_command_drops_both(fakes):
+    """A land must not wait behind a second of stale setpoints, nor be followed by one."""
+    driver = CflibRadioDriver()
+    link = driver.connect("radio://0/80/2M/E7E7E7E701")
+    fake = fakes["radio://0/80/2M/E7E7E7E701"]
+    fake.hold.clear()
+    assert link.send(NotifySetpointsStop().encode()) and fake.entered.wait(5.0)
+    for k in range(50):
+        assert link.send(PositionSetpoint(0.01 * k, 0.0, 1.0).encode())
+        assert link.send(pack_poses([PackedPose(1, (0.01 * k, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))])[0].encode())
+    newest = PositionSetpoint(0.49, 0.0, 1.0).encode().to_bytes()
+    fake.hold.set()
+    assert link.flush(5.0)
+    assert fake.sent[1:] == [newest, pack_poses([PackedPose(1, (0.49, 0.0, 1.0), (0.0, 0.0, 0.0, 1.0))])[0]
+                             .encode().to_bytes()]
+    fake.hold.clear()
+    fake.entered.clear()
+    assert link.send(StopSetpoint().encode()) and fake.entered.wait(5.0)
+    assert link.send(PositionSetpoint(1.0, 0.0, 1.0).encode())
+    assert link.send(Land(0.0, 2.0).encode())  # drops the queued setpoint: it would lift the drone again
+    fake.hold.set()
+    assert link.flush(5.0)
+    assert fake.sent[-2:] == [StopSetpoint().encode().to_bytes(), Land(0.0, 2.0).encode().to_bytes()]
+    assert link.stats().dropped == 0  # replaced stale traffic is not a refusal
+    driver.close()
+
+
+def test_a_link_whose_driver_raises_counts_the_error_and_goes_on(fakes):
+    driver = CflibRadioDriver()
+    link = driver.connect("radio://0/80/2M/E7E7E7E701")
+    fake = fakes["radio://0/80/2M/E7E7E7E701"]
+    fake.raise_once = OSError("USB transfer failed")
+    assert link.send(Takeoff(1.0, 2.0).encode()) and link.flush(5.0)
+    assert link.send(Land(0.0, 2.0).encode()) and link.flush(5.0)
+    stats = link.stats()
+    assert (stats.sent, stats.dropped, stats.errors, stats.last_error) == (1, 1, 1, "OSError: USB transfer failed")
+    driver.close()
 
 
 def test_cflib_udp_link_flies_a_virtual_crazyflie_and_stops_it():
@@ -166,6 +214,7 @@ def test_cflib_udp_link_flies_a_virtual_crazyflie_and_stops_it():
                 break
         assert reached and cf.status == "streaming"
         link.send(CrtpPacket(7, 0, b"\x07\x01"))  # a malformed setpoint over UDP is rejected, not flown
+        assert link.flush(5.0)  # (a command drops the setpoints still queued)
         link.send(EmergencyStop().encode())
         assert loop.wait_until(lambda w: cf.status == "emergency" and cf.position[2] == 0.0, timeout=10.0)
         assert cf.rejected["length"] == 1

@@ -24,7 +24,7 @@ from groundstation.errors import InputError
 from groundstation.bus.payloads import ClockTick, Event, RadioCommand, RadioStats, Setpoint, TickAck
 from groundstation.mission import load_mission, load_mission_text
 from groundstation.radio import PositionFold, RadioManager, RadioManagerConfig
-from groundstation.radio.manager import Outbox, RadioClock
+from groundstation.radio.manager import LINK_ERROR_EVERY_S, Outbox, RadioClock
 from groundstation.radio.latency import StageSamples
 from groundstation.simulation import build_world
 from sim_backend.crazyflie import CrazyflieConfig, VirtualCrazyflie
@@ -572,6 +572,46 @@ def test_a_drone_silent_for_land_after_silence_s_is_landed_by_the_radio_manager_
     assert [address for address, _ in lands] == [loop.manager.drones["cf6"].radio.address]
     assert lands[0][1].height_m == loop.mission.arena.floor and lands[0][1].duration_s == 2.0
     assert loop.world.crazyflies["cf6"].status == "idle"  # down at 1.5 s: the sim's own watchdog holds it to 2 s
+    # a planner that resumes does not lift it out of the land, even without require_takeoff (a Crazyflie's
+    # low-level setpoints take over from its high-level land)
+    loop.manager.on_setpoint("cf6", _setpoint("cf6", loop.tick, [0.6, -1.0, 1.0]))
+    loop.step()
+    out = loop.open_tick()
+    assert not [a for a in _air(out) if isinstance(decode(a.raw), FullStateSetpoint)]
+    assert loop.manager.drones["cf6"].window.suppressed == 1 and not _of(out, keys.EVENTS, Event)
+
+
+def test_in_realtime_the_silence_land_comes_from_the_idle_turn_when_no_frame_comes(tmp_path):
+    """Real drones have no sim clock: when the mocap bridge stops with a planner, only the idle turn is left."""
+    path = tmp_path / "silence.yaml"
+    path.write_text(Path(DEMO).read_text().replace("radio: {driver: mock}",
+                                                   "radio: {driver: mock, land_after_silence_s: 1.0}"))
+    wall = [0.0]
+    manager = RadioManager(load_mission(path), RadioManagerConfig(lockstep=False, require_takeoff=False),
+                           wall=lambda: wall[0])
+    manager.on_frame(MocapFrame(0, 0.0, ()))
+    manager.on_setpoint("cf2", _setpoint("cf2", 0, [0.0, 0.0, 1.0]))
+    wall[0] = 0.6
+    assert [e.kind for e in _of(manager.poll(), keys.EVENTS, Event)] == ["watchdog"]
+    wall[0] = 1.05
+    out = manager.poll()
+    assert [(e.kind, e.drone) for e in _of(out, keys.EVENTS, Event)] == [("land", "cf2")]
+    assert any(isinstance(decode(a.raw), Land) for a in _air(out))
+    manager.close()
+
+
+def test_a_realtime_stamp_far_ahead_of_the_radios_clock_is_not_taken():
+    """A bogus tick at 1e12 s held the clock there for good: every silence negative, every stats stamp refused."""
+    wall = [100.0]
+    manager = RadioManager(load_mission(DEMO), RadioManagerConfig(lockstep=False), wall=lambda: wall[0])
+    manager.on_frame(MocapFrame(0, 5.0, ()))
+    wall[0] += 0.5
+    manager.on_tick(ClockTick(tick=9, t_s=1e12, dt_s=DT))
+    manager.on_frame(MocapFrame(1, 9e11, ()))
+    assert manager.clock.now() == pytest.approx(5.5) and manager.bad == 2
+    manager.on_frame(MocapFrame(2, 5.9, ()))  # within the leap bound: taken
+    assert manager.clock.now() == pytest.approx(5.9)
+    manager.close()
 
 
 class _FailingLink:
@@ -606,7 +646,7 @@ class _FailingDriver:
         pass
 
 
-def test_link_refusals_and_errors_reach_radio_stats_with_one_link_error_event_a_window():
+def test_link_refusals_and_errors_reach_radio_stats_with_link_error_events_now_and_then():
     mission = load_mission(DEMO)
     driver = _FailingDriver()
     wall = [0.0]
@@ -615,6 +655,7 @@ def test_link_refusals_and_errors_reach_radio_stats_with_one_link_error_event_a_
     link = driver.links[manager.drones["cf2"].uri]
 
     def window(frame: int, setpoint_ok: bool) -> tuple[list[RadioStats], list[Event]]:
+        wall[0] = float(frame)  # the mocap clock keeps wall time (a leap ahead of it is not taken)
         manager.on_frame(MocapFrame(frame, float(frame), ()))
         link.take = setpoint_ok
         manager.on_setpoint("cf2", _setpoint("cf2", frame, [0.0, 0.0, 1.0], frame_stamp=frame - 0.01))
@@ -630,7 +671,8 @@ def test_link_refusals_and_errors_reach_radio_stats_with_one_link_error_event_a_
     assert "Too many packets lost" in events[0].message
     assert window(2, True)[1] == []  # no new error: no event
     link.errors += 1
-    assert [e.data for e in window(3, True)[1]] == [{"errors": 3, "new": 1}]
+    assert window(3, True)[1] == []  # a link that goes on failing: one event every LINK_ERROR_EVERY_S
+    assert [e.data for e in window(int(1 + LINK_ERROR_EVERY_S), True)[1]] == [{"errors": 3, "new": 1}]
     manager.close()
 
 

@@ -132,10 +132,13 @@ def _finite_json(value: Any, where: str, depth: int = 0) -> Any:
 
 
 def _bounded(value: float | int, where: str) -> float | int:
-    if not math.isfinite(value):
+    if isinstance(value, float) and not math.isfinite(value):  # (isfinite of an int past float's range raises)
         raise PayloadError(f"{where}: expected a finite number, found {value}")
     if abs(value) > MAX_MAGNITUDE:
-        raise PayloadError(f"{where}: expected a number within +-{MAX_MAGNITUDE:g}, found {value:g}")
+        # an int past float's range cannot be formatted with :g, nor one of 4300 digits with str
+        found = f"{value:g}" if isinstance(value, float) or abs(value) < 10**300 else \
+            f"an integer of {value.bit_length()} bits"
+        raise PayloadError(f"{where}: expected a number within +-{MAX_MAGNITUDE:g}, found {found}")
     return value
 
 

@@ -97,15 +97,33 @@ def with_radios(m: Mission) -> Mission:
 
 
 SILENCE_LAND_S = 1.0  # cflib's default land_after_silence_s: the firmware levels out at 0.5 s, stops at 2 s
+SILENCE_PERIODS = 3
+WATCHDOG_HOLD_S = 0.5
+FIRMWARE_STOP_S = 2.0  # the schema's bound on land_after_silence_s too
 
 
 def with_silence_land(m: Mission) -> Mission:
-    """drivers.radio.land_after_silence_s filled in (the file gives none): 1 s with real radios, never with the mock."""
+    """drivers.radio.land_after_silence_s filled in (the file gives none): 1 s with real radios, never with the mock;
+    refused when it is not 0 and under three planning periods or the firmware watchdog's 0.5 s: the manager checks
+    it before a tick's setpoints come, so a drone streaming every tick already shows a period of silence."""
     radio = m.drivers.radio
-    if radio.land_after_silence_s is not None:
-        return m
-    radio = dataclasses.replace(radio, land_after_silence_s=SILENCE_LAND_S if radio.driver == "cflib" else 0.0)
-    return dataclasses.replace(m, drivers=dataclasses.replace(m.drivers, radio=radio))
+    silence = radio.land_after_silence_s
+    if silence is None:
+        silence = SILENCE_LAND_S if radio.driver == "cflib" else 0.0
+        radio = dataclasses.replace(radio, land_after_silence_s=silence)
+        m = dataclasses.replace(m, drivers=dataclasses.replace(m.drivers, radio=radio))
+    shortest = max(SILENCE_PERIODS * m.clock.dt_s, WATCHDOG_HOLD_S)
+    if 0 < silence < shortest and shortest >= FIRMWARE_STOP_S:
+        raise SchemaError(("drivers", "radio", "land_after_silence_s"),
+                          f"{SILENCE_PERIODS} planning periods at clock.planner_hz {m.clock.planner_hz:g} are "
+                          f"{shortest:g} s, past the {FIRMWARE_STOP_S:g} s after which a Crazyflie stops its motors: "
+                          f"plan faster than {SILENCE_PERIODS / FIRMWARE_STOP_S:g} Hz, or give 0 (never)")
+    if 0 < silence < shortest:
+        raise SchemaError(("drivers", "radio", "land_after_silence_s"),
+                          f"expected 0 (never) or at least {shortest:g} s ({SILENCE_PERIODS} planning periods at "
+                          f"clock.planner_hz {m.clock.planner_hz:g}, and the firmware watchdog's {WATCHDOG_HOLD_S:g} s), "
+                          f"found {silence:g}: every streaming drone would be landed")
+    return m
 
 
 def check_robots(m: Mission) -> None:

@@ -27,13 +27,7 @@ def load_mission(path: str | Path) -> Mission:
     if not file.strip():  # Path("") is the current folder: "is a directory" would puzzle
         raise MissionError("expected the path of a mission file, found an empty one", file=repr(file))
     try:
-        mode = os.stat(path).st_mode
-        if stat.S_ISDIR(mode):
-            raise IsADirectoryError
-        if not stat.S_ISREG(mode):  # /dev/zero was read until memory ran out, and a pipe blocks the open
-            raise MissionError("not a regular file (a device, a pipe?): give a mission file", file=file)
-        with open(path, "rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)
+        data = _read_bytes(path, file)
         if len(data) > MAX_FILE_BYTES:
             raise MissionError(f"larger than {MAX_FILE_BYTES // 1_000_000} MB: not a mission file", file=file)
         text = data.decode("utf-8")
@@ -46,6 +40,25 @@ def load_mission(path: str | Path) -> Mission:
     except OSError as exc:
         raise MissionError(f"cannot read: {exc.strerror}", file=file) from None
     return load_mission_text(text, source=file)
+
+
+def _read_bytes(path: str | Path, file: str) -> bytes:
+    """At most MAX_FILE_BYTES + 1 bytes of a regular file. Opened non-blocking (opening a pipe for reading waits
+    for a writer) and checked by fstat of what was opened, not of the path."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    try:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise IsADirectoryError(path)
+        if not stat.S_ISREG(mode):  # /dev/zero was read until memory ran out
+            raise MissionError("not a regular file (a device, a pipe?): give a mission file", file=file)
+        chunks, size = [], 0
+        while size <= MAX_FILE_BYTES and (chunk := os.read(fd, MAX_FILE_BYTES + 1 - size)):
+            chunks.append(chunk)
+            size += len(chunk)
+        return b"".join(chunks)
+    finally:
+        os.close(fd)
 
 
 def load_mission_text(text: str, source: str = "<text>") -> Mission:

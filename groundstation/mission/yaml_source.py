@@ -27,6 +27,9 @@ class YamlProblem(Exception):
 
 
 MAX_DEPTH = 32  # a mission is a few levels deep; PyYAML and the checks recurse, and 1000 levels exhaust Python's stack
+# what PyYAML's constructors raise on a scalar they cannot read: int() of more than 4300 digits, an explicit tag
+# on text not of its kind (!!bool abc, !!timestamp '', !!int '-')
+CONSTRUCTOR_FAILURES = (ValueError, KeyError, AttributeError, IndexError, TypeError, OverflowError)
 MAX_VALUES = 200_000  # values the document expands to (aliases counted at each use): a few thousand in a big mission
 MAX_INTEGER = 2**53  # beyond it an integer cannot be a float exactly, and torch's seed and float() overflow
 MAX_NUMBER = 1e9  # no mission quantity (m, s, Hz, ports, gains) comes near it; 1e200 overflowed the checks' squares
@@ -54,9 +57,7 @@ def parse(text: str) -> tuple[Any, Marks]:
                           None if mark is None else mark.line + 1, None if mark is None else mark.column + 1) from None
     except yaml.YAMLError as exc:
         raise YamlProblem(f"YAML syntax error: {exc}") from None
-    except (ValueError, KeyError, AttributeError, IndexError, TypeError, OverflowError):
-        # PyYAML's constructors raise these on a scalar they cannot read: int() of more than 4300 digits, an
-        # explicit tag on text that is not of its kind (!!bool abc, !!timestamp '', !!int '-')
+    except CONSTRUCTOR_FAILURES:
         raise _unreadable(node) from None  # type: ignore[arg-type]  # set before construction began
     finally:
         if loader is not None:
@@ -78,7 +79,9 @@ def _unreadable(root: yaml.Node) -> YamlProblem:
             fresh = yaml.SafeLoader("")
             try:
                 fresh.construct_object(node)
-            except (ValueError, KeyError, AttributeError, IndexError, TypeError, OverflowError) as exc:
+            except yaml.YAMLError:
+                continue  # refused as the syntax error it is, once the one that broke construction is named
+            except CONSTRUCTOR_FAILURES as exc:
                 tag = "!!" + node.tag.rsplit(":", 1)[-1]
                 why = f" ({exc})" if isinstance(exc, ValueError) else ""
                 return YamlProblem(f"YAML value not readable as {tag}: {node.value[:40]!r}{why}",

@@ -840,7 +840,8 @@ class Sequencer:
             self._worker_down(item)
         elif kind == "crashed" and item in self.flying:
             self._leave_swarm(item, reason="it crashed", land=False)
-        elif kind == "radio_landed" and item in self.flying:
+        elif kind == "radio_landed" and item in self.flying and self.stage in ("takeoff", "phase", "settling"):
+            # (landing: the swarm is on its way down already, and a worker revoked for it is silent by design)
             self._leave_swarm(item, reason="its setpoints stopped and the radio manager landed it", land=False)
         elif kind == "command":
             if not item.claim("running"):

@@ -61,6 +61,12 @@ class FlightGate:
         self.high_level_until = None
         self.last_setpoint_t = None
 
+    def hold_down(self) -> None:
+        """The radio manager landed the drone on its own (its setpoints stopped): no setpoints until the next
+        takeoff, even without require_takeoff, or a planner that resumes would lift it out of the land."""
+        self.ground()
+        self.grounded = True
+
     def allows(self, t: float) -> tuple[bool, str]:
         if self.grounded:
             return False, "not taken off (or landed)"

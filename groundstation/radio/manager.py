@@ -199,6 +199,7 @@ class _Drone:
     window: _Window = field(default_factory=_Window)
     outside: bool = False  # its last setpoint was held at the geofence (one event per excursion)
     errors_told: int = 0  # the link's errors a link_error event has reported
+    errors_told_t: float | None = None  # when (a failing link raises one event every LINK_ERROR_EVERY_S)
 
 
 @dataclass
@@ -222,6 +223,8 @@ class _Radio:
     packets: int = 0
 
 
+LINK_ERROR_EVERY_S = 10.0  # a link that goes on failing (an unplugged dongle calls back in a loop): one event so often
+CLOCK_LEAP_S = 1.0  # realtime: a stamp this far ahead of the clock's wall-time estimate is not taken (RadioClock)
 TICK_LEAD = 100  # ticks past the newest opened one that lockstep traffic may be tagged with (see _far_tick)
 LATENCY_RANGE_MS = (-1000.0, 60_000.0)  # a mocap-to-drone latency outside this is two clocks, not a delay
 
@@ -268,15 +271,30 @@ class RadioClock:
         self._latest_tick_t: float | None = None
         self._estimate = ClockEstimate(wall)
 
-    def on_tick(self, tick: ClockTick) -> None:
+    def on_tick(self, tick: ClockTick) -> bool:
+        """False (and not heard) when the tick is a realtime jump ahead (see _hear)."""
+        if not self._hear(tick.t_s):
+            return False
         self.tick_dt_s = tick.dt_s
         self._tick_times[tick.tick] = tick.t_s
         self._tick_times.pop(tick.tick - 100, None)
         self._latest_tick_t = tick.t_s if self._latest_tick_t is None else max(self._latest_tick_t, tick.t_s)
-        self._estimate.heard(tick.t_s)
+        return True
 
-    def on_frame(self, t: float) -> None:
+    def on_frame(self, t: float) -> bool:
+        """False (and not heard) when the frame's time is a realtime jump ahead (see _hear)."""
+        return self._hear(t)
+
+    def _hear(self, t: float) -> bool:
+        # realtime: the clock never runs backwards, so one stamp far ahead of wall time (a bogus tick at 1e12 s,
+        # a mocap source whose clock leapt) would hold it there for good, every drone's silence negative and
+        # every statistics stamp out of range; such a stamp is not taken (lockstep ticks may run ahead of wall
+        # time: the sim steps as fast as the planners answer)
+        ahead = self._estimate.ahead_s(t)
+        if not self.lockstep and ahead is not None and ahead > CLOCK_LEAP_S:
+            return False
         self._estimate.heard(t)
+        return True
 
     def wall(self) -> float:
         """Wall-clock seconds (monotonic): only for safety timeouts, never for mission time."""
@@ -360,7 +378,7 @@ class RadioManager:
             self.drones[robot.name] = _Drone(robot.name, uri, radio, self.driver.connect(uri), key, gate)
 
     def close(self) -> None:
-        """Close every link at once: a cflib link's close waits up to 1 s for its receive thread."""
+        """Close every link at once: a cflib link's close waits up to CLOSE_WAIT_S for its queued packets."""
         links = [d.link for d in self.drones.values()] + [r.broadcast for r in self.radios.values() if r.broadcast]
         closers = [threading.Thread(target=link.close, name=f"close {link.uri}") for link in links]
         for closer in closers:
@@ -401,6 +419,11 @@ class RadioManager:
                 for name in radio.drones:
                     self._unicast(self.drones[name], packet, t, out)
 
+    def _clock_leap(self, what: str, t: float) -> None:
+        self.bad += 1
+        self._warn_once("clock-leap", "a %s stamped %.6g s is more than %.0f s ahead of the radio's clock (%.6g s): "
+                        "its time is not taken", what, t, CLOCK_LEAP_S, self.clock.now())
+
     def _warn_once(self, what: str, message: str, *args: object) -> None:
         if what not in self._warned:
             self._warned.add(what)
@@ -409,8 +432,9 @@ class RadioManager:
     # -- inputs -------------------------------------------------------------------------------------
     def on_tick(self, tick: ClockTick) -> Outbox:
         """The sim opened tick k: its poses (the frame at t_k) go on air first, then the tick's buffered traffic."""
-        self.clock.on_tick(tick)
-        out = self._watchdogs(tick.t_s)
+        if not self.clock.on_tick(tick):
+            self._clock_leap("sim/clock tick", tick.t_s)
+        out = self._watchdogs(self.clock.now())
         if not self.config.lockstep:
             return out
         # the window closes before tick k's own traffic: it holds whole ticks whatever the bus's batching
@@ -616,12 +640,14 @@ class RadioManager:
             self.bad += 1
             log.error("radio/cmd refused: %s", exc)
             return
+        refused = set()
         for packet in packets:
             if cmd.drones:
-                for drone in targets:
-                    self._unicast(drone, packet, t, out)
+                refused.update(d.name for d in targets if self._unicast(d, packet, t, out) is None)
             else:
                 self._broadcast(packet, t, out, self.config.broadcast_repeats)
+        if refused:  # a link that no longer takes packets (cflib's queue full): the command may not reach them
+            log.error("%s: the link of %s refused it", cmd.action, ", ".join(sorted(refused)))
         for drone in targets:
             if cmd.action == "takeoff":
                 drone.gate.takeoff(t, duration)
@@ -676,14 +702,15 @@ class RadioManager:
     def on_frame(self, frame: MocapFrame) -> Outbox:
         """Keep the latest poses; forward them as packed external poses at pose_hz of mocap time."""
         out = Outbox()
-        self.clock.on_frame(frame.timestamp)
+        if not self.clock.on_frame(frame.timestamp):
+            self._clock_leap("mocap frame", frame.timestamp)
         for body in frame.bodies:
             if body.name in self.drones and not body.occluded:
                 self._poses[body.name] = (body.position, body.quaternion)  # type: ignore[assignment]
         self._latest_frame = frame
         if not self.config.lockstep and self.config.pose_hz > 0 and self._pose_due(frame.timestamp):
             self._send_poses(frame, frame.timestamp, out)
-        out.extend(self._watchdogs(frame.timestamp))
+        out.extend(self._watchdogs(self.clock.now()))
         return out
 
     def _pose_due(self, t: float) -> bool:
@@ -730,6 +757,7 @@ class RadioManager:
                 land = RadioCommand(action="land", drones=(drone.name,), stamp_s=t, height=self.mission.arena.floor,
                                     duration_s=self._land_duration(drone))
                 self._execute(land, t, out)
+                drone.gate.hold_down()
                 out.put(keys.EVENTS, Event(
                     kind="land", stamp_s=t, source="radio", drone=drone.name,
                     message=f"{drone.name}: no setpoint for {silent_s:.2f} s: the radio manager lands it "
@@ -744,11 +772,15 @@ class RadioManager:
     # -- statistics ---------------------------------------------------------------------------------
     def poll(self, dropped_payloads: int = 0) -> Outbox:
         """The process's idle turn: `dropped_payloads` (its subscribers' count) for the next radio/stats; in
-        lockstep, ticks overdue by tick_wait_s; in realtime, radio/stats when stats_period_s has passed."""
+        lockstep, ticks overdue by tick_wait_s; in realtime, radio/stats when stats_period_s has passed, and the
+        watchdogs."""
         self._dropped_payloads = dropped_payloads
         if self.config.lockstep:
             return self._flush_overdue()  # lockstep windows close on the tick grid (on_tick)
-        return self._stats_due(self.clock.now())
+        now = self.clock.now()
+        out = self._stats_due(now)
+        out.extend(self._watchdogs(now))  # also when no frame comes: a mocap bridge that stopped with a planner
+        return out
 
     def _stats_due(self, t: float) -> Outbox:
         """radio/stats for every radio when stats_period_s of the clock has passed since the last ones."""
@@ -767,11 +799,13 @@ class RadioManager:
         return out
 
     def _link_errors(self, link: LinkStats, t: float, out: Outbox) -> None:
-        """One link_error event for a window in which the drone's link reported errors (its driver counts them)."""
+        """A link_error event when the drone's link reported errors (its driver counts them), at most one every
+        LINK_ERROR_EVERY_S with the errors since the last."""
         drone = self.drones[link.drone]
-        if link.errors > drone.errors_told:
+        if link.errors > drone.errors_told and (drone.errors_told_t is None
+                                                or t - drone.errors_told_t >= LINK_ERROR_EVERY_S):
             new = link.errors - drone.errors_told
-            drone.errors_told = link.errors
+            drone.errors_told, drone.errors_told_t = link.errors, t
             out.put(keys.EVENTS, Event(kind="link_error", stamp_s=t, source="radio", drone=link.drone,
                                        message=f"{link.drone}: {new} link error(s) ({link.errors} in all), the last: "
                                                f"{link.last_error}", data={"errors": link.errors, "new": new}))

@@ -29,6 +29,10 @@ class ClockEstimate:
         if self._ref is None or t >= self._ref[0]:
             self._ref = (t, self._wall())
 
+    def ahead_s(self, t: float) -> float | None:
+        """How far stamp t is ahead of the estimate now, s (None before anything is heard)."""
+        return None if self._ref is None else t - self.at(self._wall())
+
     def at(self, wall_s: float) -> float:
         """The source's time at wall time wall_s (on this estimate's wall clock), from the newest stamp heard
         (0 before anything is heard); unlike now(), free to go backwards."""
