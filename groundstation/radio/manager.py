@@ -224,6 +224,7 @@ class _Radio:
 
 
 LINK_ERROR_EVERY_S = 10.0  # a link that goes on failing (an unplugged dongle calls back in a loop): one event so often
+IDLE_WATCH_S = 0.1  # realtime: the idle turn runs the watchdogs when no tick or frame has for this long
 CLOCK_LEAP_S = 1.0  # realtime: a stamp this far ahead of the clock's wall-time estimate is not taken (RadioClock)
 TICK_LEAD = 100  # ticks past the newest opened one that lockstep traffic may be tagged with (see _far_tick)
 LATENCY_RANGE_MS = (-1000.0, 60_000.0)  # a mocap-to-drone latency outside this is two clocks, not a delay
@@ -361,6 +362,7 @@ class RadioManager:
         self._flushed_through = -1
         self._sequencer_alive = False
         self._wait_for_sequencer = False  # the open tick waits for the sequencer's ack
+        self._watched_t = -math.inf  # when the watchdogs last ran (clock s)
 
     def _open_links(self, mission: Mission, dongles: dict[int, RadioLink]) -> None:
         for robot in mission.drones:
@@ -744,6 +746,7 @@ class RadioManager:
                 self._send(radio.broadcast, packed.encode(), t, radio, out)  # type: ignore[arg-type]
 
     def _watchdogs(self, t: float) -> Outbox:
+        self._watched_t = t
         out = Outbox()
         for drone in self.drones.values():
             if drone.gate.watchdog_due(t):
@@ -779,7 +782,8 @@ class RadioManager:
             return self._flush_overdue()  # lockstep windows close on the tick grid (on_tick)
         now = self.clock.now()
         out = self._stats_due(now)
-        out.extend(self._watchdogs(now))  # also when no frame comes: a mocap bridge that stopped with a planner
+        if now - self._watched_t >= IDLE_WATCH_S:  # no frame came for a while (a mocap bridge stopped with a planner)
+            out.extend(self._watchdogs(now))
         return out
 
     def _stats_due(self, t: float) -> Outbox:
