@@ -382,8 +382,13 @@ class Worker:
         hz = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else 0.0
         tick_index = None if tick is None else tick.tick
         heights = self._heights(drones, view)
-        planning_ms = None if tick is not None else 1000.0 * (time.perf_counter() - read)
-        planning_cpu_ms = None if tick is not None else 1000.0 * (time.thread_time() - read_cpu)
+        planning_ms = planning_cpu_ms = None
+        if tick is None:
+            # the CPU interval nested in the wall one (read wall then CPU, and CPU then wall), and no longer than
+            # it: of two clocks of their own resolution, the CPU one came out 0.3 us longer now and then
+            cpu_end = time.thread_time()
+            planning_ms = 1000.0 * (time.perf_counter() - read)
+            planning_cpu_ms = min(planning_ms, 1000.0 * (cpu_end - read_cpu))
         commands = setpoints(problem, plan, self.predictor, cycle=self.cycle, tick=tick_index, now_s=now_s,
                              heights=heights, planning_ms=planning_ms, planning_cpu_ms=planning_cpu_ms)
         commanded = [(keys.setpoint(sp.drone), sp) for sp in commands]
