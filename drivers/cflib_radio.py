@@ -89,7 +89,7 @@ class CflibLink(Link):
         self._driver = driver
         self._packet_class = packet_class
         self._changed = threading.Condition()
-        self._queue: deque[CrtpPacket] = deque()
+        self._queue: deque[tuple[tuple[int, ...] | None, CrtpPacket]] = deque()  # (its stream_of, the packet)
         self._busy = False  # the thread holds a packet cflib has not taken yet
         self._sent = 0
         self._refused = 0
@@ -108,14 +108,13 @@ class CflibLink(Link):
     def send(self, packet: CrtpPacket) -> bool:
         stream = stream_of(packet)
         with self._changed:
-            if stream is None:
-                kept = deque(p for p in self._queue if stream_of(p) is None)
-            else:
-                kept = deque(p for p in self._queue if stream_of(p) != stream)
+            # a command drops every queued setpoint and pose; a setpoint or pose, the queued one of its stream
+            kept = deque(item for item in self._queue
+                         if item[0] is None or (stream is not None and item[0] != stream))
             if self._closed or (stream is None and len(kept) >= SEND_QUEUE):
                 self._refused += 1
                 return False
-            kept.append(packet)
+            kept.append((stream, packet))
             self._queue = kept
             self._changed.notify_all()
         return True
@@ -126,7 +125,7 @@ class CflibLink(Link):
                 self._changed.wait_for(lambda: self._queue or self._closed, DRAIN_EVERY_S)
                 if self._closed and not self._queue:
                     return
-                packet = self._queue.popleft() if self._queue else None
+                packet = self._queue.popleft()[1] if self._queue else None
                 self._busy = packet is not None
             try:
                 accepted = None if packet is None else self._driver.send_packet(
