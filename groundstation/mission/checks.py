@@ -18,9 +18,9 @@ from drivers.uri import BROADCAST_ADDRESS, RadioUri
 from groundstation.bus.keys import RESERVED_NAMES
 from groundstation.errors import InputError
 from groundstation.mission.declarative import SchemaError, format_path
-from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, VEHICLE_DYNAMICS, DynamicObstacle, Mission, Phase,
-                                          Radio, RadioLink, Robot, StaticObstacle, TimeoutTrigger, Vec4,
-                                          WaypointTrigger)
+from groundstation.mission.schema import (BUILTIN_ROBOT_TYPES, FIRMWARE_STOP_S, VEHICLE_DYNAMICS,
+                                          DynamicObstacle, Mission, Phase, Radio, RadioLink, Robot, StaticObstacle,
+                                          TimeoutTrigger, Vec4, WaypointTrigger)
 
 
 def checked(mission: Mission) -> Mission:
@@ -99,7 +99,6 @@ def with_radios(m: Mission) -> Mission:
 SILENCE_LAND_S = 1.0  # cflib's default land_after_silence_s: the firmware levels out at 0.5 s, stops at 2 s
 SILENCE_PERIODS = 3
 WATCHDOG_HOLD_S = 0.5
-FIRMWARE_STOP_S = 2.0  # the schema's bound on land_after_silence_s too
 
 
 def with_silence_land(m: Mission) -> Mission:
@@ -113,16 +112,16 @@ def with_silence_land(m: Mission) -> Mission:
         radio = dataclasses.replace(radio, land_after_silence_s=silence)
         m = dataclasses.replace(m, drivers=dataclasses.replace(m.drivers, radio=radio))
     shortest = max(SILENCE_PERIODS * m.clock.dt_s, WATCHDOG_HOLD_S)
-    if 0 < silence < shortest and shortest >= FIRMWARE_STOP_S:
-        raise SchemaError(("drivers", "radio", "land_after_silence_s"),
-                          f"{SILENCE_PERIODS} planning periods at clock.planner_hz {m.clock.planner_hz:g} are "
-                          f"{shortest:g} s, past the {FIRMWARE_STOP_S:g} s after which a Crazyflie stops its motors: "
-                          f"plan faster than {SILENCE_PERIODS / FIRMWARE_STOP_S:g} Hz, or give 0 (never)")
     if 0 < silence < shortest:
-        raise SchemaError(("drivers", "radio", "land_after_silence_s"),
-                          f"expected 0 (never) or at least {shortest:g} s ({SILENCE_PERIODS} planning periods at "
-                          f"clock.planner_hz {m.clock.planner_hz:g}, and the firmware watchdog's {WATCHDOG_HOLD_S:g} s), "
-                          f"found {silence:g}: every streaming drone would be landed")
+        where = ("drivers", "radio", "land_after_silence_s")
+        if shortest >= FIRMWARE_STOP_S:
+            raise SchemaError(where, f"{SILENCE_PERIODS} planning periods at clock.planner_hz {m.clock.planner_hz:g} "
+                                     f"are {shortest:g} s, past the {FIRMWARE_STOP_S:g} s after which a Crazyflie "
+                                     f"stops its motors: plan faster than {SILENCE_PERIODS / FIRMWARE_STOP_S:g} Hz, "
+                                     "or give 0 (never)")
+        raise SchemaError(where, f"expected 0 (never) or at least {shortest:g} s ({SILENCE_PERIODS} planning periods "
+                                 f"at clock.planner_hz {m.clock.planner_hz:g}, and the firmware watchdog's "
+                                 f"{WATCHDOG_HOLD_S:g} s), found {silence:g}: every streaming drone would be landed")
     return m
 
 
@@ -233,10 +232,10 @@ def check_takeoff(m: Mission) -> None:
                           f"({m.arena.ceiling:g}), found {h:g}")
 
 
-def obstacle_bodies(m: Mission) -> list[tuple[str, str, StaticObstacle | DynamicObstacle]]:
-    """(motion-capture body name, "static" or "dynamic", record) of every obstacle, static first: its `name`, or
-    static<i> / dynamic<i> by its index in its list (the sim's bodies and the tracker's catalog use these)."""
-    return [(ob.name or f"{kind}{i}", kind, ob)
+def obstacle_bodies(m: Mission) -> list[tuple[str, str, int, StaticObstacle | DynamicObstacle]]:
+    """(motion-capture body name, "static" or "dynamic", index in its list, record) of every obstacle, static
+    first: its `name`, or static<i> / dynamic<i> (the sim's bodies and the tracker's catalog use these)."""
+    return [(ob.name or f"{kind}{i}", kind, i, ob)
             for kind, records in (("static", m.obstacles.static), ("dynamic", m.obstacles.dynamic))
             for i, ob in enumerate(records)]
 
@@ -245,9 +244,7 @@ def check_body_names(m: Mission) -> None:
     """One rigid body per name: a drone and an obstacle (or two obstacles) of one name are one body to motion
     capture. gs validate passed them, and the sim and the tracker refused them at their start."""
     taken = {d.name: f"robots.{d.name}" for d in m.drones}
-    index = {"static": 0, "dynamic": 0}
-    for name, kind, _ in obstacle_bodies(m):
-        i, index[kind] = index[kind], index[kind] + 1
+    for name, kind, i, _ in obstacle_bodies(m):
         if name in taken:
             raise SchemaError(("obstacles", kind, i, "name"), f"{name!r} is already the name of {taken[name]}: "
                                                               "motion capture needs one name per rigid body")

@@ -82,6 +82,9 @@ class RadioLink:
     packets_per_s: float = spec(1000.0, gt=0, doc="mock radio: packet budget of the dongle (unicast + broadcast)")
 
 
+FIRMWARE_STOP_S = 2.0  # a Crazyflie's commander watchdog stops its motors this long after its last setpoint
+
+
 @dataclass(frozen=True, kw_only=True)
 class Radio:
     driver: Literal["mock", "cflib"] = spec("mock", doc="mock: the emulated Crazyradio; cflib: the real one "
@@ -90,10 +93,10 @@ class Radio:
         None, min_items=1, doc="the dongles; every robot's URI must name one of them with its channel and datarate. "
                                "Default: one dongle per index the URIs use, with the default link settings")
     land_after_silence_s: float | None = spec(
-        None, ge=0, lt=2.0, doc="a drone that was streaming and has had no setpoint for this long (its planner died, "
-                                "or stalled) is sent a high-level land by the radio manager, before a real "
-                                "Crazyflie's watchdog stops its motors at 2 s; 0: never. Default: 1.0 with cflib, "
-                                "0 with the mock radio (the sim's watchdog lands it)")
+        None, ge=0, lt=FIRMWARE_STOP_S,
+        doc="a drone that was streaming and has had no setpoint for this long (its planner died, or stalled) is sent "
+            "a high-level land by the radio manager, before a real Crazyflie's watchdog stops its motors at 2 s; 0: "
+            "never. Default: 1.0 with cflib, 0 with the mock radio (the sim's watchdog lands it)")
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -55,7 +55,7 @@ class RoomCatalog:
         drones = tuple(DroneInfo(r.name, r.group, mission.robot_type(r).radius, tuple(r.initial_position), r.uri)
                        for r in mission.drones)
         obstacles = tuple(ObstacleInfo(name, ob.radius, kind == "static" or ob.amplitude == 0,  # type: ignore[union-attr]
-                                       ob) for name, kind, ob in obstacle_bodies(mission))
+                                       ob) for name, kind, _, ob in obstacle_bodies(mission))
         return cls(drones, obstacles, tuple(mission.group_names), mission.arena.floor)
 
     @property
