@@ -28,6 +28,7 @@ frame, so that a reader keeping only the newest snapshot misses nothing.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -124,10 +125,8 @@ class Tracker:
         changed = self._loss_changes(t, out)
         if self._decimation_due(t):
             self._publish_all(out)
-        elif changed:
-            out.states.extend(self._state(name) for name in changed)
-            for name in changed:
-                self._published[name] = self.frames
+        else:
+            self._publish_states(changed, out)
         if self._pending_tick_t is not None and t >= self._pending_tick_t - _EPS_S:
             self._pending_tick_t = None
             self._publish_all(out)
@@ -140,10 +139,7 @@ class Tracker:
         out = TrackerOutput()
         if self.frame is None or t <= self.frame.timestamp + _EPS_S:
             return out
-        changed = self._loss_changes(t, out)
-        out.states.extend(self._state(name) for name in changed)
-        for name in changed:
-            self._published[name] = self.frames
+        self._publish_states(self._loss_changes(t, out), out)
         return self._with_snapshot(out)
 
     def on_tick(self, t_s: float) -> TrackerOutput:
@@ -170,13 +166,16 @@ class Tracker:
             return True
         return False
 
+    def _publish_states(self, names: Iterable[str], out: TrackerOutput) -> None:
+        """These drones' states at the newest fused frame, marked published for it."""
+        for name in names:
+            out.states.append(self._state(name))
+            self._published[name] = self.frames
+
     def _publish_all(self, out: TrackerOutput) -> None:
         assert self.frame is not None
         fused = self.frames
-        for name in self.drones:
-            if self._published.get(name) != fused:
-                out.states.append(self._state(name))
-                self._published[name] = fused
+        self._publish_states([name for name in self.drones if self._published.get(name) != fused], out)
         if self._published.get(keys.OBSTACLE_TRACKS) != fused:
             out.tracks.update(self.tracks())
             self._published[keys.OBSTACLE_TRACKS] = fused
