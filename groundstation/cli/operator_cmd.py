@@ -174,8 +174,7 @@ def status(
     failing = [d for d in report.drones if d.link_errors]
     if failing:
         _out.print(f"[red]radio: {escape(', '.join(f'{d.name} ({d.link_errors})' for d in failing))} reported link "
-                   "errors "
-                   "(gs/events link_error has the messages)[/]")
+                   "errors (gs/events link_error has the messages)[/]")
     table = Table("drone", "state", "position (m)", "alive", "planner Hz", "latency ms", "link ack", "worker")
     table.columns[2].no_wrap = table.columns[6].no_wrap = True
     for d in report.drones:
